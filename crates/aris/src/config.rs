@@ -1,0 +1,866 @@
+//! The model file: raw TOML structs, then a validated [`Model`].
+//!
+//! Parsing is two steps, as in ripgrep's arguments: [`RawFile`] mirrors the TOML exactly
+//! (`deny_unknown_fields`, every value wrapped in [`toml::Spanned`] so its position is known),
+//! and [`Model::from_toml`] checks every value and builds the validated model, so that each
+//! error names its key and points at its line. SI units throughout; a stiffness may be the
+//! string `"inf"` (rigid) where the key allows it.
+//!
+//! Two kinds of file:
+//!
+//! * a **rig file**: `[rig]` and one `[isolator]` (`type = "mechanical" | "hydraulic"`),
+//!   the paper's uniaxial test rig. `[[isolator]]` (an array) is accepted by the parser so that
+//!   multi-isolator systems can come later without changing these files.
+//! * a **generic file**: `[model] coordinates = [...]`, `[[element]]`, `[[input]]`,
+//!   `[[output]]`: any lumped model.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::ops::Range;
+
+use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::error::{Error, Result};
+use crate::isolator::{Hydraulic, Isolator, Mechanical};
+use crate::rig::Rig;
+use crate::system::{Element, ElementKind, Input, LinearModel, Output, Quantity};
+
+/// A number, or the string `"inf"` for an infinite (rigid) stiffness.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Number(pub f64);
+
+impl<'de> Deserialize<'de> for Number {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = Number;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number, or \"inf\" for a rigid stiffness")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> std::result::Result<Number, E> {
+                Ok(Number(v))
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> std::result::Result<Number, E> {
+                Ok(Number(v as f64))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> std::result::Result<Number, E> {
+                Ok(Number(v as f64))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> std::result::Result<Number, E> {
+                match v.trim().to_ascii_lowercase().as_str() {
+                    "inf" | "infinity" | "+inf" => Ok(Number(f64::INFINITY)),
+                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A table given once (`[isolator]`) or as an array of tables (`[[isolator]]`).
+#[derive(Debug, Clone, PartialEq)]
+pub enum OneOrMany<T> {
+    /// `[name]`
+    One(T),
+    /// `[[name]]`
+    Many(Vec<T>),
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for OneOrMany<T> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de>> Visitor<'de> for V<T> {
+            type Value = OneOrMany<T>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a table or an array of tables")
+            }
+            fn visit_map<A: MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> std::result::Result<Self::Value, A::Error> {
+                T::deserialize(de::value::MapAccessDeserializer::new(map)).map(OneOrMany::One)
+            }
+            fn visit_seq<A: SeqAccess<'de>>(
+                self,
+                seq: A,
+            ) -> std::result::Result<Self::Value, A::Error> {
+                Vec::<T>::deserialize(de::value::SeqAccessDeserializer::new(seq))
+                    .map(OneOrMany::Many)
+            }
+        }
+        d.deserialize_any(V(std::marker::PhantomData))
+    }
+}
+
+type P = Option<Spanned<Number>>;
+
+/// `[rig]` as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawRig {
+    pub m_r: P,
+    pub m_f: P,
+    pub k_air: P,
+    pub c_air: P,
+    pub k_leaf_r: P,
+    pub c_leaf_r: P,
+    pub k_leaf_f: P,
+    pub c_leaf_f: P,
+}
+
+/// `[isolator]` as written: the keys of both types; validation rejects those that do not
+/// belong to the chosen `type`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawIsolator {
+    #[serde(rename = "type")]
+    pub kind: Option<Spanned<String>>,
+    pub m_d: P,
+    pub i_d: P,
+    pub r_d: P,
+    pub e: P,
+    pub a_p: P,
+    pub a_s: P,
+    pub k_d: P,
+    pub c_d: P,
+    pub zeta_tot: P,
+    pub k_f: P,
+    pub c_f: P,
+    pub k_r: P,
+    pub c_r: P,
+    pub k_t: P,
+    pub c_t: P,
+    pub k_p: P,
+    pub k_s: P,
+    pub c_s: P,
+    pub k_z: P,
+    pub c_z: P,
+    pub k_v: P,
+    pub c_v: P,
+}
+
+/// `[model]` of a generic file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawModel {
+    /// Coordinate names.
+    pub coordinates: Spanned<Vec<Spanned<String>>>,
+}
+
+/// `[[element]]` of a generic file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawElement {
+    /// Optional name for messages.
+    pub name: Option<String>,
+    /// "mass" | "inertia" | "spring" | "damper".
+    pub kind: Spanned<String>,
+    /// The value (kg, N/m, N·s/m); `"inf"` for a rigid spring.
+    pub value: Spanned<Number>,
+    /// Coefficients by coordinate name.
+    pub on: Spanned<BTreeMap<String, Spanned<f64>>>,
+}
+
+/// `[[input]]` of a generic file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawInput {
+    /// Its name.
+    pub name: Spanned<String>,
+    /// Coefficients by coordinate name.
+    pub on: Spanned<BTreeMap<String, Spanned<f64>>>,
+}
+
+/// `[[output]]` of a generic file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOutput {
+    /// Its name.
+    pub name: Spanned<String>,
+    /// "displacement" | "velocity" | "acceleration".
+    pub quantity: Spanned<String>,
+    /// Coefficients by coordinate name.
+    pub on: Spanned<BTreeMap<String, Spanned<f64>>>,
+}
+
+/// The whole file as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFile {
+    /// Free text shown in reports.
+    pub title: Option<String>,
+    /// The rig.
+    pub rig: Option<Spanned<RawRig>>,
+    /// The isolator(s).
+    pub isolator: Option<Spanned<OneOrMany<RawIsolator>>>,
+    /// A generic model.
+    pub model: Option<Spanned<RawModel>>,
+    /// Generic elements.
+    pub element: Option<Vec<Spanned<RawElement>>>,
+    /// Generic inputs.
+    pub input: Option<Vec<Spanned<RawInput>>>,
+    /// Generic outputs.
+    pub output: Option<Vec<Spanned<RawOutput>>>,
+}
+
+/// The paper's test rig with one isolator.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigModel {
+    /// The rig.
+    pub rig: Rig,
+    /// The isolator.
+    pub isolator: Isolator,
+    /// Whether c_D was derived from `zeta_tot` (c_D = 2 ζ_tot √(k_tot M_R)).
+    pub zeta_tot: Option<f64>,
+}
+
+/// What a file describes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Kind {
+    /// The paper's rig with an isolator.
+    Rig(RigModel),
+    /// Any lumped model.
+    Generic,
+}
+
+/// A validated model: what the file describes, and its assembled linear model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    /// `title` from the file.
+    pub title: Option<String>,
+    /// Rig or generic.
+    pub kind: Kind,
+    /// The linear model every analysis runs on.
+    pub linear: LinearModel,
+}
+
+impl Model {
+    /// Parses and validates a model file's text.
+    pub fn from_toml(source: &str) -> Result<Self> {
+        let raw: RawFile = toml::from_str(source).map_err(|e| Error::Parse {
+            message: e.message().to_string(),
+            span: e.span(),
+        })?;
+        Self::from_raw(raw)
+    }
+
+    /// Validates an already parsed file.
+    pub fn from_raw(raw: RawFile) -> Result<Self> {
+        let generic = raw.model.is_some()
+            || raw.element.is_some()
+            || raw.input.is_some()
+            || raw.output.is_some();
+        let rigfile = raw.rig.is_some() || raw.isolator.is_some();
+        if generic && rigfile {
+            return Err(Error::InvalidModel {
+                message: "a file describes either the test rig (`[rig]` + `[isolator]`) or a generic model (`[model]`, `[[element]]`, `[[input]]`, `[[output]]`), not both".into(),
+                span: raw.rig.as_ref().map(|r| r.span()),
+            });
+        }
+        let title = raw.title.clone();
+        if rigfile {
+            let rm = rig_model(raw)?;
+            let linear = rm.rig.model(&rm.isolator)?;
+            Ok(Model {
+                title,
+                kind: Kind::Rig(rm),
+                linear,
+            })
+        } else if generic {
+            Ok(Model {
+                title,
+                kind: Kind::Generic,
+                linear: generic_model(raw)?,
+            })
+        } else {
+            Err(Error::InvalidModel {
+                message: "the file describes no model: give `[rig]` with `[isolator]`, or `[model]` with `[[element]]`s".into(),
+                span: None,
+            })
+        }
+    }
+
+    /// The isolators in this model (one for a rig file, none for a generic one).
+    pub fn isolators(&self) -> Vec<&Isolator> {
+        match &self.kind {
+            Kind::Rig(r) => vec![&r.isolator],
+            Kind::Generic => vec![],
+        }
+    }
+
+    /// The channels shown when none are asked for: the transmissibility for a rig file, every
+    /// output of a generic file.
+    pub fn default_channels(&self) -> Vec<String> {
+        match &self.kind {
+            Kind::Rig(_) => vec![crate::rig::TRANSMISSIBILITY.to_string()],
+            Kind::Generic => self
+                .linear
+                .outputs()
+                .iter()
+                .map(|o| o.name.clone())
+                .collect(),
+        }
+    }
+}
+
+fn invalid(key: &str, v: &Spanned<Number>, expected: &str) -> Error {
+    Error::InvalidParameter {
+        key: key.to_string(),
+        value: v.get_ref().0,
+        expected: expected.to_string(),
+        span: Some(v.span()),
+    }
+}
+
+/// What a parameter may be.
+#[derive(Clone, Copy)]
+enum Range_ {
+    /// finite, > 0
+    Positive,
+    /// finite, >= 0
+    NonNegative,
+    /// > 0 or inf
+    PositiveOrInf,
+}
+
+struct Table<'a> {
+    name: &'a str,
+    span: Range<usize>,
+}
+
+impl Table<'_> {
+    fn get(
+        &self,
+        key: &str,
+        p: &P,
+        range: Range_,
+        default: Option<f64>,
+        what: &str,
+    ) -> Result<f64> {
+        let full = format!("{}.{}", self.name, key);
+        let Some(v) = p else {
+            return default.ok_or_else(|| Error::MissingParameter {
+                key: full.clone(),
+                expected: what.to_string(),
+                span: Some(self.span.clone()),
+            });
+        };
+        let x = v.get_ref().0;
+        let ok = match range {
+            Range_::Positive => x.is_finite() && x > 0.0,
+            Range_::NonNegative => x.is_finite() && x >= 0.0,
+            Range_::PositiveOrInf => !x.is_nan() && x > 0.0,
+        };
+        if !ok {
+            let expected = match range {
+                Range_::Positive => format!("{what} must be a finite number above 0"),
+                Range_::NonNegative => format!("{what} must be a finite number >= 0"),
+                Range_::PositiveOrInf => format!("{what} must be above 0, or \"inf\" for rigid"),
+            };
+            return Err(invalid(&full, v, &expected));
+        }
+        Ok(x)
+    }
+}
+
+fn rig_model(raw: RawFile) -> Result<RigModel> {
+    let rig_raw = raw.rig.ok_or_else(|| Error::MissingParameter {
+        key: "rig".into(),
+        expected: "a `[rig]` table with at least m_r and m_f (kg)".into(),
+        span: raw.isolator.as_ref().map(|i| i.span()),
+    })?;
+    let iso_raw = raw.isolator.ok_or_else(|| Error::MissingParameter {
+        key: "isolator".into(),
+        expected: "an `[isolator]` table with `type = \"mechanical\"` or `\"hydraulic\"`".into(),
+        span: Some(rig_raw.span()),
+    })?;
+    let iso_span = iso_raw.span();
+    let iso = match iso_raw.into_inner() {
+        OneOrMany::One(i) => Spanned::new(iso_span.clone(), i),
+        OneOrMany::Many(mut v) => {
+            if v.len() != 1 {
+                return Err(Error::InvalidModel {
+                    message: format!(
+                        "the uniaxial rig takes exactly one isolator, this file gives {}",
+                        v.len()
+                    ),
+                    span: Some(iso_span),
+                });
+            }
+            Spanned::new(iso_span.clone(), v.remove(0))
+        }
+    };
+    let t = Table {
+        name: "rig",
+        span: rig_raw.span(),
+    };
+    let r = rig_raw.get_ref();
+    use Range_::*;
+    let rig = Rig {
+        m_r: t.get(
+            "m_r",
+            &r.m_r,
+            Positive,
+            None,
+            "the rotor-transmission mass M_R (kg)",
+        )?,
+        m_f: t.get("m_f", &r.m_f, Positive, None, "the fuselage mass M_F (kg)")?,
+        k_air: t.get(
+            "k_air",
+            &r.k_air,
+            NonNegative,
+            Some(0.0),
+            "the air-spring stiffness (N/m)",
+        )?,
+        c_air: t.get(
+            "c_air",
+            &r.c_air,
+            NonNegative,
+            Some(0.0),
+            "the air-spring damping (N s/m)",
+        )?,
+        k_leaf_r: t.get(
+            "k_leaf_r",
+            &r.k_leaf_r,
+            NonNegative,
+            Some(0.0),
+            "the leaf-spring stiffness at M_R (N/m)",
+        )?,
+        c_leaf_r: t.get(
+            "c_leaf_r",
+            &r.c_leaf_r,
+            NonNegative,
+            Some(0.0),
+            "the leaf-spring damping at M_R (N s/m)",
+        )?,
+        k_leaf_f: t.get(
+            "k_leaf_f",
+            &r.k_leaf_f,
+            NonNegative,
+            Some(0.0),
+            "the leaf-spring stiffness at M_F (N/m)",
+        )?,
+        c_leaf_f: t.get(
+            "c_leaf_f",
+            &r.c_leaf_f,
+            NonNegative,
+            Some(0.0),
+            "the leaf-spring damping at M_F (N s/m)",
+        )?,
+    };
+    let (isolator, zeta) = isolator(&iso, rig.m_r)?;
+    Ok(RigModel {
+        rig,
+        isolator,
+        zeta_tot: zeta,
+    })
+}
+
+const MECH_ONLY: &[&str] = &["i_d", "r_d", "e", "k_f", "c_f", "k_r", "c_r", "k_t", "c_t"];
+const HYD_ONLY: &[&str] = &[
+    "a_p", "a_s", "k_p", "k_s", "c_s", "k_z", "c_z", "k_v", "c_v",
+];
+
+fn isolator(raw: &Spanned<RawIsolator>, m_r: f64) -> Result<(Isolator, Option<f64>)> {
+    let t = Table {
+        name: "isolator",
+        span: raw.span(),
+    };
+    let i = raw.get_ref();
+    let kind = i.kind.as_ref().ok_or_else(|| Error::MissingParameter {
+        key: "isolator.type".into(),
+        expected: "\"mechanical\" or \"hydraulic\"".into(),
+        span: Some(raw.span()),
+    })?;
+    let present = |k: &str| -> Option<Range<usize>> {
+        let p = match k {
+            "i_d" => &i.i_d,
+            "r_d" => &i.r_d,
+            "e" => &i.e,
+            "k_f" => &i.k_f,
+            "c_f" => &i.c_f,
+            "k_r" => &i.k_r,
+            "c_r" => &i.c_r,
+            "k_t" => &i.k_t,
+            "c_t" => &i.c_t,
+            "a_p" => &i.a_p,
+            "a_s" => &i.a_s,
+            "k_p" => &i.k_p,
+            "k_s" => &i.k_s,
+            "c_s" => &i.c_s,
+            "k_z" => &i.k_z,
+            "c_z" => &i.c_z,
+            "k_v" => &i.k_v,
+            _ => &i.c_v,
+        };
+        p.as_ref().map(|v| v.span())
+    };
+    let foreign = |keys: &[&str], ty: &str| -> Result<()> {
+        for k in keys {
+            if let Some(span) = present(k) {
+                return Err(Error::InvalidModel {
+                    message: format!("`isolator.{k}` is not a parameter of a {ty} isolator"),
+                    span: Some(span),
+                });
+            }
+        }
+        Ok(())
+    };
+    if i.c_d.is_some() && i.zeta_tot.is_some() {
+        return Err(Error::InvalidModel {
+            message: "give either `isolator.c_d` or `isolator.zeta_tot`, not both".into(),
+            span: i.zeta_tot.as_ref().map(|z| z.span()),
+        });
+    }
+    use Range_::*;
+    let m_d = t.get("m_d", &i.m_d, Positive, None, "the pendulum mass M_D (kg)")?;
+    let k_d = t.get(
+        "k_d",
+        &i.k_d,
+        NonNegative,
+        None,
+        "the isolator spring stiffness k_D (N/m)",
+    )?;
+    let c_d = t.get(
+        "c_d",
+        &i.c_d,
+        NonNegative,
+        Some(0.0),
+        "the isolator spring damping c_D (N s/m)",
+    )?;
+    let zeta = match &i.zeta_tot {
+        Some(z) => {
+            let v = z.get_ref().0;
+            if !(v.is_finite() && (0.0..1.0).contains(&v)) {
+                return Err(invalid(
+                    "isolator.zeta_tot",
+                    z,
+                    "the damping ratio ζ_tot must be in [0, 1)",
+                ));
+            }
+            Some(v)
+        }
+        None => None,
+    };
+    let mut iso = match kind.get_ref().as_str() {
+        "mechanical" => {
+            foreign(HYD_ONLY, "mechanical")?;
+            let m = Mechanical {
+                m_d,
+                i_d: t.get(
+                    "i_d",
+                    &i.i_d,
+                    NonNegative,
+                    Some(0.0),
+                    "the bar inertia I_D (kg m²)",
+                )?,
+                r_d: t.get(
+                    "r_d",
+                    &i.r_d,
+                    Positive,
+                    None,
+                    "the pendulum bar length R_D (m)",
+                )?,
+                e: t.get("e", &i.e, Positive, None, "the bearing distance e (m)")?,
+                k_d,
+                c_d,
+                k_f: t.get(
+                    "k_f",
+                    &i.k_f,
+                    PositiveOrInf,
+                    None,
+                    "the fuselage-side bearing stiffness k_F (N/m)",
+                )?,
+                c_f: t.get(
+                    "c_f",
+                    &i.c_f,
+                    NonNegative,
+                    Some(0.0),
+                    "the fuselage-side bearing damping c_F (N s/m)",
+                )?,
+                k_r: t.get(
+                    "k_r",
+                    &i.k_r,
+                    PositiveOrInf,
+                    None,
+                    "the gearbox-side bearing stiffness k_R (N/m)",
+                )?,
+                c_r: t.get(
+                    "c_r",
+                    &i.c_r,
+                    NonNegative,
+                    Some(0.0),
+                    "the gearbox-side bearing damping c_R (N s/m)",
+                )?,
+                k_t: t.get(
+                    "k_t",
+                    &i.k_t,
+                    NonNegative,
+                    Some(0.0),
+                    "the bearing torsional stiffness k_T (N m/rad)",
+                )?,
+                c_t: t.get(
+                    "c_t",
+                    &i.c_t,
+                    NonNegative,
+                    Some(0.0),
+                    "the bearing torsional damping c_T (N m s/rad)",
+                )?,
+            };
+            let q = m.lever_ratio();
+            if q <= 1.0 {
+                return Err(Error::CannotTune {
+                    key: "isolator.r_d / isolator.e".into(),
+                    ratio: q,
+                    span: i.r_d.as_ref().map(|v| v.span()),
+                });
+            }
+            Isolator::Mechanical(m)
+        }
+        "hydraulic" => {
+            foreign(MECH_ONLY, "hydraulic")?;
+            let h = Hydraulic {
+                m_d,
+                a_p: t.get(
+                    "a_p",
+                    &i.a_p,
+                    Positive,
+                    None,
+                    "the primary bellows area A_p (m²)",
+                )?,
+                a_s: t.get(
+                    "a_s",
+                    &i.a_s,
+                    Positive,
+                    None,
+                    "the secondary bellows area A_s (m²)",
+                )?,
+                k_d,
+                c_d,
+                k_p: t.get(
+                    "k_p",
+                    &i.k_p,
+                    NonNegative,
+                    Some(0.0),
+                    "the primary bellows stiffness k_p (N/m)",
+                )?,
+                k_s: t.get(
+                    "k_s",
+                    &i.k_s,
+                    NonNegative,
+                    Some(0.0),
+                    "the secondary bellows stiffness k_s (N/m)",
+                )?,
+                c_s: t.get(
+                    "c_s",
+                    &i.c_s,
+                    NonNegative,
+                    Some(0.0),
+                    "the secondary bellows damping c_s (N s/m)",
+                )?,
+                k_z: t.get(
+                    "k_z",
+                    &i.k_z,
+                    NonNegative,
+                    Some(0.0),
+                    "the additional spring stiffness k_z (N/m)",
+                )?,
+                c_z: t.get(
+                    "c_z",
+                    &i.c_z,
+                    NonNegative,
+                    Some(0.0),
+                    "the additional spring damping c_z (N s/m)",
+                )?,
+                k_v: t.get(
+                    "k_v",
+                    &i.k_v,
+                    PositiveOrInf,
+                    None,
+                    "the volume stiffness k_v (N/m)",
+                )?,
+                c_v: t.get(
+                    "c_v",
+                    &i.c_v,
+                    NonNegative,
+                    Some(0.0),
+                    "the volume damping c_v (N s/m)",
+                )?,
+            };
+            let q = h.area_ratio();
+            if q <= 1.0 {
+                return Err(Error::CannotTune {
+                    key: "isolator.a_p / isolator.a_s".into(),
+                    ratio: q,
+                    span: i.a_p.as_ref().map(|v| v.span()),
+                });
+            }
+            Isolator::Hydraulic(h)
+        }
+        other => {
+            return Err(Error::InvalidModel {
+                message: format!(
+                    "unknown isolator type `{other}`: expected \"mechanical\" or \"hydraulic\""
+                ),
+                span: Some(kind.span()),
+            })
+        }
+    };
+    if let Some(z) = zeta {
+        let c = 2.0 * z * (iso.k_tot() * m_r).sqrt();
+        match &mut iso {
+            Isolator::Mechanical(m) => m.c_d = c,
+            Isolator::Hydraulic(h) => h.c_d = c,
+        }
+    }
+    Ok((iso, zeta))
+}
+
+fn combination(
+    coords: &BTreeMap<String, usize>,
+    on: &Spanned<BTreeMap<String, Spanned<f64>>>,
+    what: &str,
+) -> Result<Vec<(usize, f64)>> {
+    let mut out = Vec::new();
+    for (name, coef) in on.get_ref() {
+        let Some(&i) = coords.get(name) else {
+            return Err(Error::InvalidModel {
+                message: format!(
+                    "{what} acts on `{name}`, which is not a coordinate; coordinates: {}",
+                    coords.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
+                span: Some(on.span()),
+            });
+        };
+        let c = *coef.get_ref();
+        if !c.is_finite() {
+            return Err(Error::InvalidParameter {
+                key: format!("{what}.on.{name}"),
+                value: c,
+                expected: "a coefficient must be finite".into(),
+                span: Some(coef.span()),
+            });
+        }
+        out.push((i, c));
+    }
+    if out.iter().all(|&(_, c)| c == 0.0) {
+        return Err(Error::InvalidModel {
+            message: format!("{what} acts on no coordinate: give `on = {{ name = coefficient, ... }}` with a nonzero coefficient"),
+            span: Some(on.span()),
+        });
+    }
+    Ok(out)
+}
+
+/// Attaches a span to a library error raised while adding an element.
+fn at(e: Error, span: Range<usize>) -> Error {
+    match e {
+        Error::InvalidParameter {
+            key,
+            value,
+            expected,
+            span: None,
+        } => Error::InvalidParameter {
+            key,
+            value,
+            expected,
+            span: Some(span),
+        },
+        Error::InvalidModel {
+            message,
+            span: None,
+        } => Error::InvalidModel {
+            message,
+            span: Some(span),
+        },
+        other => other,
+    }
+}
+
+fn generic_model(raw: RawFile) -> Result<LinearModel> {
+    let model = raw.model.ok_or_else(|| Error::MissingParameter {
+        key: "model.coordinates".into(),
+        expected: "a `[model]` table with `coordinates = [\"x1\", ...]`".into(),
+        span: None,
+    })?;
+    let mut lm = LinearModel::new();
+    let mut coords = BTreeMap::new();
+    let list = &model.get_ref().coordinates;
+    if list.get_ref().is_empty() {
+        return Err(Error::InvalidModel {
+            message: "`model.coordinates` is empty: name at least one coordinate".into(),
+            span: Some(list.span()),
+        });
+    }
+    for name in list.get_ref() {
+        if coords.contains_key(name.get_ref()) {
+            return Err(Error::InvalidModel {
+                message: format!("coordinate `{}` is listed twice", name.get_ref()),
+                span: Some(name.span()),
+            });
+        }
+        coords.insert(name.get_ref().clone(), lm.coordinate(name.get_ref()));
+    }
+    for (n, el) in raw.element.unwrap_or_default().iter().enumerate() {
+        let e = el.get_ref();
+        let name = e.name.clone().unwrap_or_else(|| format!("element[{n}]"));
+        let on = combination(&coords, &e.on, &name)?;
+        let v = e.value.get_ref().0;
+        let kind = match e.kind.get_ref().as_str() {
+            "mass" | "inertia" => ElementKind::Inertia(v),
+            "spring" if v.is_infinite() && v > 0.0 => ElementKind::Rigid,
+            "spring" => ElementKind::Spring(v),
+            "damper" => ElementKind::Damper(v),
+            other => {
+                return Err(Error::InvalidModel {
+                    message: format!(
+                        "{name}: unknown element kind `{other}`: expected \"mass\", \"spring\" or \"damper\""
+                    ),
+                    span: Some(e.kind.span()),
+                })
+            }
+        };
+        lm.add(Element::new(format!("{name}.value"), kind, on))
+            .map_err(|err| at(err, e.value.span()))?;
+    }
+    for inp in raw.input.unwrap_or_default() {
+        let i = inp.get_ref();
+        let on = combination(&coords, &i.on, &format!("input `{}`", i.name.get_ref()))?;
+        lm.add_input(Input {
+            name: i.name.get_ref().clone(),
+            on,
+        })
+        .map_err(|err| at(err, i.name.span()))?;
+    }
+    for out in raw.output.unwrap_or_default() {
+        let o = out.get_ref();
+        let on = combination(&coords, &o.on, &format!("output `{}`", o.name.get_ref()))?;
+        let q = match o.quantity.get_ref().as_str() {
+            "displacement" => Quantity::Displacement,
+            "velocity" => Quantity::Velocity,
+            "acceleration" => Quantity::Acceleration,
+            other => {
+                return Err(Error::InvalidModel {
+                    message: format!(
+                        "unknown quantity `{other}`: expected \"displacement\", \"velocity\" or \"acceleration\""
+                    ),
+                    span: Some(o.quantity.span()),
+                })
+            }
+        };
+        let unit = format!("{}/N", q.unit());
+        lm.add_output(Output::of(o.name.get_ref().clone(), unit, q, on))
+            .map_err(|err| at(err, o.name.span()))?;
+    }
+    if lm.inputs().is_empty() {
+        return Err(Error::InvalidModel {
+            message: "a generic model needs at least one `[[input]]` (a force on a combination of coordinates)".into(),
+            span: Some(model.span()),
+        });
+    }
+    Ok(lm)
+}

@@ -1,0 +1,165 @@
+//! The library's one error type.
+//!
+//! Every variant carries the data a user needs to fix the problem: which element, key or
+//! frequency, which value, and what was expected. Errors that come from a model file carry the
+//! byte span of the offending value so that a front end can print the line (see
+//! [`Error::span`]); the library itself never prints.
+
+use std::ops::Range;
+
+/// Everything that can go wrong in aris.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Error {
+    /// The model file is not valid TOML or does not match the schema (unknown key, wrong
+    /// type, missing key). The message is the TOML parser's, which names the key.
+    #[error("{message}")]
+    Parse {
+        /// The parser's message.
+        message: String,
+        /// Byte range of the offending text in the source.
+        span: Option<Range<usize>>,
+    },
+
+    /// A parameter has a value outside its physical range.
+    #[error("`{key}` = {value}: {expected}")]
+    InvalidParameter {
+        /// The TOML key (dotted path) or element name.
+        key: String,
+        /// The value given.
+        value: f64,
+        /// What was expected, e.g. "a mass must be finite and >= 0 kg".
+        expected: String,
+        /// Byte range of the value in the source, where it came from a file.
+        span: Option<Range<usize>>,
+    },
+
+    /// A required parameter is missing.
+    #[error("missing `{key}`: {expected}")]
+    MissingParameter {
+        /// The key that is missing.
+        key: String,
+        /// What it is and what to give.
+        expected: String,
+        /// Byte range of the table that lacks it.
+        span: Option<Range<usize>>,
+    },
+
+    /// The file is structurally inconsistent (two model kinds, an unknown coordinate, ...).
+    #[error("{message}")]
+    InvalidModel {
+        /// What is wrong and how to fix it.
+        message: String,
+        /// Byte range of the offending part of the source.
+        span: Option<Range<usize>>,
+    },
+
+    /// A lever or area ratio at or below 1: the pendulum mass would have to be negative or
+    /// infinite (Eqs. 2, 3, 5, 6 contain Q·(Q−1)).
+    #[error("`{key}` gives a ratio of {ratio}: an antiresonance isolator needs a lever or area ratio above 1 (Q·(Q−1) > 0)")]
+    CannotTune {
+        /// The key (or keys) that set the ratio.
+        key: String,
+        /// The ratio.
+        ratio: f64,
+        /// Byte range of the value in the source.
+        span: Option<Range<usize>>,
+    },
+
+    /// The tuning equation has no physical solution for this target or design.
+    #[error("no physical tuning: {reason}")]
+    NoTuning {
+        /// Why, with the numbers.
+        reason: String,
+    },
+
+    /// The dynamic stiffness is singular at a frequency (an undamped resonance hit exactly,
+    /// or a rigid-body mode at 0 Hz).
+    #[error("the system is singular at {frequency_hz} Hz (an undamped resonance or a rigid-body mode at 0 Hz); choose frequencies that avoid it")]
+    SingularSystem {
+        /// The frequency, Hz.
+        frequency_hz: f64,
+    },
+
+    /// A direction in the model has neither mass, damping nor stiffness: it is a mechanism.
+    #[error("the model is a mechanism: {coordinates} can move with no mass, damping or stiffness acting on it")]
+    Unrestrained {
+        /// The coordinates involved.
+        coordinates: String,
+    },
+
+    /// The model has no inertia, so it has no dynamics.
+    #[error("the model has no mass or inertia: modes, zeros and time response need at least one")]
+    NoInertia,
+
+    /// An output needs a derivative of the input (for example the acceleration of a massless
+    /// coordinate that a force acts on directly): it has no state-space form.
+    #[error("output `{output}` depends on a derivative of input `{input}` (it acts on a massless coordinate); it has no state-space form")]
+    ImproperOutput {
+        /// The output's name.
+        output: String,
+        /// The input's name.
+        input: String,
+    },
+
+    /// The input never reaches the output: the transfer function is identically constant.
+    #[error("input `{input}` does not reach output `{output}`: the path has no dynamics and no transmission zeros")]
+    NoTransmission {
+        /// The input's name.
+        input: String,
+        /// The output's name.
+        output: String,
+    },
+
+    /// An eigenvalue computation failed to converge.
+    #[error("the eigenvalue solver did not converge ({what})")]
+    Eigen {
+        /// Which computation.
+        what: String,
+    },
+
+    /// A name (input, output, channel, coordinate) was not found.
+    #[error("unknown {what} `{name}`; available: {available}")]
+    UnknownName {
+        /// What kind of name ("channel", "input", ...).
+        what: String,
+        /// The name given.
+        name: String,
+        /// The names that exist, comma-separated.
+        available: String,
+    },
+
+    /// An analysis argument is out of range (frequency range, point count, ...).
+    #[error("{what}: {expected}")]
+    InvalidArgument {
+        /// The argument.
+        what: String,
+        /// What was expected.
+        expected: String,
+    },
+}
+
+impl Error {
+    /// Byte range in the model source that this error points at, if it came from a file.
+    pub fn span(&self) -> Option<Range<usize>> {
+        match self {
+            Error::Parse { span, .. }
+            | Error::InvalidParameter { span, .. }
+            | Error::MissingParameter { span, .. }
+            | Error::InvalidModel { span, .. }
+            | Error::CannotTune { span, .. } => span.clone(),
+            _ => None,
+        }
+    }
+}
+
+/// `Result` with this crate's [`Error`].
+pub type Result<T> = std::result::Result<T, Error>;
+
+/// 1-based line and column of byte offset `offset` in `source`.
+pub fn line_col(source: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(source.len());
+    let before = &source[..offset];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}

@@ -1,0 +1,197 @@
+//! Complex frequency response by direct solution of the dynamic stiffness.
+//!
+//! For `z(t) = Re{Z e^{iωt}}` (the e^{iωt} convention), the reduced equations
+//! `M q̈ + C q̇ + K q = B u` give
+//!
+//! ```text
+//! (K − ω² M + iω C) Q(ω) = B,        H_y(ω) = (d + iω v − ω² a)·Q(ω)
+//! ```
+//!
+//! for each output `y = d·z + v·ż + a·z̈` and each input (one column of B), solved by LU with
+//! partial pivoting at each frequency. Amplitudes are `|H|`, phases `arg H` in degrees,
+//! unwrapped along a sweep by [`unwrap_phase_deg`]. This direct solve is the reference that the
+//! state-space form ([`crate::statespace`]) is tested against.
+
+use nalgebra::{Complex, DMatrix};
+
+use crate::error::{Error, Result};
+use crate::system::{LinearModel, Reduced};
+
+/// Complex numbers used throughout.
+pub type C64 = Complex<f64>;
+
+/// One output's response to one input over a sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel {
+    /// Output name.
+    pub output: String,
+    /// Input name.
+    pub input: String,
+    /// Unit of the ratio output/input.
+    pub unit: String,
+    /// H at each frequency.
+    pub values: Vec<C64>,
+}
+
+impl Channel {
+    /// |H| at each frequency.
+    pub fn magnitude(&self) -> Vec<f64> {
+        self.values.iter().map(|h| h.norm()).collect()
+    }
+
+    /// arg H in degrees, unwrapped along the sweep.
+    pub fn phase_deg(&self) -> Vec<f64> {
+        unwrap_phase_deg(&self.values)
+    }
+}
+
+/// The frequency response of several channels over a list of frequencies.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrequencyResponse {
+    /// Frequencies, Hz.
+    pub frequencies_hz: Vec<f64>,
+    /// One per (output, input) pair requested.
+    pub channels: Vec<Channel>,
+}
+
+/// Frequencies from `from_hz` to `to_hz` inclusive: `points` of them, linearly or
+/// logarithmically spaced.
+pub fn sweep(from_hz: f64, to_hz: f64, points: usize, log: bool) -> Result<Vec<f64>> {
+    if !(from_hz.is_finite() && to_hz.is_finite()) || from_hz < 0.0 {
+        return Err(Error::InvalidArgument {
+            what: format!("frequency range {from_hz} .. {to_hz} Hz"),
+            expected: "finite frequencies >= 0 Hz".into(),
+        });
+    }
+    if to_hz <= from_hz {
+        return Err(Error::InvalidArgument {
+            what: format!("frequency range {from_hz} .. {to_hz} Hz"),
+            expected: "the end frequency must be above the start frequency".into(),
+        });
+    }
+    if points < 2 {
+        return Err(Error::InvalidArgument {
+            what: format!("{points} points"),
+            expected: "at least 2 points".into(),
+        });
+    }
+    if log && from_hz <= 0.0 {
+        return Err(Error::InvalidArgument {
+            what: format!("logarithmic sweep from {from_hz} Hz"),
+            expected: "a logarithmic sweep must start above 0 Hz".into(),
+        });
+    }
+    let last = (points - 1) as f64;
+    Ok((0..points)
+        .map(|i| {
+            let t = i as f64 / last;
+            if i == points - 1 {
+                to_hz
+            } else if log {
+                from_hz * (to_hz / from_hz).powf(t)
+            } else {
+                from_hz + (to_hz - from_hz) * t
+            }
+        })
+        .collect())
+}
+
+/// Unwraps a sequence of complex values' arguments into a continuous phase, in degrees.
+/// The first point is in (−180°, 180°]; each next one is shifted by a multiple of 360° to be
+/// within 180° of its predecessor.
+pub fn unwrap_phase_deg(values: &[C64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(values.len());
+    let mut prev: Option<f64> = None;
+    for h in values {
+        let mut p = h.im.atan2(h.re).to_degrees();
+        if let Some(q) = prev {
+            p += 360.0 * ((q - p) / 360.0).round();
+        }
+        out.push(p);
+        prev = Some(p);
+    }
+    out
+}
+
+/// Dynamic-stiffness solve `Q = (K − ω²M + iωC)⁻¹ B` on the reduced coordinates.
+pub fn solve_at(r: &Reduced, omega: f64) -> Result<DMatrix<C64>> {
+    let n = r.m.nrows();
+    let z = DMatrix::from_fn(n, n, |i, j| {
+        C64::new(
+            r.k[(i, j)] - omega * omega * r.m[(i, j)],
+            omega * r.c[(i, j)],
+        )
+    });
+    let b = r.b.map(|x| C64::new(x, 0.0));
+    let singular = || Error::SingularSystem {
+        frequency_hz: omega / (2.0 * std::f64::consts::PI),
+    };
+    let q = z.lu().solve(&b).ok_or_else(singular)?;
+    if q.iter().any(|x| !x.re.is_finite() || !x.im.is_finite()) {
+        return Err(singular());
+    }
+    Ok(q)
+}
+
+/// Frequency response of the given (output, input) pairs at the given frequencies (Hz).
+pub fn frequency_response(
+    model: &LinearModel,
+    pairs: &[(usize, usize)],
+    frequencies_hz: &[f64],
+) -> Result<FrequencyResponse> {
+    let r = model.reduce()?;
+    let mut channels: Vec<Channel> = pairs
+        .iter()
+        .map(|&(o, i)| Channel {
+            output: model.outputs()[o].name.clone(),
+            input: model.inputs()[i].name.clone(),
+            unit: model.outputs()[o].unit.clone(),
+            values: Vec::with_capacity(frequencies_hz.len()),
+        })
+        .collect();
+    for &f in frequencies_hz {
+        let w = 2.0 * std::f64::consts::PI * f;
+        let q = solve_at(&r, w)?;
+        for (ch, &(o, i)) in channels.iter_mut().zip(pairs) {
+            let out = &r.outputs[o];
+            let mut h = C64::new(0.0, 0.0);
+            for k in 0..q.nrows() {
+                let coef = C64::new(
+                    out.displacement[k] - w * w * out.acceleration[k],
+                    w * out.velocity[k],
+                );
+                h += coef * q[(k, i)];
+            }
+            ch.values.push(h);
+        }
+    }
+    Ok(FrequencyResponse {
+        frequencies_hz: frequencies_hz.to_vec(),
+        channels,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sweep_is_inclusive_and_validated() {
+        let s = sweep(1.0, 100.0, 3, true).unwrap();
+        assert_eq!(s[0], 1.0);
+        assert!((s[1] - 10.0).abs() < 1e-12);
+        assert_eq!(s[2], 100.0);
+        assert!(sweep(5.0, 1.0, 10, false).is_err());
+        assert!(sweep(1.0, 5.0, 0, false).is_err());
+        assert!(sweep(0.0, 5.0, 10, true).is_err());
+    }
+
+    #[test]
+    fn phase_unwraps_through_minus_180() {
+        let vals: Vec<C64> = (0..=36)
+            .map(|i| C64::from_polar(1.0, -(i as f64) * 10f64.to_radians()))
+            .collect();
+        let p = unwrap_phase_deg(&vals);
+        assert!((p[36] + 360.0).abs() < 1e-9, "{}", p[36]);
+    }
+}

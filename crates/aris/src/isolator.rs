@@ -1,0 +1,448 @@
+//! The paper's two antiresonance isolators: their elements and their tuning equations.
+//!
+//! Both are assembled from [`Element`]s between a gearbox-side coordinate `z_R` and a
+//! fuselage-side coordinate `z_F`; the paper's closed-form tuning equations live beside them
+//! and are tested against the assembled model's transmission zeros (`tests/tuning.rs`).
+//!
+//! Reference: D. Braun, *Development of antiresonance force isolators for helicopter vibration
+//! reduction*, 6th European Rotorcraft Forum, Bristol 1980, paper 18 (Eqs. 1–6, Appendices A
+//! and B; Appendix A as reconstructed in `shared/seed/NOTES.md`).
+//!
+//! A stiffness of `f64::INFINITY` means rigid: it becomes a constraint, and the closed forms
+//! are evaluated in their exact limit by writing them with compliances `g = 1/k` (g = 0).
+#![allow(non_snake_case)]
+
+use crate::error::{Error, Result};
+use crate::system::{Element, ElementKind, LinearModel};
+
+/// A spring of stiffness `k` (N/m), or a rigid link when `k` is infinite.
+fn spring(name: String, k: f64, on: Vec<(usize, f64)>) -> Element {
+    if k.is_infinite() {
+        Element::new(name, ElementKind::Rigid, on)
+    } else {
+        Element::new(name, ElementKind::Spring(k), on)
+    }
+}
+
+fn compliance(k: f64) -> f64 {
+    if k.is_infinite() {
+        0.0
+    } else {
+        1.0 / k
+    }
+}
+
+/// Mechanical-pendulum isolator (paper section 4, Fig. 5, Eq. 1, Appendix A).
+///
+/// Coordinates `(z_R, z_F, z_D, φ_D)`. Stations along the rigid bar from the gearbox-side
+/// bearing: that bearing at x = 0, the fuselage-side bearing at x = e, the pendulum mass at
+/// x = R_D = Q_R·e; the bar point at x moves as `z_D − (R_D − x) φ_D`. Elements:
+///
+/// | element | acts on |
+/// |---|---|
+/// | k_D, c_D (isolator spring) | z_R − z_F |
+/// | k_R, c_R (gearbox-side bearing, radial) | z_D − R_D φ_D − z_R |
+/// | k_F, c_F (fuselage-side bearing, radial) | z_D − (R_D − e) φ_D − z_F |
+/// | 2k_T, 2c_T (two bearings, torsion) | φ_D |
+/// | M_D | z_D |
+/// | I_D | φ_D |
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mechanical {
+    /// Pendulum mass M_D, kg.
+    pub m_d: f64,
+    /// Moment of inertia of the pendulum bar I_D, kg·m².
+    pub i_d: f64,
+    /// Pendulum bar length R_D, m.
+    pub r_d: f64,
+    /// Distance between the pendulum bearings e, m.
+    pub e: f64,
+    /// Isolator spring stiffness k_D, N/m.
+    pub k_d: f64,
+    /// Isolator spring damping c_D, N·s/m.
+    pub c_d: f64,
+    /// Fuselage-side bearing radial stiffness k_F, N/m (∞: rigid).
+    pub k_f: f64,
+    /// Fuselage-side bearing radial damping c_F, N·s/m.
+    pub c_f: f64,
+    /// Gearbox-side bearing radial stiffness k_R, N/m (∞: rigid).
+    pub k_r: f64,
+    /// Gearbox-side bearing radial damping c_R, N·s/m.
+    pub c_r: f64,
+    /// Torsional stiffness of one pendulum bearing k_T, N·m/rad.
+    pub k_t: f64,
+    /// Torsional damping of one pendulum bearing c_T, N·m·s/rad.
+    pub c_t: f64,
+}
+
+impl Mechanical {
+    /// Lever ratio Q_R = R_D / e.
+    pub fn lever_ratio(&self) -> f64 {
+        self.r_d / self.e
+    }
+
+    /// k_T* = 2 k_T / e², N/m.
+    pub fn k_t_star(&self) -> f64 {
+        2.0 * self.k_t / (self.e * self.e)
+    }
+
+    /// I_D* = I_D / e², kg.
+    pub fn i_d_star(&self) -> f64 {
+        self.i_d / (self.e * self.e)
+    }
+
+    /// Total isolator stiffness (Eq. 2): `k_tot = k_D + 1/(1/k_F + 1/k_R + 1/k_T*)`, N/m.
+    pub fn k_tot(&self) -> f64 {
+        let kts = self.k_t_star();
+        let g = compliance(self.k_f) + compliance(self.k_r);
+        self.k_d + kts / (1.0 + kts * g)
+    }
+
+    /// Eq. (2) solved for the pendulum mass M_D (kg) that tunes the isolator to ω_a (rad/s).
+    ///
+    /// Written with compliances g_F = 1/k_F, g_R = 1/k_R (numerator and denominator of Eq. 2
+    /// multiplied by g_F·g_R), so rigid bearings are the exact limit g = 0:
+    ///
+    /// ```text
+    /// M_D = (k_tot [k_T*(g_F + g_R) + 1] − ω² I_D* [k_D (g_F + g_R) + 1])
+    ///     / (ω² {k_D [(k_T* − ω² I_D*) g_F g_R + (Q−1)² g_R + Q² g_F] + Q(Q−1)})
+    /// ```
+    pub fn eq2_pendulum_mass(&self, omega: f64) -> f64 {
+        let (x, q) = (omega * omega, self.lever_ratio());
+        let (gf, gr) = (compliance(self.k_f), compliance(self.k_r));
+        let (kts, ids) = (self.k_t_star(), self.i_d_star());
+        let num = self.k_tot() * (kts * (gf + gr) + 1.0) - x * ids * (self.k_d * (gf + gr) + 1.0);
+        let den = x
+            * (self.k_d * ((kts - x * ids) * gf * gr + (q - 1.0).powi(2) * gr + q * q * gf)
+                + q * (q - 1.0));
+        num / den
+    }
+
+    /// The antiresonance frequencies (rad/s) that Eq. (2) gives for this design's M_D, lowest
+    /// first: Eq. (2) is a quadratic `a x² + b x + c = 0` in x = ω_a²,
+    ///
+    /// ```text
+    /// a = −M_D k_D I_D* g_F g_R
+    /// b = M_D {k_D [k_T* g_F g_R + (Q−1)² g_R + Q² g_F] + Q(Q−1)} + I_D* [k_D (g_F + g_R) + 1]
+    /// c = −k_tot [k_T* (g_F + g_R) + 1]
+    /// ```
+    ///
+    /// With a ≤ 0, b > 0, c < 0 both roots are positive; the second exists only with bar
+    /// inertia and flexible bearings (a ≠ 0). Roots are taken in the cancellation-free form
+    /// x₁ = −2c / (b + √(b² − 4ac)), x₂ = c / (a x₁).
+    pub fn eq2_antiresonances(&self) -> Result<Vec<f64>> {
+        let q = self.lever_ratio();
+        let (gf, gr) = (compliance(self.k_f), compliance(self.k_r));
+        let (kts, ids, md, kd) = (self.k_t_star(), self.i_d_star(), self.m_d, self.k_d);
+        let a = -md * kd * ids * gf * gr;
+        let b = md * (kd * (kts * gf * gr + (q - 1.0).powi(2) * gr + q * q * gf) + q * (q - 1.0))
+            + ids * (kd * (gf + gr) + 1.0);
+        let c = -self.k_tot() * (kts * (gf + gr) + 1.0);
+        let disc = b * b - 4.0 * a * c;
+        if disc < 0.0 || b <= 0.0 {
+            return Err(Error::NoTuning {
+                reason: format!(
+                    "Eq. (2) has no real antiresonance for this design (discriminant {disc:.3e})"
+                ),
+            });
+        }
+        let x1 = -2.0 * c / (b + disc.sqrt());
+        let mut roots = vec![x1.sqrt()];
+        if a != 0.0 {
+            let x2 = c / (a * x1);
+            if x2 > 0.0 && x2.is_finite() {
+                roots.push(x2.sqrt());
+            }
+        }
+        Ok(roots)
+    }
+
+    /// Eq. (3), the classical tuning equation `M_D = k / (ω_a² Q(Q−1))`, evaluated with
+    /// k = k_tot (equal to k_D in the limit it was derived for: rigid bearings, k_T → 0,
+    /// I_D = 0). Returns ω_a in rad/s.
+    pub fn eq3_antiresonance(&self) -> f64 {
+        let q = self.lever_ratio();
+        (self.k_tot() / (self.m_d * q * (q - 1.0))).sqrt()
+    }
+
+    /// Eq. (3) solved for M_D (kg) at ω_a (rad/s).
+    pub fn eq3_pendulum_mass(&self, omega: f64) -> f64 {
+        let q = self.lever_ratio();
+        self.k_tot() / (omega * omega * q * (q - 1.0))
+    }
+
+    /// Adds `z_D` and `φ_D` (named `{prefix}z_d`, `{prefix}phi_d`) and the isolator's
+    /// elements between coordinates `zr` and `zf`. Returns `(z_D, φ_D)`.
+    pub fn add_to(
+        &self,
+        model: &mut LinearModel,
+        prefix: &str,
+        zr: usize,
+        zf: usize,
+    ) -> Result<(usize, usize)> {
+        let zd = model.coordinate(&format!("{prefix}z_d"));
+        let ph = model.coordinate(&format!("{prefix}phi_d"));
+        let p = |s: &str| format!("{prefix}isolator.{s}");
+        let rd = self.r_d;
+        let spring_rel = vec![(zr, 1.0), (zf, -1.0)];
+        let bear_r = vec![(zd, 1.0), (ph, -rd), (zr, -1.0)];
+        let bear_f = vec![(zd, 1.0), (ph, -(rd - self.e)), (zf, -1.0)];
+        let els = [
+            Element::new(p("k_d"), ElementKind::Spring(self.k_d), spring_rel.clone()),
+            Element::new(p("c_d"), ElementKind::Damper(self.c_d), spring_rel),
+            spring(p("k_r"), self.k_r, bear_r.clone()),
+            Element::new(p("c_r"), ElementKind::Damper(self.c_r), bear_r),
+            spring(p("k_f"), self.k_f, bear_f.clone()),
+            Element::new(p("c_f"), ElementKind::Damper(self.c_f), bear_f),
+            Element::new(
+                p("k_t"),
+                ElementKind::Spring(2.0 * self.k_t),
+                vec![(ph, 1.0)],
+            ),
+            Element::new(
+                p("c_t"),
+                ElementKind::Damper(2.0 * self.c_t),
+                vec![(ph, 1.0)],
+            ),
+            Element::new(p("m_d"), ElementKind::Inertia(self.m_d), vec![(zd, 1.0)]),
+            Element::new(p("i_d"), ElementKind::Inertia(self.i_d), vec![(ph, 1.0)]),
+        ];
+        for e in els {
+            model.add(e)?;
+        }
+        Ok((zd, ph))
+    }
+}
+
+/// Hydraulic (bellows) isolator (paper section 5, Fig. 8, Eq. 4, Appendix B).
+///
+/// Coordinates `(z_R, z_F, z_D)`, area ratio Q_A = A_p / A_s. Appendix B's K and C are the
+/// sums of these rank-one elements (NOTES.md):
+///
+/// | element | acts on |
+/// |---|---|
+/// | k_D + k_p, c_D (isolator spring, primary bellows) | z_R − z_F |
+/// | k_s, c_s (secondary bellows) | Q_A (z_R − z_F) |
+/// | k_z, c_z (additional spring) | z_R − z_D |
+/// | k_v, c_v (fluid volume stiffness) | ξ = (Q_A − 1) z_R − Q_A z_F + z_D |
+/// | M_D | z_D |
+///
+/// The dynamic fluid pressure follows from the pendulum mass's equation of motion, valid for
+/// finite and infinite k_v alike: `Δp = k_v ξ + c_v ξ̇ = −(M_D z̈_D + k_z (z_D − z_R) +
+/// c_z (ż_D − ż_R)) / A_s` (Pa).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hydraulic {
+    /// Pendulum mass M_D, kg.
+    pub m_d: f64,
+    /// Effective area of the primary bellows A_p, m².
+    pub a_p: f64,
+    /// Effective area of the secondary bellows A_s, m².
+    pub a_s: f64,
+    /// Isolator spring stiffness k_D, N/m.
+    pub k_d: f64,
+    /// Isolator spring damping c_D, N·s/m.
+    pub c_d: f64,
+    /// Primary bellows axial stiffness k_p, N/m.
+    pub k_p: f64,
+    /// Secondary bellows axial stiffness k_s, N/m.
+    pub k_s: f64,
+    /// Secondary bellows axial damping c_s, N·s/m.
+    pub c_s: f64,
+    /// Additional spring stiffness k_z, N/m.
+    pub k_z: f64,
+    /// Additional spring damping c_z, N·s/m.
+    pub c_z: f64,
+    /// Volume stiffness of the fluid and bellows k_v, N/m (∞: incompressible).
+    pub k_v: f64,
+    /// Volume damping c_v, N·s/m.
+    pub c_v: f64,
+}
+
+impl Hydraulic {
+    /// Area ratio Q_A = A_p / A_s.
+    pub fn area_ratio(&self) -> f64 {
+        self.a_p / self.a_s
+    }
+
+    /// Total isolator stiffness of Eq. (5): `k_tot = k_D + k_p + Q²(k_s + k_z k_v/(k_z + k_v))`,
+    /// written as `k_z/(1 + k_z g_v)` with g_v = 1/k_v so that k_v = ∞ gives Eq. (6)'s.
+    pub fn k_tot(&self) -> f64 {
+        let q = self.area_ratio();
+        let gv = compliance(self.k_v);
+        self.k_d + self.k_p + q * q * (self.k_s + self.k_z / (1.0 + self.k_z * gv))
+    }
+
+    /// Total stiffness of Eq. (6) (incompressible fluid): `k_D + k_p + Q²(k_s + k_z)`, N/m.
+    pub fn k_tot_incompressible(&self) -> f64 {
+        let q = self.area_ratio();
+        self.k_d + self.k_p + q * q * (self.k_s + self.k_z)
+    }
+
+    /// Eq. (5) solved for M_D (kg) at ω_a (rad/s), with g_v = 1/k_v:
+    /// `M_D = k_tot (k_z g_v + 1) / (ω² [(k_D + k_p + k_s Q²) g_v + Q(Q−1)])`.
+    pub fn eq5_pendulum_mass(&self, omega: f64) -> f64 {
+        let q = self.area_ratio();
+        let gv = compliance(self.k_v);
+        self.k_tot() * (self.k_z * gv + 1.0)
+            / (omega * omega * ((self.k_d + self.k_p + self.k_s * q * q) * gv + q * (q - 1.0)))
+    }
+
+    /// Eq. (5) solved for ω_a (rad/s) at this design's M_D.
+    pub fn eq5_antiresonance(&self) -> f64 {
+        (self.eq5_pendulum_mass(1.0) / self.m_d).sqrt()
+    }
+
+    /// Eq. (6) solved for M_D (kg) at ω_a (rad/s): `M_D = k_tot / (ω² Q(Q−1))`.
+    pub fn eq6_pendulum_mass(&self, omega: f64) -> f64 {
+        let q = self.area_ratio();
+        self.k_tot_incompressible() / (omega * omega * q * (q - 1.0))
+    }
+
+    /// Eq. (6) solved for ω_a (rad/s).
+    pub fn eq6_antiresonance(&self) -> f64 {
+        (self.eq6_pendulum_mass(1.0) / self.m_d).sqrt()
+    }
+
+    /// Adds `z_D` (named `{prefix}z_d`) and the isolator's elements between `zr` and `zf`.
+    pub fn add_to(
+        &self,
+        model: &mut LinearModel,
+        prefix: &str,
+        zr: usize,
+        zf: usize,
+    ) -> Result<usize> {
+        let zd = model.coordinate(&format!("{prefix}z_d"));
+        let p = |s: &str| format!("{prefix}isolator.{s}");
+        let q = self.area_ratio();
+        let rel = vec![(zr, 1.0), (zf, -1.0)];
+        let sec = vec![(zr, q), (zf, -q)];
+        let add = vec![(zr, 1.0), (zd, -1.0)];
+        let xi = vec![(zr, q - 1.0), (zf, -q), (zd, 1.0)];
+        let els = [
+            Element::new(
+                p("k_d+k_p"),
+                ElementKind::Spring(self.k_d + self.k_p),
+                rel.clone(),
+            ),
+            Element::new(p("c_d"), ElementKind::Damper(self.c_d), rel),
+            Element::new(p("k_s"), ElementKind::Spring(self.k_s), sec.clone()),
+            Element::new(p("c_s"), ElementKind::Damper(self.c_s), sec),
+            Element::new(p("k_z"), ElementKind::Spring(self.k_z), add.clone()),
+            Element::new(p("c_z"), ElementKind::Damper(self.c_z), add),
+            spring(p("k_v"), self.k_v, xi.clone()),
+            Element::new(p("c_v"), ElementKind::Damper(self.c_v), xi),
+            Element::new(p("m_d"), ElementKind::Inertia(self.m_d), vec![(zd, 1.0)]),
+        ];
+        for e in els {
+            model.add(e)?;
+        }
+        Ok(zd)
+    }
+}
+
+/// One of the paper's isolators.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Isolator {
+    /// Mechanical pendulum (section 4).
+    Mechanical(Mechanical),
+    /// Hydraulic bellows (section 5).
+    Hydraulic(Hydraulic),
+}
+
+/// The paper's closed-form tuning of one isolator.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClosedFormTuning {
+    /// Antiresonance by the exact equation (2 or 5), Hz; for the mechanical isolator with bar
+    /// inertia, the second root of Eq. (2) follows.
+    pub exact_hz: Vec<f64>,
+    /// Antiresonance by the simplified equation (3 or 6), Hz.
+    pub simplified_hz: f64,
+    /// Which equation is "exact", e.g. "Eq. (2)".
+    pub exact_equation: &'static str,
+    /// Which equation is "simplified", e.g. "Eq. (3)".
+    pub simplified_equation: &'static str,
+}
+
+/// The pendulum mass for a target frequency by the paper's equations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PendulumMass {
+    /// By the exact equation (2 or 5), kg.
+    pub exact_kg: f64,
+    /// By the simplified equation (3 or 6), kg.
+    pub simplified_kg: f64,
+}
+
+const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
+
+impl Isolator {
+    /// "mechanical" or "hydraulic".
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Isolator::Mechanical(_) => "mechanical",
+            Isolator::Hydraulic(_) => "hydraulic",
+        }
+    }
+
+    /// Pendulum mass M_D, kg.
+    pub fn pendulum_mass(&self) -> f64 {
+        match self {
+            Isolator::Mechanical(m) => m.m_d,
+            Isolator::Hydraulic(h) => h.m_d,
+        }
+    }
+
+    /// Total stiffness k_tot by the exact equation's definition, N/m.
+    pub fn k_tot(&self) -> f64 {
+        match self {
+            Isolator::Mechanical(m) => m.k_tot(),
+            Isolator::Hydraulic(h) => h.k_tot(),
+        }
+    }
+
+    /// Antiresonance frequencies by the paper's closed forms.
+    pub fn closed_form_tuning(&self) -> Result<ClosedFormTuning> {
+        Ok(match self {
+            Isolator::Mechanical(m) => ClosedFormTuning {
+                exact_hz: m
+                    .eq2_antiresonances()?
+                    .into_iter()
+                    .map(|w| w / TWO_PI)
+                    .collect(),
+                simplified_hz: m.eq3_antiresonance() / TWO_PI,
+                exact_equation: "Eq. (2)",
+                simplified_equation: "Eq. (3)",
+            },
+            Isolator::Hydraulic(h) => ClosedFormTuning {
+                exact_hz: vec![h.eq5_antiresonance() / TWO_PI],
+                simplified_hz: h.eq6_antiresonance() / TWO_PI,
+                exact_equation: "Eq. (5)",
+                simplified_equation: "Eq. (6)",
+            },
+        })
+    }
+
+    /// The pendulum mass that tunes this isolator to `target_hz`, by both equations.
+    pub fn pendulum_mass_for(&self, target_hz: f64) -> Result<PendulumMass> {
+        if !(target_hz.is_finite() && target_hz > 0.0) {
+            return Err(Error::InvalidArgument {
+                what: format!("target frequency {target_hz} Hz"),
+                expected: "a finite frequency above 0 Hz".into(),
+            });
+        }
+        let w = TWO_PI * target_hz;
+        let (exact, simplified) = match self {
+            Isolator::Mechanical(m) => (m.eq2_pendulum_mass(w), m.eq3_pendulum_mass(w)),
+            Isolator::Hydraulic(h) => (h.eq5_pendulum_mass(w), h.eq6_pendulum_mass(w)),
+        };
+        if !(exact.is_finite() && exact > 0.0) {
+            return Err(Error::NoTuning {
+                reason: format!(
+                    "the exact equation gives M_D = {exact:.6e} kg for {target_hz} Hz: the bar inertia alone already tunes the isolator below this target; lower the target or the bar inertia"
+                ),
+            });
+        }
+        Ok(PendulumMass {
+            exact_kg: exact,
+            simplified_kg: simplified,
+        })
+    }
+}

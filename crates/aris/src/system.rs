@@ -1,0 +1,508 @@
+//! The element abstraction and the assembled linear system.
+//!
+//! Every physical part of every model in aris is one [`Element`]: an inertia, a spring or a
+//! viscous damper acting on a *linear combination* `a·z` of the named coordinates `z`,
+//!
+//! ```text
+//! T = ½ m (a·ż)²,   V = ½ k (a·z)²,   R = ½ c (a·ż)²   (Rayleigh dissipation)
+//! ```
+//!
+//! so that it adds the rank-one term `value · a aᵀ` to M, K or C. Levers, hydraulic area ratios
+//! and the projection of a rigid body's motion on an isolator axis are all such combinations
+//! (see `shared/seed/NOTES.md`). A rigid element (`k = ∞`) is the linear constraint `a·z = 0`;
+//! [`LinearModel::reduce`] eliminates all constraints exactly by an orthonormal null-space
+//! basis `N` (z = N q), never by a large number.
+//!
+//! Inputs are forces on combinations (generalised force `f·a` on the coordinates). Outputs are
+//! linear combinations of displacements, velocities and accelerations of the coordinates,
+//! `y = d·z + v·ż + a·z̈`, which covers a point's motion, an element's force (`k a·z + c a·ż`)
+//! and derived channels such as the fuselage-c.g. transmissibility `M_F z̈_F / F_R`.
+//!
+//! Units: SI throughout (kg, kg·m², N/m, N·m/rad, N·s/m, m, rad, N, Pa).
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::{Error, Result};
+
+/// A linear combination of coordinates: `(coordinate index, coefficient)` pairs.
+pub type Combination = Vec<(usize, f64)>;
+
+/// What an element contributes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ElementKind {
+    /// Inertia, kg (or kg·m² on an angle): adds `m a aᵀ` to M.
+    Inertia(f64),
+    /// Spring, N/m (or N·m/rad): adds `k a aᵀ` to K.
+    Spring(f64),
+    /// Viscous damper, N·s/m: adds `c a aᵀ` to C.
+    Damper(f64),
+    /// Rigid link (a spring of infinite stiffness): the constraint `a·z = 0`.
+    Rigid,
+}
+
+/// One inertia, spring, damper or rigid link acting on a linear combination of coordinates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Element {
+    /// A name for messages and reports, e.g. `isolator.k_d`.
+    pub name: String,
+    /// What it is and its value.
+    pub kind: ElementKind,
+    /// The combination it acts on.
+    pub on: Combination,
+}
+
+impl Element {
+    /// An element of the given kind.
+    pub fn new(name: impl Into<String>, kind: ElementKind, on: Combination) -> Self {
+        Self {
+            name: name.into(),
+            kind,
+            on,
+        }
+    }
+}
+
+/// A named force input acting on a combination of coordinates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Input {
+    /// Its name, e.g. `f_r`.
+    pub name: String,
+    /// The generalised force direction.
+    pub on: Combination,
+}
+
+/// A named output `y = d·z + v·ż + a·z̈` per unit input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Output {
+    /// Its name, e.g. `transmissibility`.
+    pub name: String,
+    /// Unit of the output per unit input, e.g. `1` or `m/N`.
+    pub unit: String,
+    /// Coefficients on displacements.
+    pub displacement: Combination,
+    /// Coefficients on velocities.
+    pub velocity: Combination,
+    /// Coefficients on accelerations.
+    pub acceleration: Combination,
+}
+
+/// Which derivative an output observes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// z
+    Displacement,
+    /// ż
+    Velocity,
+    /// z̈
+    Acceleration,
+}
+
+impl Quantity {
+    /// SI unit of this quantity of a translational coordinate.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Quantity::Displacement => "m",
+            Quantity::Velocity => "m/s",
+            Quantity::Acceleration => "m/s²",
+        }
+    }
+}
+
+impl Output {
+    /// An output observing one quantity of a combination.
+    pub fn of(
+        name: impl Into<String>,
+        unit: impl Into<String>,
+        quantity: Quantity,
+        on: Combination,
+    ) -> Self {
+        let mut o = Self {
+            name: name.into(),
+            unit: unit.into(),
+            displacement: vec![],
+            velocity: vec![],
+            acceleration: vec![],
+        };
+        match quantity {
+            Quantity::Displacement => o.displacement = on,
+            Quantity::Velocity => o.velocity = on,
+            Quantity::Acceleration => o.acceleration = on,
+        }
+        o
+    }
+}
+
+/// A lumped linear model: named coordinates, elements, inputs and outputs.
+///
+/// Build it with [`LinearModel::coordinate`], [`LinearModel::add`], [`LinearModel::add_input`]
+/// and [`LinearModel::add_output`]; every value is checked as it is added.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LinearModel {
+    coordinates: Vec<String>,
+    elements: Vec<Element>,
+    inputs: Vec<Input>,
+    outputs: Vec<Output>,
+}
+
+/// The assembled matrices of a [`LinearModel`] on its original coordinates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Assembled {
+    /// Mass matrix M, symmetric positive semi-definite.
+    pub m: DMatrix<f64>,
+    /// Damping matrix C, symmetric positive semi-definite.
+    pub c: DMatrix<f64>,
+    /// Stiffness matrix K (finite springs only), symmetric positive semi-definite.
+    pub k: DMatrix<f64>,
+    /// Constraint rows G (one per rigid element): G z = 0.
+    pub g: DMatrix<f64>,
+}
+
+fn dense(n: usize, on: &Combination) -> DVector<f64> {
+    let mut v = DVector::zeros(n);
+    for &(i, a) in on {
+        v[i] += a;
+    }
+    v
+}
+
+impl LinearModel {
+    /// An empty model.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a coordinate (or returns the index of an existing one with that name).
+    pub fn coordinate(&mut self, name: &str) -> usize {
+        if let Some(i) = self.index_of(name) {
+            return i;
+        }
+        self.coordinates.push(name.to_string());
+        self.coordinates.len() - 1
+    }
+
+    /// Index of a coordinate by name.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.coordinates.iter().position(|c| c == name)
+    }
+
+    /// The coordinate names, in order.
+    pub fn coordinates(&self) -> &[String] {
+        &self.coordinates
+    }
+
+    /// The elements.
+    pub fn elements(&self) -> &[Element] {
+        &self.elements
+    }
+
+    /// The inputs.
+    pub fn inputs(&self) -> &[Input] {
+        &self.inputs
+    }
+
+    /// The outputs.
+    pub fn outputs(&self) -> &[Output] {
+        &self.outputs
+    }
+
+    fn check_combination(&self, what: &str, on: &Combination) -> Result<()> {
+        if on.is_empty() || on.iter().all(|&(_, a)| a == 0.0) {
+            return Err(Error::InvalidModel {
+                message: format!("{what} acts on no coordinate (all coefficients zero)"),
+                span: None,
+            });
+        }
+        for &(i, a) in on {
+            if i >= self.coordinates.len() {
+                return Err(Error::InvalidModel {
+                    message: format!("{what} refers to coordinate #{i}, which does not exist"),
+                    span: None,
+                });
+            }
+            if !a.is_finite() {
+                return Err(Error::InvalidParameter {
+                    key: what.to_string(),
+                    value: a,
+                    expected: "coefficients must be finite".into(),
+                    span: None,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Adds an element after checking its value (finite and ≥ 0) and its combination.
+    pub fn add(&mut self, element: Element) -> Result<()> {
+        let (value, unit) = match element.kind {
+            ElementKind::Inertia(v) => (v, "an inertia must be finite and >= 0"),
+            ElementKind::Spring(v) => (
+                v,
+                "a stiffness must be >= 0 (write \"inf\" for a rigid link)",
+            ),
+            ElementKind::Damper(v) => (v, "a damping coefficient must be finite and >= 0"),
+            ElementKind::Rigid => (0.0, ""),
+        };
+        if !value.is_finite() || value < 0.0 {
+            return Err(Error::InvalidParameter {
+                key: element.name.clone(),
+                value,
+                expected: unit.into(),
+                span: None,
+            });
+        }
+        self.check_combination(&element.name, &element.on)?;
+        self.elements.push(element);
+        Ok(())
+    }
+
+    /// Adds a named force input.
+    pub fn add_input(&mut self, input: Input) -> Result<()> {
+        self.check_combination(&format!("input `{}`", input.name), &input.on)?;
+        if self.inputs.iter().any(|i| i.name == input.name) {
+            return Err(Error::InvalidModel {
+                message: format!("input `{}` is defined twice", input.name),
+                span: None,
+            });
+        }
+        self.inputs.push(input);
+        Ok(())
+    }
+
+    /// Adds a named output.
+    pub fn add_output(&mut self, output: Output) -> Result<()> {
+        let what = format!("output `{}`", output.name);
+        let mut all = output.displacement.clone();
+        all.extend(&output.velocity);
+        all.extend(&output.acceleration);
+        self.check_combination(&what, &all)?;
+        if self.outputs.iter().any(|o| o.name == output.name) {
+            return Err(Error::InvalidModel {
+                message: format!("{what} is defined twice"),
+                span: None,
+            });
+        }
+        self.outputs.push(output);
+        Ok(())
+    }
+
+    /// Index of an input by name.
+    pub fn input_index(&self, name: &str) -> Result<usize> {
+        self.inputs
+            .iter()
+            .position(|i| i.name == name)
+            .ok_or_else(|| Error::UnknownName {
+                what: "input".into(),
+                name: name.into(),
+                available: self
+                    .inputs
+                    .iter()
+                    .map(|i| i.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
+    }
+
+    /// Index of an output by name.
+    pub fn output_index(&self, name: &str) -> Result<usize> {
+        self.outputs
+            .iter()
+            .position(|o| o.name == name)
+            .ok_or_else(|| Error::UnknownName {
+                what: "channel".into(),
+                name: name.into(),
+                available: self
+                    .outputs
+                    .iter()
+                    .map(|o| o.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
+    }
+
+    /// Assembles M, C, K and the constraint rows G on the original coordinates:
+    /// `M = Σ mᵢ aᵢ aᵢᵀ`, `C = Σ cᵢ aᵢ aᵢᵀ`, `K = Σ kᵢ aᵢ aᵢᵀ`, `G = [aⱼᵀ]` for rigid j.
+    pub fn assemble(&self) -> Assembled {
+        let n = self.coordinates.len();
+        let mut m = DMatrix::zeros(n, n);
+        let mut c = DMatrix::zeros(n, n);
+        let mut k = DMatrix::zeros(n, n);
+        let mut rows = Vec::new();
+        for e in &self.elements {
+            let a = dense(n, &e.on);
+            let outer = &a * a.transpose();
+            match e.kind {
+                ElementKind::Inertia(v) => m += outer * v,
+                ElementKind::Spring(v) => k += outer * v,
+                ElementKind::Damper(v) => c += outer * v,
+                ElementKind::Rigid => rows.push(a.normalize()),
+            }
+        }
+        let mut g = DMatrix::zeros(rows.len(), n);
+        for (r, a) in rows.iter().enumerate() {
+            g.set_row(r, &a.transpose());
+        }
+        Assembled { m, c, k, g }
+    }
+
+    /// Eliminates the constraints exactly and returns the reduced system on `q`, `z = N q`.
+    pub fn reduce(&self) -> Result<Reduced> {
+        let n = self.coordinates.len();
+        if n == 0 {
+            return Err(Error::InvalidModel {
+                message: "the model has no coordinates".into(),
+                span: None,
+            });
+        }
+        let asm = self.assemble();
+        let basis = null_space(&asm.g, n);
+        if basis.ncols() == 0 {
+            return Err(Error::InvalidModel {
+                message: "the rigid links fix every coordinate: nothing can move".into(),
+                span: None,
+            });
+        }
+        let nt = basis.transpose();
+        let m = &nt * &asm.m * &basis;
+        let c = &nt * &asm.c * &basis;
+        let k = &nt * &asm.k * &basis;
+        let mut b = DMatrix::zeros(basis.ncols(), self.inputs.len());
+        for (j, input) in self.inputs.iter().enumerate() {
+            b.set_column(j, &(&nt * dense(n, &input.on)));
+        }
+        let row = |on: &Combination| dense(n, on).transpose() * &basis;
+        let outputs = self
+            .outputs
+            .iter()
+            .map(|o| ReducedOutput {
+                displacement: row(&o.displacement),
+                velocity: row(&o.velocity),
+                acceleration: row(&o.acceleration),
+            })
+            .collect();
+        Ok(Reduced {
+            basis,
+            m: symmetrize(m),
+            c: symmetrize(c),
+            k: symmetrize(k),
+            b,
+            outputs,
+        })
+    }
+}
+
+/// An output's coefficients on the reduced coordinates q.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReducedOutput {
+    /// On q.
+    pub displacement: nalgebra::RowDVector<f64>,
+    /// On q̇.
+    pub velocity: nalgebra::RowDVector<f64>,
+    /// On q̈.
+    pub acceleration: nalgebra::RowDVector<f64>,
+}
+
+/// The constraint-free system `M q̈ + C q̇ + K q = B u`, with `z = N q`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reduced {
+    /// N: orthonormal basis of the constraints' null space (n × r).
+    pub basis: DMatrix<f64>,
+    /// Nᵀ M N.
+    pub m: DMatrix<f64>,
+    /// Nᵀ C N.
+    pub c: DMatrix<f64>,
+    /// Nᵀ K N.
+    pub k: DMatrix<f64>,
+    /// Nᵀ F, one column per input.
+    pub b: DMatrix<f64>,
+    /// The outputs on q.
+    pub outputs: Vec<ReducedOutput>,
+}
+
+fn symmetrize(a: DMatrix<f64>) -> DMatrix<f64> {
+    (&a + a.transpose()) * 0.5
+}
+
+/// Orthonormal basis of `{z : G z = 0}` (n × (n − rank G)) from the eigenvectors of GᵀG whose
+/// eigenvalues are below `1e-10·max(1, λ_max)` (rows of G are unit vectors, so GᵀG is O(1)).
+fn null_space(g: &DMatrix<f64>, n: usize) -> DMatrix<f64> {
+    if g.nrows() == 0 {
+        return DMatrix::identity(n, n);
+    }
+    let gtg = g.transpose() * g;
+    let eig = symmetrize(gtg).symmetric_eigen();
+    let lmax = eig.eigenvalues.iter().cloned().fold(0.0_f64, f64::max);
+    let tol = 1e-10 * lmax.max(1.0);
+    let cols: Vec<DVector<f64>> = (0..n)
+        .filter(|&i| eig.eigenvalues[i].abs() <= tol)
+        .map(|i| eig.eigenvectors.column(i).into_owned())
+        .collect();
+    if cols.is_empty() {
+        DMatrix::zeros(n, 0)
+    } else {
+        DMatrix::from_columns(&cols)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two masses, a spring between them and a rigid link z1 = z2: the reduced system is one
+    /// mass of m1 + m2 (checked by hand: q = (z1 + z2)/√2, NᵀMN = (m1 + m2)/2 per unit q, and
+    /// the spring acting on z1 − z2 vanishes on the constraint).
+    #[test]
+    fn rigid_link_is_eliminated_exactly() {
+        let mut m = LinearModel::new();
+        let a = m.coordinate("a");
+        let b = m.coordinate("b");
+        m.add(Element::new(
+            "ma",
+            ElementKind::Inertia(2.0),
+            vec![(a, 1.0)],
+        ))
+        .unwrap();
+        m.add(Element::new(
+            "mb",
+            ElementKind::Inertia(3.0),
+            vec![(b, 1.0)],
+        ))
+        .unwrap();
+        m.add(Element::new(
+            "k",
+            ElementKind::Spring(7.0),
+            vec![(a, 1.0), (b, -1.0)],
+        ))
+        .unwrap();
+        m.add(Element::new(
+            "link",
+            ElementKind::Rigid,
+            vec![(a, 1.0), (b, -1.0)],
+        ))
+        .unwrap();
+        let r = m.reduce().unwrap();
+        assert_eq!(r.basis.ncols(), 1);
+        let n = r.basis.column(0);
+        // Physical mass along the allowed motion z = n q with |n| = 1: m_eff = Σ mᵢ nᵢ² = 2.5.
+        assert!((r.m[(0, 0)] - 2.5).abs() < 1e-14);
+        assert!(r.k[(0, 0)].abs() < 1e-14);
+        assert!((n[0] - n[1]).abs() < 1e-14);
+    }
+
+    #[test]
+    fn negative_and_nan_values_are_rejected() {
+        let mut m = LinearModel::new();
+        let a = m.coordinate("a");
+        for kind in [
+            ElementKind::Inertia(-1.0),
+            ElementKind::Spring(f64::NAN),
+            ElementKind::Damper(f64::INFINITY),
+        ] {
+            let err = m.add(Element::new("x", kind, vec![(a, 1.0)])).unwrap_err();
+            assert!(matches!(err, Error::InvalidParameter { .. }), "{err}");
+        }
+        let err = m
+            .add(Element::new("x", ElementKind::Spring(1.0), vec![(a, 0.0)]))
+            .unwrap_err();
+        assert!(matches!(err, Error::InvalidModel { .. }));
+    }
+}

@@ -1,0 +1,52 @@
+//! Tuning of each isolator of a model: the antiresonance from the full model (the lowest
+//! transmission zero of the path from the shaker force to the fuselage-c.g.
+//! transmissibility) beside the paper's exact and simplified closed forms, and the pendulum
+//! mass for a target frequency.
+
+use crate::config::{Kind, Model};
+use crate::error::Result;
+use crate::isolator::{ClosedFormTuning, Isolator, PendulumMass};
+use crate::rig;
+use crate::zeros::{path_zeros, PathZeros};
+
+/// One isolator's tuning.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IsolatorTuning {
+    /// The isolator.
+    pub isolator: Isolator,
+    /// Zeros of the path F_R → M_F z̈_F of the assembled model.
+    pub model: PathZeros,
+    /// The paper's closed forms.
+    pub closed_form: ClosedFormTuning,
+    /// The pendulum mass for the target, if one was given.
+    pub pendulum_mass: Option<PendulumMass>,
+}
+
+impl IsolatorTuning {
+    /// The model's antiresonance (lowest transmission zero), Hz.
+    pub fn model_hz(&self) -> Option<f64> {
+        self.model.lowest().map(|z| z.frequency_hz)
+    }
+}
+
+/// Tunes every isolator of a model; `target_hz` asks for the pendulum mass at that frequency.
+pub fn tune(model: &Model, target_hz: Option<f64>) -> Result<Vec<IsolatorTuning>> {
+    match &model.kind {
+        Kind::Generic => Ok(vec![]),
+        Kind::Rig(r) => {
+            let lm = &model.linear;
+            let o = lm.output_index(rig::TRANSMISSIBILITY)?;
+            let i = lm.input_index(rig::INPUT)?;
+            let zeros = path_zeros(lm, o, i)?;
+            let pendulum_mass = target_hz
+                .map(|t| r.isolator.pendulum_mass_for(t))
+                .transpose()?;
+            Ok(vec![IsolatorTuning {
+                isolator: r.isolator.clone(),
+                model: zeros,
+                closed_form: r.isolator.closed_form_tuning()?,
+                pendulum_mass,
+            }])
+        }
+    }
+}

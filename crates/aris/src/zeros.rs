@@ -1,0 +1,261 @@
+//! Transmission zeros (antiresonances) of one input→output path.
+//!
+//! The zeros of `H(s) = c (sI − A)⁻¹ b + d` are the `s` for which `(sI − A) x = b u`,
+//! `c x + d u = 0` has a solution `(x, u) ≠ 0`. They are computed from the state-space form
+//! by exact deflation with orthogonal transformations (the single-input single-output case
+//! of Emami-Naeini & Van Dooren, *Automatica* 18, 1982):
+//!
+//! * if `d ≠ 0`: zeros = eig(A − b c / d);
+//! * else reflect `b` onto the last state (Householder, `H b = β eₙ`) and split
+//!   `x = [x₁; x₂]`. If `c₂ ≠ 0` (relative degree 1), `x₂ = −c₁x₁/c₂` on the zero dynamics
+//!   and zeros = eig(A₁₁ − A₁₂ c₁ / c₂). If `c₂ = 0`, `x₂` acts as a free input on `x₁`:
+//!   the zeros are those of the smaller system `(A₁₁, A₁₂, c₁)`; repeat.
+//!
+//! This never forms powers of A and never relies on "large" eigenvalues standing for
+//! infinite ones, so a relative degree of 4 (force on the gearbox, displacement of the
+//! fuselage) is as accurate as 1. Zeros at s = 0 (from the rigid-body modes or from a
+//! velocity or acceleration output) are not antiresonances and are reported separately.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::{Error, Result};
+use crate::frf::C64;
+use crate::statespace::StateSpace;
+use crate::system::LinearModel;
+
+/// One transmission zero.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Zero {
+    /// The zero `s` in rad/s (upper half-plane representative of a conjugate pair).
+    pub s: C64,
+    /// `|s| / 2π`, Hz: the antiresonance frequency of an undamped zero.
+    pub frequency_hz: f64,
+    /// `−Re s / |s|`: how sharp the notch is (0 = a perfect notch).
+    pub damping_ratio: f64,
+}
+
+/// The zeros of one path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathZeros {
+    /// Output name.
+    pub output: String,
+    /// Input name.
+    pub input: String,
+    /// Oscillatory zeros (Im s > 0), by increasing frequency: the antiresonances.
+    pub antiresonances: Vec<Zero>,
+    /// Real zeros away from the origin (no notch, but they shape the response).
+    pub real: Vec<f64>,
+    /// Number of zeros at s = 0.
+    pub at_origin: usize,
+}
+
+impl PathZeros {
+    /// The lowest antiresonance, if any.
+    pub fn lowest(&self) -> Option<&Zero> {
+        self.antiresonances.first()
+    }
+}
+
+/// Invariant zeros of the SISO system (a, b, c, d), in rad/s.
+pub fn siso_zeros(
+    a: &DMatrix<f64>,
+    b: &DVector<f64>,
+    c: &DVector<f64>,
+    d: f64,
+) -> Option<Vec<C64>> {
+    let mut a = a.clone();
+    let mut b = b.clone();
+    let mut c = c.clone();
+    let anorm = a.norm().max(f64::MIN_POSITIVE);
+    let scale_d = c.norm() * b.norm() / anorm;
+    if d.abs() > 1e-12 * scale_d && d != 0.0 {
+        let m = &a - &b * c.transpose() / d;
+        return Some(eigenvalues(&m));
+    }
+    loop {
+        let n = a.nrows();
+        if n == 0 {
+            return Some(vec![]);
+        }
+        let beta_abs = b.norm();
+        if beta_abs == 0.0 || c.norm() == 0.0 {
+            return None;
+        }
+        // Householder H = I − 2 v vᵀ / vᵀv with H b = β eₙ.
+        let bn = b[n - 1];
+        let beta = if bn >= 0.0 { -beta_abs } else { beta_abs };
+        let mut v = b.clone();
+        v[n - 1] -= beta;
+        let vv = v.dot(&v);
+        if vv > 0.0 {
+            // A ← H A H, c ← H c
+            let av = &a * &v; // A v
+            let vta = v.transpose() * &a; // vᵀ A
+            let vtav = v.dot(&av);
+            let f = 2.0 / vv;
+            // H A H = A − f v (vᵀA) − f (A v) vᵀ + f² (vᵀ A v) v vᵀ
+            a -= &v * &vta * f;
+            a -= &av * v.transpose() * f;
+            a += &v * v.transpose() * (f * f * vtav);
+            let cv = c.dot(&v);
+            c -= &v * (f * cv);
+        }
+        let c2 = c[n - 1];
+        let c1 = c.rows(0, n - 1).into_owned();
+        if c2.abs() > 1e-10 * c.norm() {
+            let a11 = a.view((0, 0), (n - 1, n - 1)).into_owned();
+            let a12 = a.view((0, n - 1), (n - 1, 1)).into_owned();
+            let m = a11 - a12 * c1.transpose() / c2;
+            return Some(eigenvalues(&m));
+        }
+        if n == 1 {
+            // y = c₁x₁ with no x₁ left: the output does not depend on the state.
+            return None;
+        }
+        let a12 = a.view((0, n - 1), (n - 1, 1)).column(0).into_owned();
+        if a12.norm() <= 1e-14 * anorm || c1.norm() == 0.0 {
+            return None;
+        }
+        a = a.view((0, 0), (n - 1, n - 1)).into_owned();
+        b = a12;
+        c = c1;
+    }
+}
+
+/// Eigenvalues of a real square matrix (faer's Hessenberg QR), as complex numbers.
+pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Vec<C64> {
+    let n = m.nrows();
+    if n == 0 {
+        return vec![];
+    }
+    let f = faer::Mat::<f64>::from_fn(n, n, |i, j| m[(i, j)]);
+    match f.eigenvalues() {
+        Ok(v) => v.into_iter().map(|z| C64::new(z.re, z.im)).collect(),
+        Err(_) => m.clone().complex_eigenvalues().iter().cloned().collect(),
+    }
+}
+
+/// Transmission zeros of the path from input `input` to output `output` of a model.
+pub fn path_zeros(model: &LinearModel, output: usize, input: usize) -> Result<PathZeros> {
+    let ss = StateSpace::new(model)?;
+    path_zeros_ss(model, &ss, output, input)
+}
+
+/// As [`path_zeros`], from an already built state-space form.
+pub fn path_zeros_ss(
+    model: &LinearModel,
+    ss: &StateSpace,
+    output: usize,
+    input: usize,
+) -> Result<PathZeros> {
+    let oname = model.outputs()[output].name.clone();
+    let iname = model.inputs()[input].name.clone();
+    if !ss.proper[output] {
+        return Err(Error::ImproperOutput {
+            output: oname,
+            input: iname,
+        });
+    }
+    let b = ss.b.column(input).into_owned();
+    let c = ss.c.row(output).transpose();
+    let d = ss.d[(output, input)];
+    let zs = siso_zeros(&ss.a, &b, &c, d).ok_or_else(|| Error::NoTransmission {
+        input: iname.clone(),
+        output: oname.clone(),
+    })?;
+    // Scale for "at the origin" and "real": the system's own frequency scale.
+    let eig = eigenvalues(&ss.a);
+    let wmax = eig
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0_f64, f64::max)
+        .max(1e-300);
+    let origin_tol = 1e-6 * wmax;
+    let mut out = PathZeros {
+        output: oname,
+        input: iname,
+        antiresonances: vec![],
+        real: vec![],
+        at_origin: 0,
+    };
+    for z in zs {
+        let r = z.norm();
+        if r <= origin_tol {
+            out.at_origin += 1;
+        } else if z.im.abs() <= 1e-9 * r {
+            out.real.push(z.re);
+        } else if z.im > 0.0 {
+            out.antiresonances.push(Zero {
+                s: z,
+                frequency_hz: r / (2.0 * std::f64::consts::PI),
+                damping_ratio: -z.re / r,
+            });
+        }
+    }
+    out.antiresonances
+        .sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+    out.real.sort_by(|a, b| b.total_cmp(a));
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::system::{Element, ElementKind, Input, Output, Quantity};
+
+    /// Two masses m1, m2, spring k1 from ground to 1, k2 between 1 and 2, force on 1.
+    /// Driving-point receptance z1/F has its zero where the second mass alone resonates on
+    /// k2: ω² = k2/m2 (Den Hartog, *Mechanical Vibrations*, §3.2, the undamped absorber).
+    #[test]
+    fn driving_point_zero_is_the_absorber_frequency() {
+        let (m1, m2, k1, k2) = (3.0, 0.7, 2.0e4, 900.0);
+        let mut m = LinearModel::new();
+        let a = m.coordinate("z1");
+        let b = m.coordinate("z2");
+        m.add(Element::new("m1", ElementKind::Inertia(m1), vec![(a, 1.0)]))
+            .unwrap();
+        m.add(Element::new("m2", ElementKind::Inertia(m2), vec![(b, 1.0)]))
+            .unwrap();
+        m.add(Element::new("k1", ElementKind::Spring(k1), vec![(a, 1.0)]))
+            .unwrap();
+        m.add(Element::new(
+            "k2",
+            ElementKind::Spring(k2),
+            vec![(a, 1.0), (b, -1.0)],
+        ))
+        .unwrap();
+        m.add_input(Input {
+            name: "f".into(),
+            on: vec![(a, 1.0)],
+        })
+        .unwrap();
+        for q in [
+            Quantity::Displacement,
+            Quantity::Velocity,
+            Quantity::Acceleration,
+        ] {
+            m.add_output(Output::of(format!("{q:?}"), "", q, vec![(a, 1.0)]))
+                .unwrap();
+        }
+        for o in 0..3 {
+            let z = path_zeros(&m, o, 0).unwrap();
+            assert_eq!(z.antiresonances.len(), 1);
+            let w = 2.0 * std::f64::consts::PI * z.antiresonances[0].frequency_hz;
+            assert!((w * w / (k2 / m2) - 1.0).abs() < 1e-12, "{w}");
+            assert_eq!(
+                z.at_origin, o,
+                "velocity adds one zero at 0, acceleration two"
+            );
+        }
+        // Transfer z2/F has no finite zeros: numerator k2 alone.
+        m.add_output(Output::of(
+            "z2",
+            "m/N",
+            Quantity::Displacement,
+            vec![(b, 1.0)],
+        ))
+        .unwrap();
+        let z = path_zeros(&m, 3, 0).unwrap();
+        assert!(z.antiresonances.is_empty() && z.real.is_empty());
+    }
+}
