@@ -278,7 +278,7 @@ impl StateSpace {
 
 /// Diagonal balancing by powers of two (Parlett & Reinsch 1969, as in LAPACK's dgebal without
 /// permutation): returns `d` such that `D⁻¹ A D` has comparable row and column norms.
-fn balance(a: &DMatrix<f64>) -> Vec<f64> {
+pub(crate) fn balance(a: &DMatrix<f64>) -> Vec<f64> {
     let n = a.nrows();
     let mut m = a.clone();
     let mut d = vec![1.0; n];

@@ -21,7 +21,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::error::{Error, Result};
 use crate::frf::C64;
 use crate::statespace::StateSpace;
-use crate::system::LinearModel;
+use crate::system::{LinearModel, Reduced};
 
 /// One transmission zero.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,7 +128,8 @@ pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Vec<C64> {
     if n == 0 {
         return vec![];
     }
-    let f = faer::Mat::<f64>::from_fn(n, n, |i, j| m[(i, j)]);
+    let d = crate::statespace::balance(m);
+    let f = faer::Mat::<f64>::from_fn(n, n, |i, j| m[(i, j)] * d[j] / d[i]);
     match f.eigenvalues() {
         Ok(v) => v.into_iter().map(|z| C64::new(z.re, z.im)).collect(),
         Err(_) => m.clone().complex_eigenvalues().iter().cloned().collect(),
@@ -137,13 +138,70 @@ pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Vec<C64> {
 
 /// Transmission zeros of the path from input `input` to output `output` of a model.
 pub fn path_zeros(model: &LinearModel, output: usize, input: usize) -> Result<PathZeros> {
-    let ss = StateSpace::new(model)?;
-    path_zeros_ss(model, &ss, output, input)
+    let r = model.reduce()?;
+    let ss = StateSpace::from_reduced(model, &r)?;
+    path_zeros_ss(model, &r, &ss, output, input)
 }
 
-/// As [`path_zeros`], from an already built state-space form.
+/// Polishes a zero by Newton's method on the physical transfer function
+/// `H(s) = y(s)·Z(s)⁻¹ b`, `Z(s) = M s² + C s + K`, `y(s) = d + s v + s² a`:
+///
+/// ```text
+/// x = Z⁻¹ b,  w = Z⁻ᵀ y(s),  H' = y'(s)·x − wᵀ (2 s M + C) x,   s ← s − H / H'.
+/// ```
+///
+/// The eigenvalues of the deflated state matrix are backward stable but, when the path's
+/// zeros span many decades (a bearing antiresonance at 10⁷ rad/s beside a tuning at 30), the
+/// lowest can lose digits; the second-order solve does not. The step is kept only if it stays
+/// within 1e-3 of the start and reduces |H|.
+fn refine(r: &Reduced, output: usize, input: usize, s0: C64) -> C64 {
+    let out = &r.outputs[output];
+    let n = r.m.nrows();
+    let eval = |s: C64| -> Option<(C64, C64)> {
+        let z = DMatrix::from_fn(n, n, |i, j| {
+            s * s * r.m[(i, j)] + s * r.c[(i, j)] + C64::new(r.k[(i, j)], 0.0)
+        });
+        let dz = DMatrix::from_fn(n, n, |i, j| {
+            s * 2.0 * r.m[(i, j)] + C64::new(r.c[(i, j)], 0.0)
+        });
+        let y = DVector::from_fn(n, |k, _| {
+            C64::new(out.displacement[k], 0.0) + s * out.velocity[k] + s * s * out.acceleration[k]
+        });
+        let dy = DVector::from_fn(n, |k, _| {
+            C64::new(out.velocity[k], 0.0) + s * 2.0 * out.acceleration[k]
+        });
+        let b = DVector::from_fn(n, |k, _| C64::new(r.b[(k, input)], 0.0));
+        let lu = z.clone().lu();
+        let x = lu.solve(&b)?;
+        // Z is complex symmetric (Zᵀ = Z), so Z⁻ᵀ y = Z⁻¹ y.
+        let w = lu.solve(&y)?;
+        let h = y.dot(&x);
+        let dh = dy.dot(&x) - w.dot(&(dz * &x));
+        Some((h, dh))
+    };
+    let Some((h0, _)) = eval(s0) else { return s0 };
+    let mut s = s0;
+    for _ in 0..8 {
+        let Some((h, dh)) = eval(s) else { return s0 };
+        if dh.norm() == 0.0 || !dh.re.is_finite() {
+            break;
+        }
+        let step = h / dh;
+        s -= step;
+        if step.norm() <= 1e-15 * s.norm() {
+            break;
+        }
+    }
+    match eval(s) {
+        Some((h, _)) if (s - s0).norm() <= 1e-3 * s0.norm() && h.norm() <= h0.norm() => s,
+        _ => s0,
+    }
+}
+
+/// As [`path_zeros`], from an already reduced model and its state-space form.
 pub fn path_zeros_ss(
     model: &LinearModel,
+    r: &Reduced,
     ss: &StateSpace,
     output: usize,
     input: usize,
@@ -179,6 +237,11 @@ pub fn path_zeros_ss(
         at_origin: 0,
     };
     for z in zs {
+        let z = if z.norm() > origin_tol && z.im >= 0.0 {
+            refine(r, output, input, z)
+        } else {
+            z
+        };
         let r = z.norm();
         if r <= origin_tol {
             out.at_origin += 1;
