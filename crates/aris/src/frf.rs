@@ -126,7 +126,16 @@ pub fn solve_at(r: &Reduced, omega: f64) -> Result<DMatrix<C64>> {
     let singular = || Error::SingularSystem {
         frequency_hz: omega / (2.0 * std::f64::consts::PI),
     };
-    let q = z.lu().solve(&b).ok_or_else(singular)?;
+    let lu = z.lu();
+    // A pivot 1e-14 times the largest is singular to working precision (a rigid-body mode
+    // at 0 Hz, an undamped resonance hit exactly): report it rather than return noise.
+    let u = lu.u();
+    let piv: Vec<f64> = (0..n).map(|i| u[(i, i)].norm()).collect();
+    let pmax = piv.iter().cloned().fold(0.0_f64, f64::max);
+    if piv.iter().any(|&p| p <= 1e-14 * pmax) {
+        return Err(singular());
+    }
+    let q = lu.solve(&b).ok_or_else(singular)?;
     if q.iter().any(|x| !x.re.is_finite() || !x.im.is_finite()) {
         return Err(singular());
     }
