@@ -1,1 +1,106 @@
-fn main() {}
+//! `aris`: the command line over the aris library.
+//!
+//! A thin layer: parse arguments (clap), load and validate the model file, call the library,
+//! present the result as a table (default), JSON (`--json`), CSV or a plot. Exit codes: 0 on
+//! success, 1 when an analysis fails, 2 when the input (a file or an argument) is at fault.
+
+mod commands;
+mod load;
+mod plot;
+mod write;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Antiresonance vibration isolators: tuning, modes and frequency response from a TOML model.
+#[derive(Debug, Parser)]
+#[command(name = "aris", version, about, long_about = None)]
+pub struct Cli {
+    /// Print machine-readable JSON instead of tables.
+    #[arg(long, global = true)]
+    pub json: bool,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Antiresonance (tuning) frequency of each isolator: by the full model and by the paper's
+    /// exact and simplified equations; with --target-hz, the pendulum mass for a target.
+    Tune {
+        /// The model file (TOML).
+        file: PathBuf,
+        /// Target antiresonance frequency, Hz: prints the pendulum mass M_D that tunes to it.
+        #[arg(long)]
+        target_hz: Option<f64>,
+    },
+    /// Natural frequencies, damping ratios and mode shapes.
+    Modes {
+        /// The model file (TOML).
+        file: PathBuf,
+    },
+    /// Complex frequency response (amplitude and phase) of one or more channels.
+    Frf {
+        /// The model file (TOML).
+        file: PathBuf,
+        /// First frequency, Hz.
+        #[arg(long)]
+        from: f64,
+        /// Last frequency, Hz (included).
+        #[arg(long)]
+        to: f64,
+        /// Number of frequencies.
+        #[arg(long)]
+        points: usize,
+        /// Space the frequencies logarithmically.
+        #[arg(long)]
+        log: bool,
+        /// A channel (output) by name; repeat for several. Default: `transmissibility` for a
+        /// rig file, every output of a generic file.
+        #[arg(long = "channel")]
+        channels: Vec<String>,
+        /// The input (force) by name. Default: the model's first input.
+        #[arg(long)]
+        input: Option<String>,
+        /// Write the data as CSV to this file.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Write a plot to this file (.svg or .png).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
+    /// Transmission zeros (antiresonances) of input→output paths of any model.
+    Zeros {
+        /// The model file (TOML).
+        file: PathBuf,
+        /// A channel (output) by name; repeat for several. Default as for `frf`.
+        #[arg(long = "channel")]
+        channels: Vec<String>,
+        /// The input (force) by name. Default: the model's first input.
+        #[arg(long)]
+        input: Option<String>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match commands::run(&cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let input_fault = e.downcast_ref::<load::FileError>().is_some()
+                || matches!(
+                    e.downcast_ref::<aris::Error>(),
+                    Some(aris::Error::InvalidArgument { .. } | aris::Error::UnknownName { .. })
+                );
+            eprintln!("error: {e:#}");
+            if input_fault {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}

@@ -285,6 +285,17 @@ impl LinearModel {
         Ok(())
     }
 
+    /// The same model with every damper removed (the paper's tuning equations disregard
+    /// damping; this is the model they describe).
+    pub fn without_damping(&self) -> Self {
+        let mut m = self.clone();
+        m.elements
+            .retain(|e| !matches!(e.kind, ElementKind::Damper(_)));
+        // Outputs that observe damper forces keep their coefficients: they are data of the
+        // output, not elements.
+        m
+    }
+
     /// Index of an input by name.
     pub fn input_index(&self, name: &str) -> Result<usize> {
         self.inputs

@@ -14,8 +14,11 @@ use crate::zeros::{path_zeros, PathZeros};
 pub struct IsolatorTuning {
     /// The isolator.
     pub isolator: Isolator,
-    /// Zeros of the path F_R → M_F z̈_F of the assembled model.
+    /// Zeros of the path F_R → M_F z̈_F of the assembled model, with its damping: complex
+    /// zeros whose |s|/2π is reported.
     pub model: PathZeros,
+    /// The same zeros with all damping removed: what Eqs. (2) and (5) describe exactly.
+    pub model_undamped: PathZeros,
     /// The paper's closed forms.
     pub closed_form: ClosedFormTuning,
     /// The pendulum mass for the target, if one was given.
@@ -26,6 +29,11 @@ impl IsolatorTuning {
     /// The model's antiresonance (lowest transmission zero), Hz.
     pub fn model_hz(&self) -> Option<f64> {
         self.model.lowest().map(|z| z.frequency_hz)
+    }
+
+    /// The undamped model's antiresonance, Hz (equals the exact equation).
+    pub fn model_undamped_hz(&self) -> Option<f64> {
+        self.model_undamped.lowest().map(|z| z.frequency_hz)
     }
 }
 
@@ -38,12 +46,14 @@ pub fn tune(model: &Model, target_hz: Option<f64>) -> Result<Vec<IsolatorTuning>
             let o = lm.output_index(rig::TRANSMISSIBILITY)?;
             let i = lm.input_index(rig::INPUT)?;
             let zeros = path_zeros(lm, o, i)?;
+            let undamped = path_zeros(&lm.without_damping(), o, i)?;
             let pendulum_mass = target_hz
                 .map(|t| r.isolator.pendulum_mass_for(t))
                 .transpose()?;
             Ok(vec![IsolatorTuning {
                 isolator: r.isolator.clone(),
                 model: zeros,
+                model_undamped: undamped,
                 closed_form: r.isolator.closed_form_tuning()?,
                 pendulum_mass,
             }])

@@ -164,12 +164,31 @@ fn sdof_frf_is_analytic() {
     let (m, k, c) = (2.0, 8.0e3, 12.0);
     let mut lm = LinearModel::new();
     let z = lm.coordinate("z");
-    lm.add(Element::new("m", ElementKind::Inertia(m), vec![(z, 1.0)])).unwrap();
-    lm.add(Element::new("k", ElementKind::Spring(k), vec![(z, 1.0)])).unwrap();
-    lm.add(Element::new("c", ElementKind::Damper(c), vec![(z, 1.0)])).unwrap();
-    lm.add_input(Input { name: "f".into(), on: vec![(z, 1.0)] }).unwrap();
-    lm.add_output(Output::of("x", "m/N", Quantity::Displacement, vec![(z, 1.0)])).unwrap();
-    lm.add_output(Output::of("a", "m/s²/N", Quantity::Acceleration, vec![(z, 1.0)])).unwrap();
+    lm.add(Element::new("m", ElementKind::Inertia(m), vec![(z, 1.0)]))
+        .unwrap();
+    lm.add(Element::new("k", ElementKind::Spring(k), vec![(z, 1.0)]))
+        .unwrap();
+    lm.add(Element::new("c", ElementKind::Damper(c), vec![(z, 1.0)]))
+        .unwrap();
+    lm.add_input(Input {
+        name: "f".into(),
+        on: vec![(z, 1.0)],
+    })
+    .unwrap();
+    lm.add_output(Output::of(
+        "x",
+        "m/N",
+        Quantity::Displacement,
+        vec![(z, 1.0)],
+    ))
+    .unwrap();
+    lm.add_output(Output::of(
+        "a",
+        "m/s²/N",
+        Quantity::Acceleration,
+        vec![(z, 1.0)],
+    ))
+    .unwrap();
     let fs: Vec<f64> = (1..200).map(|i| i as f64 * 0.1).collect();
     let frf = frequency_response(&lm, &[(0, 0), (1, 0)], &fs).unwrap();
     let phase = frf.channels[0].phase_deg();
@@ -180,7 +199,12 @@ fn sdof_frf_is_analytic() {
         assert!((frf.channels[1].values[n] + w * w * h).norm() < 1e-12 * (w * w * h).norm());
         // Phase lags from 0 towards −180°, −90° at ω_n = 10.07 Hz.
         let expect = -(c * w).atan2(k - m * w * w).to_degrees();
-        assert!((phase[n] - expect).abs() < 1e-9, "{} vs {}", phase[n], expect);
+        assert!(
+            (phase[n] - expect).abs() < 1e-9,
+            "{} vs {}",
+            phase[n],
+            expect
+        );
     }
     // Damped SDOF eigenvalue: λ = −ζω_n ± iω_n√(1−ζ²), ζ = c / (2√(km)).
     let md = modes(&lm).unwrap();
@@ -189,7 +213,9 @@ fn sdof_frf_is_analytic() {
     assert_eq!(md.modes.len(), 1);
     assert!((md.modes[0].frequency_hz - wn / TWO_PI).abs() < 1e-12 * wn);
     assert!((md.modes[0].damping_ratio - zeta).abs() < 1e-12);
-    assert!((md.modes[0].damped_frequency_hz - wn * (1.0 - zeta * zeta).sqrt() / TWO_PI).abs() < 1e-10);
+    assert!(
+        (md.modes[0].damped_frequency_hz - wn * (1.0 - zeta * zeta).sqrt() / TWO_PI).abs() < 1e-10
+    );
 }
 
 /// Undamped 2-DOF chain ground–k1–m1–k2–m2, force on m1, analytic receptances
@@ -201,13 +227,37 @@ fn two_dof_frf_is_analytic() {
     let mut lm = LinearModel::new();
     let a = lm.coordinate("z1");
     let b = lm.coordinate("z2");
-    lm.add(Element::new("m1", ElementKind::Inertia(m1), vec![(a, 1.0)])).unwrap();
-    lm.add(Element::new("m2", ElementKind::Inertia(m2), vec![(b, 1.0)])).unwrap();
-    lm.add(Element::new("k1", ElementKind::Spring(k1), vec![(a, 1.0)])).unwrap();
-    lm.add(Element::new("k2", ElementKind::Spring(k2), vec![(a, 1.0), (b, -1.0)])).unwrap();
-    lm.add_input(Input { name: "f".into(), on: vec![(a, 1.0)] }).unwrap();
-    lm.add_output(Output::of("z1", "m/N", Quantity::Displacement, vec![(a, 1.0)])).unwrap();
-    lm.add_output(Output::of("z2", "m/N", Quantity::Displacement, vec![(b, 1.0)])).unwrap();
+    lm.add(Element::new("m1", ElementKind::Inertia(m1), vec![(a, 1.0)]))
+        .unwrap();
+    lm.add(Element::new("m2", ElementKind::Inertia(m2), vec![(b, 1.0)]))
+        .unwrap();
+    lm.add(Element::new("k1", ElementKind::Spring(k1), vec![(a, 1.0)]))
+        .unwrap();
+    lm.add(Element::new(
+        "k2",
+        ElementKind::Spring(k2),
+        vec![(a, 1.0), (b, -1.0)],
+    ))
+    .unwrap();
+    lm.add_input(Input {
+        name: "f".into(),
+        on: vec![(a, 1.0)],
+    })
+    .unwrap();
+    lm.add_output(Output::of(
+        "z1",
+        "m/N",
+        Quantity::Displacement,
+        vec![(a, 1.0)],
+    ))
+    .unwrap();
+    lm.add_output(Output::of(
+        "z2",
+        "m/N",
+        Quantity::Displacement,
+        vec![(b, 1.0)],
+    ))
+    .unwrap();
     let fs = [0.5, 3.0, 7.7, 11.0, 25.0, 80.0];
     let frf = frequency_response(&lm, &[(0, 0), (1, 0)], &fs).unwrap();
     for (n, &f) in fs.iter().enumerate() {
@@ -232,11 +282,23 @@ fn textbook_two_dof_modes() {
     let a = lm.coordinate("x1");
     let b = lm.coordinate("x2");
     for (i, on) in [(a, 1.0), (b, 1.0)].into_iter().enumerate() {
-        lm.add(Element::new(format!("m{i}"), ElementKind::Inertia(m), vec![on])).unwrap();
+        lm.add(Element::new(
+            format!("m{i}"),
+            ElementKind::Inertia(m),
+            vec![on],
+        ))
+        .unwrap();
     }
-    lm.add(Element::new("k1", ElementKind::Spring(k), vec![(a, 1.0)])).unwrap();
-    lm.add(Element::new("k2", ElementKind::Spring(k), vec![(a, 1.0), (b, -1.0)])).unwrap();
-    lm.add(Element::new("k3", ElementKind::Spring(k), vec![(b, 1.0)])).unwrap();
+    lm.add(Element::new("k1", ElementKind::Spring(k), vec![(a, 1.0)]))
+        .unwrap();
+    lm.add(Element::new(
+        "k2",
+        ElementKind::Spring(k),
+        vec![(a, 1.0), (b, -1.0)],
+    ))
+    .unwrap();
+    lm.add(Element::new("k3", ElementKind::Spring(k), vec![(b, 1.0)]))
+        .unwrap();
     let md = modes(&lm).unwrap();
     assert_eq!(md.modes.len(), 2);
     assert!(md.rigid_body.is_empty());
@@ -273,7 +335,9 @@ fn free_free_rig_limits_and_rigid_body_mode() {
         k_v: f64::INFINITY,
         c_v: 0.0,
     };
-    let lm = free_rig(m_r, m_f).model(&Isolator::Hydraulic(h.clone())).unwrap();
+    let lm = free_rig(m_r, m_f)
+        .model(&Isolator::Hydraulic(h.clone()))
+        .unwrap();
     let o = lm.output_index(TRANSMISSIBILITY).unwrap();
     let i = lm.input_index(INPUT).unwrap();
     let frf = frequency_response(&lm, &[(o, i)], &[1e-3, 1e5]).unwrap();
@@ -281,7 +345,10 @@ fn free_free_rig_limits_and_rigid_body_mode() {
     let expect0 = m_f / (m_r + m_f + h.m_d);
     // At 1 mHz the first correction is of relative order (f / f_a)² ≈ 1e-9 (a few times that
     // with the mass ratios): 5e-8 separates it from a wrong limit, which would be O(1).
-    assert!((t0.re - expect0).abs() < 5e-8 * expect0, "{t0} vs {expect0}");
+    assert!(
+        (t0.re - expect0).abs() < 5e-8 * expect0,
+        "{t0} vs {expect0}"
+    );
     let (q, md): (f64, f64) = (7.3, h.m_d);
     let det = (m_r + md * (q - 1.0).powi(2)) * (m_f + md * q * q) - (md * q * (q - 1.0)).powi(2);
     let tinf = m_f * md * q * (q - 1.0) / det;
@@ -292,7 +359,10 @@ fn free_free_rig_limits_and_rigid_body_mode() {
     assert!(mds.rigid_body[0].iter().all(|v| (v - 1.0).abs() < 1e-12));
     // Exactly at 0 Hz the free-free dynamic stiffness is singular: a clear error.
     let r = lm.reduce().unwrap();
-    assert!(matches!(solve_at(&r, 0.0), Err(aris::Error::SingularSystem { .. })));
+    assert!(matches!(
+        solve_at(&r, 0.0),
+        Err(aris::Error::SingularSystem { .. })
+    ));
 }
 
 /// A mechanism (a coordinate with nothing acting on it but a force) is named, not a panic.
@@ -301,9 +371,12 @@ fn mechanism_is_reported() {
     let mut lm = LinearModel::new();
     let a = lm.coordinate("a");
     let b = lm.coordinate("floating");
-    lm.add(Element::new("m", ElementKind::Inertia(1.0), vec![(a, 1.0)])).unwrap();
-    lm.add(Element::new("k", ElementKind::Spring(1.0), vec![(a, 1.0)])).unwrap();
-    lm.add(Element::new("k2", ElementKind::Spring(0.0), vec![(b, 1.0)])).unwrap();
+    lm.add(Element::new("m", ElementKind::Inertia(1.0), vec![(a, 1.0)]))
+        .unwrap();
+    lm.add(Element::new("k", ElementKind::Spring(1.0), vec![(a, 1.0)]))
+        .unwrap();
+    lm.add(Element::new("k2", ElementKind::Spring(0.0), vec![(b, 1.0)]))
+        .unwrap();
     let err = modes(&lm).unwrap_err();
     assert!(err.to_string().contains("floating"), "{err}");
 }

@@ -1,0 +1,546 @@
+//! The subcommands: call the library, then present (table, JSON, CSV, plot).
+
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use aris::config::{Kind, Model};
+use aris::frf::{frequency_response, sweep};
+use aris::isolator::Isolator;
+use aris::tuning::tune;
+use aris::zeros::path_zeros;
+use comfy_table::{presets, CellAlignment, Table};
+use serde_json::{json, Value};
+
+use crate::{Cli, Command};
+
+/// Runs one command.
+pub fn run(cli: &Cli) -> Result<()> {
+    match &cli.command {
+        Command::Tune { file, target_hz } => cmd_tune(file, *target_hz, cli.json),
+        Command::Modes { file } => cmd_modes(file, cli.json),
+        Command::Frf {
+            file,
+            from,
+            to,
+            points,
+            log,
+            channels,
+            input,
+            csv,
+            plot,
+        } => {
+            let model = crate::load::load(file)?;
+            let freqs = sweep(*from, *to, *points, *log)?;
+            let (input, outs) = resolve(&model, channels, input.as_deref())?;
+            cmd_frf(
+                file,
+                &model,
+                &freqs,
+                input,
+                &outs,
+                *log,
+                csv.as_deref(),
+                plot.as_deref(),
+                cli.json,
+            )
+        }
+        Command::Zeros {
+            file,
+            channels,
+            input,
+        } => {
+            let model = crate::load::load(file)?;
+            let (input, outs) = resolve(&model, channels, input.as_deref())?;
+            cmd_zeros(file, &model, input, &outs, cli.json)
+        }
+    }
+}
+
+fn resolve(model: &Model, channels: &[String], input: Option<&str>) -> Result<(usize, Vec<usize>)> {
+    let lm = &model.linear;
+    let input = match input {
+        Some(name) => lm.input_index(name)?,
+        None => 0,
+    };
+    let names = if channels.is_empty() {
+        model.default_channels()
+    } else {
+        channels.to_vec()
+    };
+    if names.is_empty() {
+        bail!("the model has no outputs: add an `[[output]]` to the file");
+    }
+    let outs = names
+        .iter()
+        .map(|n| lm.output_index(n))
+        .collect::<aris::Result<Vec<_>>>()?;
+    Ok((input, outs))
+}
+
+fn table() -> Table {
+    let mut t = Table::new();
+    t.load_preset(presets::UTF8_HORIZONTAL_ONLY);
+    t
+}
+
+fn right(t: &mut Table, from: usize) {
+    for i in from..t.column_count() {
+        if let Some(c) = t.column_mut(i) {
+            c.set_cell_alignment(CellAlignment::Right);
+        }
+    }
+}
+
+fn print_json(v: &Value) -> Result<()> {
+    println!("{}", serde_json::to_string_pretty(v)?);
+    Ok(())
+}
+
+fn describe(iso: &Isolator) -> String {
+    match iso {
+        Isolator::Mechanical(m) => format!(
+            "mechanical pendulum: M_D = {} kg, I_D = {} kg m², Q_R = R_D/e = {:.4}, k_tot = {:.4e} N/m",
+            m.m_d,
+            m.i_d,
+            m.lever_ratio(),
+            m.k_tot()
+        ),
+        Isolator::Hydraulic(h) => format!(
+            "hydraulic bellows: M_D = {} kg, Q_A = A_p/A_s = {:.4}, k_tot = {:.4e} N/m, k_v = {}",
+            h.m_d,
+            h.area_ratio(),
+            h.k_tot(),
+            if h.k_v.is_infinite() { "inf (incompressible)".to_string() } else { format!("{:.4e} N/m", h.k_v) }
+        ),
+    }
+}
+
+fn ratio(iso: &Isolator) -> f64 {
+    match iso {
+        Isolator::Mechanical(m) => m.lever_ratio(),
+        Isolator::Hydraulic(h) => h.area_ratio(),
+    }
+}
+
+fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
+    let model = crate::load::load(file)?;
+    if matches!(model.kind, Kind::Generic) {
+        bail!(
+            "{} is a generic model with no isolator to tune; `aris zeros {}` lists the antiresonances of its paths",
+            file.display(),
+            file.display()
+        );
+    }
+    let tunings = tune(&model, target_hz)?;
+    if json_out {
+        let isolators: Vec<Value> = tunings
+            .iter()
+            .enumerate()
+            .map(|(k, t)| {
+                json!({
+                    "index": k,
+                    "type": t.isolator.type_name(),
+                    "m_d_kg": t.isolator.pendulum_mass(),
+                    "ratio": ratio(&t.isolator),
+                    "k_tot_n_per_m": t.isolator.k_tot(),
+                    "antiresonance_hz": {
+                        "model": t.model_hz(),
+                        "model_undamped": t.model_undamped_hz(),
+                        "exact": t.closed_form.exact_hz.first(),
+                        "simplified": t.closed_form.simplified_hz,
+                    },
+                    "equations": {
+                        "exact": t.closed_form.exact_equation,
+                        "simplified": t.closed_form.simplified_equation,
+                    },
+                    "all_antiresonances_hz": {
+                        "model": t.model.antiresonances.iter().map(|z| z.frequency_hz).collect::<Vec<_>>(),
+                        "model_undamped": t.model_undamped.antiresonances.iter().map(|z| z.frequency_hz).collect::<Vec<_>>(),
+                        "exact": t.closed_form.exact_hz,
+                    },
+                    "antiresonance_damping_ratio": t.model.lowest().map(|z| z.damping_ratio),
+                    "target_hz": target_hz,
+                    "pendulum_mass_kg": t.pendulum_mass.map(|p| json!({
+                        "exact": p.exact_kg,
+                        "simplified": p.simplified_kg,
+                    })),
+                })
+            })
+            .collect();
+        return print_json(&json!({ "file": file.display().to_string(), "isolators": isolators }));
+    }
+    for (k, t) in tunings.iter().enumerate() {
+        println!("isolator {} — {}", k + 1, describe(&t.isolator));
+        let mut tab = table();
+        tab.set_header(vec!["antiresonance", "by", "f_a / Hz"]);
+        let fmt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.4}"));
+        tab.add_row(vec![
+            "full model".into(),
+            "lowest transmission zero F_R → M_F z̈_F, |s|/2π".into(),
+            fmt(t.model_hz()),
+        ]);
+        tab.add_row(vec![
+            "full model, undamped".into(),
+            "the same with all damping removed".into(),
+            fmt(t.model_undamped_hz()),
+        ]);
+        tab.add_row(vec![
+            "exact".into(),
+            t.closed_form.exact_equation.to_string(),
+            fmt(t.closed_form.exact_hz.first().copied()),
+        ]);
+        tab.add_row(vec![
+            "simplified".into(),
+            t.closed_form.simplified_equation.to_string(),
+            fmt(Some(t.closed_form.simplified_hz)),
+        ]);
+        if t.model.antiresonances.len() > 1 {
+            let more: Vec<String> = t.model.antiresonances[1..]
+                .iter()
+                .map(|z| format!("{:.4}", z.frequency_hz))
+                .collect();
+            tab.add_row(vec![
+                "higher".into(),
+                "further zeros of the model".into(),
+                more.join(", "),
+            ]);
+        }
+        right(&mut tab, 2);
+        println!("{tab}");
+        if let (Some(p), Some(target)) = (t.pendulum_mass, target_hz) {
+            let mut tab = table();
+            tab.set_header(vec![
+                format!("pendulum mass for {target} Hz"),
+                "by".into(),
+                "M_D / kg".into(),
+            ]);
+            tab.add_row(vec![
+                "exact".into(),
+                t.closed_form.exact_equation.to_string(),
+                format!("{:.5}", p.exact_kg),
+            ]);
+            tab.add_row(vec![
+                "simplified".into(),
+                t.closed_form.simplified_equation.to_string(),
+                format!("{:.5}", p.simplified_kg),
+            ]);
+            right(&mut tab, 2);
+            println!("{tab}");
+        }
+    }
+    Ok(())
+}
+
+fn cmd_modes(file: &Path, json_out: bool) -> Result<()> {
+    let model = crate::load::load(file)?;
+    let m = aris::modes::modes(&model.linear)?;
+    if json_out {
+        let modes: Vec<Value> = m
+            .modes
+            .iter()
+            .enumerate()
+            .map(|(k, md)| {
+                json!({
+                    "index": k + 1,
+                    "frequency_hz": md.frequency_hz,
+                    "damped_frequency_hz": md.damped_frequency_hz,
+                    "damping_ratio": md.damping_ratio,
+                    "eigenvalue": { "re": md.eigenvalue.re, "im": md.eigenvalue.im },
+                    "shape": m.coordinates.iter().zip(&md.shape).map(|(c, v)| json!({
+                        "coordinate": c,
+                        "re": v.re,
+                        "im": v.im,
+                        "magnitude": v.norm(),
+                        "phase_deg": v.im.atan2(v.re).to_degrees(),
+                    })).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        let rigid: Vec<Value> = m
+            .rigid_body
+            .iter()
+            .map(|s| {
+                json!({ "shape": m.coordinates.iter().zip(s).map(|(c, v)| json!({"coordinate": c, "value": v})).collect::<Vec<_>>() })
+            })
+            .collect();
+        return print_json(&json!({
+            "file": file.display().to_string(),
+            "coordinates": m.coordinates,
+            "modes": modes,
+            "rigid_body_modes": rigid,
+        }));
+    }
+    let mut tab = table();
+    let mut header = vec![
+        "mode".to_string(),
+        "f_n / Hz".into(),
+        "f_d / Hz".into(),
+        "ζ".into(),
+    ];
+    header.extend(m.coordinates.iter().map(|c| format!("|{c}|")));
+    tab.set_header(header);
+    for (k, md) in m.modes.iter().enumerate() {
+        let mut row = vec![
+            format!("{}", k + 1),
+            format!("{:.4}", md.frequency_hz),
+            format!("{:.4}", md.damped_frequency_hz),
+            format!("{:.5}", md.damping_ratio),
+        ];
+        row.extend(md.shape.iter().map(|v| format!("{:.3}", v.norm())));
+        tab.add_row(row);
+    }
+    right(&mut tab, 0);
+    println!("{tab}");
+    if m.rigid_body.is_empty() {
+        println!("no rigid-body modes");
+    } else {
+        println!("{} rigid-body mode(s) at 0 Hz:", m.rigid_body.len());
+        for s in &m.rigid_body {
+            let parts: Vec<String> = m
+                .coordinates
+                .iter()
+                .zip(s)
+                .map(|(c, v)| format!("{c} = {v:.3}"))
+                .collect();
+            println!("  {}", parts.join(", "));
+        }
+    }
+    println!("shape columns: magnitude of each coordinate, largest = 1 (phases in --json)");
+    Ok(())
+}
+
+fn antiresonance_markers(model: &Model, lo: f64, hi: f64) -> Vec<(String, f64)> {
+    match tune(&model, None) {
+        Ok(ts) => ts
+            .iter()
+            .filter_map(|t| t.model_hz())
+            .filter(|f| (lo..=hi).contains(f))
+            .map(|f| (format!("antiresonance {f:.2} Hz"), f))
+            .collect(),
+        Err(_) => vec![],
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn cmd_frf(
+    file: &Path,
+    model: &Model,
+    freqs: &[f64],
+    input: usize,
+    outs: &[usize],
+    log: bool,
+    csv_path: Option<&Path>,
+    plot_path: Option<&Path>,
+    json_out: bool,
+) -> Result<()> {
+    let lm = &model.linear;
+    let pairs: Vec<(usize, usize)> = outs.iter().map(|&o| (o, input)).collect();
+    let frf = frequency_response(lm, &pairs, freqs)?;
+    let mags: Vec<Vec<f64>> = frf.channels.iter().map(|c| c.magnitude()).collect();
+    let phases: Vec<Vec<f64>> = frf.channels.iter().map(|c| c.phase_deg()).collect();
+    let mut written = Vec::new();
+    if let Some(path) = csv_path {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let mut header = vec!["freq_hz".to_string()];
+        for c in &frf.channels {
+            header.push(format!("{}_mag", c.output));
+            header.push(format!("{}_phase_deg", c.output));
+        }
+        w.write_record(&header)?;
+        for (n, f) in freqs.iter().enumerate() {
+            let mut rec = vec![format!("{f:.10e}")];
+            for (m, p) in mags.iter().zip(&phases) {
+                rec.push(format!("{:.10e}", m[n]));
+                rec.push(format!("{:.6}", p[n]));
+            }
+            w.write_record(&rec)?;
+        }
+        let bytes = w.into_inner().context("cannot format the CSV")?;
+        crate::write::atomic(path, &bytes)?;
+        written.push(path.display().to_string());
+    }
+    if let Some(path) = plot_path {
+        let series = frf
+            .channels
+            .iter()
+            .zip(mags.iter().zip(&phases))
+            .map(|(c, (m, p))| crate::plot::Series {
+                label: format!("{} [{}]", c.output, c.unit),
+                magnitude: m,
+                phase_deg: p,
+            })
+            .collect();
+        let title = match (&model.kind, &model.title) {
+            (_, Some(t)) => t.clone(),
+            (Kind::Rig(_), None) => "fuselage-c.g. transmissibility".into(),
+            (Kind::Generic, None) => "frequency response".into(),
+        };
+        let magnitude_label = if outs.len() == 1 {
+            let c = &frf.channels[0];
+            if c.unit == "1" {
+                format!("|{}|", c.output)
+            } else {
+                format!("|{}| / ({})", c.output, c.unit)
+            }
+        } else {
+            "amplitude".into()
+        };
+        let plot = crate::plot::FrfPlot {
+            title,
+            magnitude_label,
+            frequencies_hz: freqs,
+            series,
+            log_x: log,
+            markers: antiresonance_markers(model, freqs[0], freqs[freqs.len() - 1]),
+        };
+        crate::plot::write_frf(&plot, path)?;
+        written.push(path.display().to_string());
+    }
+    if json_out {
+        let channels: Vec<Value> = frf
+            .channels
+            .iter()
+            .zip(mags.iter().zip(&phases))
+            .map(|(c, (m, p))| {
+                json!({
+                    "name": c.output,
+                    "unit": c.unit,
+                    "magnitude": m,
+                    "phase_deg": p,
+                    "re": c.values.iter().map(|v| v.re).collect::<Vec<_>>(),
+                    "im": c.values.iter().map(|v| v.im).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        return print_json(&json!({
+            "file": file.display().to_string(),
+            "input": lm.inputs()[input].name,
+            "frequencies_hz": freqs,
+            "channels": channels,
+            "written": written,
+        }));
+    }
+    let mut tab = table();
+    tab.set_header(vec![
+        "channel", "unit", "max |H|", "at / Hz", "min |H|", "at / Hz",
+    ]);
+    for (c, m) in frf.channels.iter().zip(&mags) {
+        let (imax, imin) = argmax_min(m);
+        tab.add_row(vec![
+            c.output.clone(),
+            c.unit.clone(),
+            format!("{:.4e}", m[imax]),
+            format!("{:.4}", freqs[imax]),
+            format!("{:.4e}", m[imin]),
+            format!("{:.4}", freqs[imin]),
+        ]);
+    }
+    right(&mut tab, 2);
+    println!(
+        "frequency response from `{}`, {} points, {} to {} Hz{}",
+        lm.inputs()[input].name,
+        freqs.len(),
+        freqs[0],
+        freqs[freqs.len() - 1],
+        if log { " (log)" } else { "" }
+    );
+    println!("{tab}");
+    if freqs.len() <= 40 {
+        let mut t = table();
+        let mut header = vec!["f / Hz".to_string()];
+        for c in &frf.channels {
+            header.push(format!("|{}|", c.output));
+            header.push(format!("∠{} / deg", c.output));
+        }
+        t.set_header(header);
+        for (n, f) in freqs.iter().enumerate() {
+            let mut row = vec![format!("{f:.4}")];
+            for (m, p) in mags.iter().zip(&phases) {
+                row.push(format!("{:.4e}", m[n]));
+                row.push(format!("{:.2}", p[n]));
+            }
+            t.add_row(row);
+        }
+        right(&mut t, 0);
+        println!("{t}");
+    }
+    for w in written {
+        println!("wrote {w}");
+    }
+    Ok(())
+}
+
+fn argmax_min(v: &[f64]) -> (usize, usize) {
+    let mut imax = 0;
+    let mut imin = 0;
+    for (i, x) in v.iter().enumerate() {
+        if *x > v[imax] {
+            imax = i;
+        }
+        if *x < v[imin] {
+            imin = i;
+        }
+    }
+    (imax, imin)
+}
+
+fn cmd_zeros(
+    file: &Path,
+    model: &Model,
+    input: usize,
+    outs: &[usize],
+    json_out: bool,
+) -> Result<()> {
+    let lm = &model.linear;
+    let paths = outs
+        .iter()
+        .map(|&o| path_zeros(lm, o, input))
+        .collect::<aris::Result<Vec<_>>>()?;
+    if json_out {
+        let v: Vec<Value> = paths
+            .iter()
+            .map(|p| {
+                json!({
+                    "channel": p.output,
+                    "antiresonances": p.antiresonances.iter().map(|z| json!({
+                        "frequency_hz": z.frequency_hz,
+                        "damping_ratio": z.damping_ratio,
+                        "re": z.s.re,
+                        "im": z.s.im,
+                    })).collect::<Vec<_>>(),
+                    "real_zeros_rad_s": p.real,
+                    "zeros_at_origin": p.at_origin,
+                })
+            })
+            .collect();
+        return print_json(&json!({
+            "file": file.display().to_string(),
+            "input": lm.inputs()[input].name,
+            "paths": v,
+        }));
+    }
+    let mut tab = table();
+    tab.set_header(vec!["path", "antiresonance / Hz", "ζ of zero"]);
+    for p in &paths {
+        let name = format!("{} → {}", p.input, p.output);
+        if p.antiresonances.is_empty() {
+            tab.add_row(vec![name.clone(), "none".into(), String::new()]);
+        }
+        for (k, z) in p.antiresonances.iter().enumerate() {
+            let label = if k == 0 { name.clone() } else { String::new() };
+            let zeta = if z.damping_ratio.abs() < 1e-12 {
+                0.0
+            } else {
+                z.damping_ratio
+            };
+            tab.add_row(vec![
+                label,
+                format!("{:.4}", z.frequency_hz),
+                format!("{zeta:.3e}"),
+            ]);
+        }
+    }
+    right(&mut tab, 1);
+    println!("{tab}");
+    Ok(())
+}
