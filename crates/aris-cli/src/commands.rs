@@ -13,6 +13,35 @@ use serde_json::{json, Value};
 
 use crate::{Cli, Command};
 
+/// A command-line argument that cannot be used (exit code 2).
+#[derive(Debug)]
+pub struct UsageError(pub String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
+fn check_plot_path(path: Option<&Path>) -> Result<()> {
+    if let Some(p) = path {
+        let ext = p
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase());
+        if !matches!(ext.as_deref(), Some("svg" | "png")) {
+            return Err(UsageError(format!(
+                "cannot plot to {}: the file name must end in .svg or .png",
+                p.display()
+            ))
+            .into());
+        }
+    }
+    Ok(())
+}
+
 /// Runs one command.
 pub fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
@@ -29,6 +58,7 @@ pub fn run(cli: &Cli) -> Result<()> {
             csv,
             plot,
         } => {
+            check_plot_path(plot.as_deref())?;
             let model = crate::load::load(file)?;
             let freqs = sweep(*from, *to, *points, *log)?;
             let (input, outs) = resolve(&model, channels, input.as_deref())?;
@@ -310,7 +340,7 @@ fn cmd_modes(file: &Path, json_out: bool) -> Result<()> {
 }
 
 fn antiresonance_markers(model: &Model, lo: f64, hi: f64) -> Vec<(String, f64)> {
-    match tune(&model, None) {
+    match tune(model, None) {
         Ok(ts) => ts
             .iter()
             .filter_map(|t| t.model_hz())

@@ -34,7 +34,7 @@ pub enum Command {
         /// The model file (TOML).
         file: PathBuf,
         /// Target antiresonance frequency, Hz: prints the pendulum mass M_D that tunes to it.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         target_hz: Option<f64>,
     },
     /// Natural frequencies, damping ratios and mode shapes.
@@ -47,10 +47,10 @@ pub enum Command {
         /// The model file (TOML).
         file: PathBuf,
         /// First frequency, Hz.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         from: f64,
         /// Last frequency, Hz (included).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         to: f64,
         /// Number of frequencies.
         #[arg(long)]
@@ -91,6 +91,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             let input_fault = e.downcast_ref::<load::FileError>().is_some()
+                || e.downcast_ref::<commands::UsageError>().is_some()
                 || matches!(
                     e.downcast_ref::<aris::Error>(),
                     Some(aris::Error::InvalidArgument { .. } | aris::Error::UnknownName { .. })

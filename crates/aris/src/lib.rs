@@ -46,6 +46,8 @@
 //! assert!((model_hz / eq6_hz - 1.0).abs() < 1e-9);
 //! ```
 #![deny(missing_docs)]
+// Index loops mirror the matrix formulas they implement; iterator chains would hide them.
+#![allow(clippy::needless_range_loop)]
 
 pub mod config;
 pub mod error;

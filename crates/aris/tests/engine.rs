@@ -2,7 +2,7 @@
 //! hand-expanded Appendix A energy, analytic 1- and 2-DOF frequency responses, static and
 //! high-frequency limits, reciprocity, the state-space form against the direct solve, and
 //! textbook modes.
-#![allow(non_snake_case)]
+#![allow(non_snake_case, clippy::needless_range_loop)]
 
 use aris::frf::{frequency_response, solve_at, C64};
 use aris::isolator::{Hydraulic, Isolator, Mechanical};

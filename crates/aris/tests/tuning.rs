@@ -5,7 +5,7 @@
 //! of a balanced matrix whose frequency spread (bearing modes vs. tuning) is at most ~1e3, so
 //! the expected error is ~1e-13; 1e-9 leaves room without hiding a wrong formula (a formula
 //! error shows at the 1e-3 level or above).
-#![allow(non_snake_case)]
+#![allow(non_snake_case, clippy::needless_range_loop)]
 
 use aris::isolator::{Hydraulic, Isolator, Mechanical};
 use aris::rig::{Rig, INPUT, TRANSMISSIBILITY};

@@ -1,0 +1,337 @@
+//! The real `aris` binary on the example files and on each kind of bad input, in a temporary
+//! directory. Expected numbers come from the library's closed forms (Eqs. 5, 6, 2, 3), never
+//! from the binary's own earlier output.
+
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn examples() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples")
+}
+
+fn aris() -> Command {
+    Command::cargo_bin("aris").unwrap()
+}
+
+fn json(args: &[&str]) -> Value {
+    let out = aris().arg("--json").args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn ex(name: &str) -> String {
+    examples().join(name).display().to_string()
+}
+
+/// Parses an example with the library to get the closed forms independently of the CLI.
+fn closed_form(name: &str) -> aris::isolator::ClosedFormTuning {
+    let src = std::fs::read_to_string(examples().join(name)).unwrap();
+    let m = aris::config::Model::from_toml(&src).unwrap();
+    m.isolators()[0].closed_form_tuning().unwrap()
+}
+
+#[test]
+fn tune_hydraulic_example_matches_eq5_and_eq6() {
+    let v = json(&["tune", &ex("braun1980-hydraulic.toml")]);
+    let iso = &v["isolators"][0];
+    assert_eq!(iso["type"], "hydraulic");
+    let a = &iso["antiresonance_hz"];
+    let cf = closed_form("braun1980-hydraulic.toml");
+    let (undamped, exact, simplified) = (
+        a["model_undamped"].as_f64().unwrap(),
+        a["exact"].as_f64().unwrap(),
+        a["simplified"].as_f64().unwrap(),
+    );
+    assert!((undamped / cf.exact_hz[0] - 1.0).abs() < 1e-9);
+    assert!((exact - cf.exact_hz[0]).abs() < 1e-12);
+    assert!((simplified - cf.simplified_hz).abs() < 1e-12);
+    // NOTES.md: Eq. (6) with Table 2's k_tot = 1.7e6 N/m gives 27.15 Hz; the example's
+    // k_tot for Eq. (6) differs by Q²k_z·(k_z/k_v) only, so it is within 0.01 Hz.
+    assert!((simplified - 27.15).abs() < 0.01, "{simplified}");
+    // Light damping (ζ_tot = 0.002) moves the notch by far less than 0.1 %.
+    let damped = a["model"].as_f64().unwrap();
+    assert!((damped / undamped - 1.0).abs() < 1e-3);
+    assert!(iso["pendulum_mass_kg"].is_null());
+}
+
+#[test]
+fn tune_with_target_gives_pendulum_mass_by_both_equations() {
+    let v = json(&[
+        "tune",
+        &ex("braun1980-mechanical.toml"),
+        "--target-hz",
+        "25.5",
+    ]);
+    let p = &v["isolators"][0]["pendulum_mass_kg"];
+    let src = std::fs::read_to_string(examples().join("braun1980-mechanical.toml")).unwrap();
+    let m = aris::config::Model::from_toml(&src).unwrap();
+    let expect = m.isolators()[0].pendulum_mass_for(25.5).unwrap();
+    assert!((p["exact"].as_f64().unwrap() - expect.exact_kg).abs() < 1e-12);
+    assert!((p["simplified"].as_f64().unwrap() - expect.simplified_kg).abs() < 1e-12);
+    // Eq. (3) by hand: M_D = k_tot / (ω² Q (Q − 1)), k_tot = 6.3e6 N/m (to the example's
+    // rounding of k_d), Q = 9.6.
+    let w = 2.0 * std::f64::consts::PI * 25.5;
+    let hand = 6.3e6 / (w * w * 9.6 * 8.6);
+    assert!((p["simplified"].as_f64().unwrap() / hand - 1.0).abs() < 1e-4);
+    // Table output on the terminal (not JSON) by default.
+    let out = aris()
+        .args(["tune", &ex("braun1980-mechanical.toml")])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("Eq. (2)") && text.contains("Eq. (3)") && !text.contains('{'));
+}
+
+#[test]
+fn modes_json_has_stable_keys() {
+    let v = json(&["modes", &ex("braun1980-hydraulic.toml")]);
+    let modes = v["modes"].as_array().unwrap();
+    assert_eq!(
+        modes.len(),
+        3,
+        "bounce, isolation-system resonance, fluid mode"
+    );
+    for m in modes {
+        for k in ["frequency_hz", "damped_frequency_hz", "damping_ratio"] {
+            assert!(m[k].is_number(), "{k}");
+        }
+        assert_eq!(m["shape"].as_array().unwrap().len(), 3);
+    }
+    let f: Vec<f64> = modes
+        .iter()
+        .map(|m| m["frequency_hz"].as_f64().unwrap())
+        .collect();
+    assert!(f.windows(2).all(|w| w[0] <= w[1]));
+    // The isolation-system resonance lies below the antiresonance, as in Fig. 11.
+    let fa = closed_form("braun1980-hydraulic.toml").exact_hz[0];
+    assert!(f[1] < fa && f[2] > fa);
+}
+
+#[test]
+fn frf_writes_csv_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("t.csv");
+    let svg = dir.path().join("t.svg");
+    let png = dir.path().join("t.png");
+    for plot in [&svg, &png] {
+        aris()
+            .args([
+                "frf",
+                &ex("braun1980-hydraulic.toml"),
+                "--from",
+                "5",
+                "--to",
+                "60",
+                "--points",
+                "101",
+            ])
+            .arg("--csv")
+            .arg(&csv)
+            .arg("--plot")
+            .arg(plot)
+            .assert()
+            .success();
+    }
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "freq_hz,transmissibility_mag,transmissibility_phase_deg"
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 101);
+    assert_eq!(rows[0][0], 5.0);
+    assert_eq!(rows[100][0], 60.0);
+    let svg_text = std::fs::read_to_string(&svg).unwrap();
+    assert!(svg_text.starts_with("<svg") && svg_text.contains("frequency / Hz"));
+    let png_bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&png_bytes[1..4], b"PNG");
+    // No temporary files left behind.
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 3, "{names:?}");
+}
+
+#[test]
+fn frf_json_channels_and_log_sweep() {
+    let v = json(&[
+        "frf",
+        &ex("braun1980-hydraulic.toml"),
+        "--from",
+        "1",
+        "--to",
+        "100",
+        "--points",
+        "3",
+        "--log",
+        "--channel",
+        "transmissibility",
+        "--channel",
+        "delta_p",
+    ]);
+    let f: Vec<f64> = v["frequencies_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(f.len(), 3);
+    assert!((f[1] - 10.0).abs() < 1e-12);
+    let ch = v["channels"].as_array().unwrap();
+    assert_eq!(ch[0]["name"], "transmissibility");
+    assert_eq!(ch[1]["name"], "delta_p");
+    assert_eq!(ch[1]["unit"], "Pa/N");
+}
+
+#[test]
+fn generic_model_file_zeros_and_frf() {
+    // Den Hartog absorber: driving-point zero at ω² = k2/m2 (the file's k2 = 900, m2 = 0.7).
+    let v = json(&["zeros", &ex("two-dof-absorber.toml"), "--channel", "x1"]);
+    let z = v["paths"][0]["antiresonances"][0]["frequency_hz"]
+        .as_f64()
+        .unwrap();
+    let expect = (900.0f64 / 0.7).sqrt() / (2.0 * std::f64::consts::PI);
+    assert!((z / expect - 1.0).abs() < 1e-9, "{z} vs {expect}");
+    let v = json(&[
+        "frf",
+        &ex("two-dof-absorber.toml"),
+        "--from",
+        "1",
+        "--to",
+        "10",
+        "--points",
+        "5",
+    ]);
+    let names: Vec<&str> = v["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["x1", "a2"]);
+    // `tune` on a generic file says what to do instead.
+    let out = aris()
+        .args(["tune", &ex("two-dof-absorber.toml")])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("aris zeros"));
+}
+
+/// Each kind of bad file: exit code 2, one message naming the file, the line and the key.
+#[test]
+fn bad_files_get_clear_errors() {
+    let base = "[rig]\nm_r = 135.0\nm_f = 300.0\n[isolator]\ntype = \"hydraulic\"\nm_d = 1.27\na_p = 7.3e-3\na_s = 1e-3\nk_d = 1e6\nk_v = \"inf\"\n";
+    let cases: Vec<(&str, String, &[&str])> = vec![
+        ("malformed", "[rig\nm_r = 1\n".into(), &[":1:", "expected `]`"]),
+        ("unknown key", base.replace("m_f = 300.0", "m_f = 300.0\nmass_x = 3"), &[":4:", "unknown field `mass_x`"]),
+        ("missing", base.replace("k_v = \"inf\"\n", ""), &[":4:", "missing `isolator.k_v`"]),
+        ("wrong type", base.replace("m_r = 135.0", "m_r = \"heavy\""), &[":2:", "\"heavy\""]),
+        ("negative mass", base.replace("m_f = 300.0", "m_f = -300.0"), &[":3:", "rig.m_f", "above 0"]),
+        ("NaN", base.replace("m_d = 1.27", "m_d = nan"), &[":6:", "isolator.m_d", "NaN"]),
+        ("negative stiffness", base.replace("k_d = 1e6", "k_d = -1e6"), &[":9:", "isolator.k_d"]),
+        ("area ratio", base.replace("a_p = 7.3e-3", "a_p = 0.9e-3"), &[":7:", "ratio", "above 1"]),
+        ("ratio exactly 1", base.replace("a_p = 7.3e-3", "a_p = 1e-3"), &[":7:", "above 1"]),
+        ("unknown type", base.replace("\"hydraulic\"", "\"pneumatic\""), &[":5:", "pneumatic"]),
+        ("foreign key", base.replace("k_d = 1e6", "k_d = 1e6\nr_d = 3"), &[":10:", "not a parameter of a hydraulic"]),
+        ("zero area", base.replace("a_s = 1e-3", "a_s = 0"), &[":8:", "isolator.a_s"]),
+        ("both dampings", base.replace("k_d = 1e6", "k_d = 1e6\nc_d = 1\nzeta_tot = 0.01"), &["either", "zeta_tot"]),
+        ("no model", "title = \"x\"\n".into(), &["no model"]),
+        (
+            "lever ratio",
+            "[rig]\nm_r = 1.0\nm_f = 1.0\n[isolator]\ntype = \"mechanical\"\nm_d = 1\nr_d = 0.05\ne = 0.06\nk_d = 1e6\nk_f = \"inf\"\nk_r = \"inf\"\n".into(),
+            &[":7:", "r_d / isolator.e", "above 1"],
+        ),
+        (
+            "generic: unknown coordinate",
+            "[model]\ncoordinates = [\"a\"]\n[[element]]\nkind = \"mass\"\nvalue = 1.0\non = { b = 1.0 }\n[[input]]\nname = \"f\"\non = { a = 1.0 }\n".into(),
+            &[":6:", "`b`", "not a coordinate"],
+        ),
+        (
+            "generic: negative spring",
+            "[model]\ncoordinates = [\"a\"]\n[[element]]\nkind = \"spring\"\nvalue = -5\non = { a = 1.0 }\n[[input]]\nname = \"f\"\non = { a = 1.0 }\n".into(),
+            &[":5:", "stiffness must be >= 0"],
+        ),
+        (
+            "generic: unknown kind",
+            "[model]\ncoordinates = [\"a\"]\n[[element]]\nkind = \"gyro\"\nvalue = 1\non = { a = 1.0 }\n".into(),
+            &[":4:", "gyro"],
+        ),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (what, text, needles) in cases {
+        let path = dir.path().join("bad.toml");
+        std::fs::write(&path, &text).unwrap();
+        let out = aris().arg("tune").arg(&path).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{what}: {err}");
+        assert!(err.contains("bad.toml"), "{what}: {err}");
+        assert!(!err.contains("panicked"), "{what}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{what}: expected `{n}` in:\n{err}");
+        }
+    }
+}
+
+#[test]
+fn bad_arguments_get_clear_errors() {
+    let h = ex("braun1980-hydraulic.toml");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["tune", "/nonexistent/model.toml"], "cannot read"),
+        (
+            vec!["frf", &h, "--from", "50", "--to", "5", "--points", "10"],
+            "above the start",
+        ),
+        (
+            vec!["frf", &h, "--from", "5", "--to", "50", "--points", "0"],
+            "at least 2",
+        ),
+        (
+            vec![
+                "frf", &h, "--from", "0", "--to", "50", "--points", "10", "--log",
+            ],
+            "logarithmic",
+        ),
+        (
+            vec![
+                "frf",
+                &h,
+                "--from",
+                "5",
+                "--to",
+                "50",
+                "--points",
+                "10",
+                "--channel",
+                "bogus",
+            ],
+            "unknown channel `bogus`",
+        ),
+        (
+            vec![
+                "frf", &h, "--from", "5", "--to", "50", "--points", "10", "--plot", "x.jpg",
+            ],
+            ".svg or .png",
+        ),
+        (vec!["tune", &h, "--target-hz", "-3"], "target frequency"),
+    ];
+    for (args, needle) in cases {
+        let out = aris().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(needle),
+            "{args:?}: expected `{needle}` in {err}"
+        );
+    }
+}
