@@ -180,6 +180,71 @@ pub fn frequency_response(
     })
 }
 
+/// The largest |H| of one path between two frequencies and where it is: a 400-point
+/// logarithmic scan, then golden-section refinement of the best bracket to 1e-9 relative in
+/// frequency. Returns `(frequency_hz, |H|)`.
+pub fn peak(
+    model: &LinearModel,
+    output: usize,
+    input: usize,
+    lo_hz: f64,
+    hi_hz: f64,
+) -> Result<(f64, f64)> {
+    let r = model.reduce()?;
+    let out = &r.outputs[output];
+    let mag = |f: f64| -> Result<f64> {
+        let w = 2.0 * std::f64::consts::PI * f;
+        let q = solve_at(&r, w)?;
+        let mut h = C64::new(0.0, 0.0);
+        for k in 0..q.nrows() {
+            h += C64::new(
+                out.displacement[k] - w * w * out.acceleration[k],
+                w * out.velocity[k],
+            ) * q[(k, input)];
+        }
+        Ok(h.norm())
+    };
+    let grid = sweep(lo_hz, hi_hz, 400, lo_hz > 0.0)?;
+    let mut best = 0;
+    let mut vals = Vec::with_capacity(grid.len());
+    for (i, &f) in grid.iter().enumerate() {
+        let v = mag(f)?;
+        if v > vals.get(best).copied().unwrap_or(f64::MIN) {
+            best = i;
+        }
+        vals.push(v);
+    }
+    let (mut a, mut b) = (
+        grid[best.saturating_sub(1)],
+        grid[(best + 1).min(grid.len() - 1)],
+    );
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+    let (mut fc, mut fd) = (mag(c)?, mag(d)?);
+    while (b - a) > 1e-9 * b {
+        if fc > fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - g * (b - a);
+            fc = mag(c)?;
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + g * (b - a);
+            fd = mag(d)?;
+        }
+    }
+    let f = 0.5 * (a + b);
+    let v = mag(f)?;
+    Ok(if v >= vals[best] {
+        (f, v)
+    } else {
+        (grid[best], vals[best])
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -52,11 +52,13 @@
 pub mod config;
 pub mod error;
 pub mod frf;
+pub mod isolation;
 pub mod isolator;
 pub mod modes;
 pub mod rig;
 pub mod statespace;
 pub mod system;
+pub mod time;
 pub mod tuning;
 pub mod zeros;
 

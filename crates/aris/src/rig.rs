@@ -47,11 +47,33 @@ pub const INPUT: &str = "f_r";
 pub const TRANSMISSIBILITY: &str = "transmissibility";
 
 impl Rig {
-    /// The rig with `isolator` between M_R and M_F, as a linear model with the channels above.
-    pub fn model(&self, isolator: &Isolator) -> Result<LinearModel> {
+    /// The reference for isolation efficiency: the same rig with the isolator replaced by a
+    /// rigid link (z_R = z_F, eliminated exactly) and without the isolator's own masses. For a
+    /// free-free rig its transmissibility is M_F / (M_R + M_F) at every frequency.
+    pub fn rigid_model(&self) -> Result<LinearModel> {
         let mut m = LinearModel::new();
         let zr = m.coordinate("z_r");
         let zf = m.coordinate("z_f");
+        self.add_rig_elements(&mut m, zr, zf)?;
+        m.add(Element::new(
+            "rigid link",
+            ElementKind::Rigid,
+            vec![(zr, 1.0), (zf, -1.0)],
+        ))?;
+        m.add_input(Input {
+            name: INPUT.into(),
+            on: vec![(zr, 1.0)],
+        })?;
+        m.add_output(Output::of(
+            TRANSMISSIBILITY,
+            "1",
+            Quantity::Acceleration,
+            vec![(zf, self.m_f)],
+        ))?;
+        Ok(m)
+    }
+
+    fn add_rig_elements(&self, m: &mut LinearModel, zr: usize, zf: usize) -> Result<()> {
         let els = [
             ("rig.m_r", ElementKind::Inertia(self.m_r), zr),
             ("rig.m_f", ElementKind::Inertia(self.m_f), zf),
@@ -65,6 +87,15 @@ impl Rig {
         for (name, kind, at) in els {
             m.add(Element::new(name, kind, vec![(at, 1.0)]))?;
         }
+        Ok(())
+    }
+
+    /// The rig with `isolator` between M_R and M_F, as a linear model with the channels above.
+    pub fn model(&self, isolator: &Isolator) -> Result<LinearModel> {
+        let mut m = LinearModel::new();
+        let zr = m.coordinate("z_r");
+        let zf = m.coordinate("z_f");
+        self.add_rig_elements(&mut m, zr, zf)?;
         m.add_input(Input {
             name: INPUT.into(),
             on: vec![(zr, 1.0)],

@@ -1,0 +1,393 @@
+//! Time response of a linear model, computed exactly by the matrix exponential.
+//!
+//! Two discretisations of `ẋ = A x + B u, y = C x + D u` (see [`crate::statespace`]):
+//!
+//! * **Harmonic excitation, exact.** A sum of sinusoids `u(t) = Σ A_k sin(ω_k t + φ_k)` is
+//!   itself the output of a linear oscillator `ẇ_k = ω_k [c_k, −s_k]`, `w_k = [s_k, c_k]`.
+//!   Appending it to the state gives an autonomous system `ż = F z` whose exact step is
+//!   `z_{n+1} = e^{F Δt} z_n`: no interpolation error at any Δt, only rounding (tested against
+//!   the closed-form undamped SDOF from rest). This is what [`simulate`] uses.
+//! * **Sampled input, first-order hold.** For an arbitrary sampled input, `u` linear between
+//!   samples: `x_{n+1} = Φ x_n + Γ₁ u_n + Γ₂ (u_{n+1} − u_n)`, from one exponential
+//!   `exp([[AΔt, BΔt, 0], [0, 0, I], [0, 0, 0]]) = [[Φ, Γ₁, Γ₂], [0, I, I], [0, 0, I]]`. Exact for
+//!   piecewise-linear inputs; for a sinusoid its error is second order in Δt (the linear
+//!   interpolant's amplitude is `1 − (ωΔt)²/12 + …`), shown in the tests by halving Δt.
+//!
+//! The steady state of a harmonic excitation is `y(t) = Σ Im{H(ω_k) A_k e^{iφ_k} e^{iω_k t}}`
+//! with H from the direct frequency response ([`crate::frf`]). A run may start from rest (the
+//! transient and build-up are visible) or directly on the steady state. A run from rest reports
+//! how far its transient has decayed: the slowest mode decays as `e^{−σt}`, σ = min(−Re λ).
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::{Error, Result};
+use crate::frf::{frequency_response, C64};
+use crate::statespace::StateSpace;
+use crate::system::LinearModel;
+
+const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
+
+/// One sinusoidal component `A sin(2π f t + φ)` of an excitation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Harmonic {
+    /// f, Hz.
+    pub frequency_hz: f64,
+    /// A, in the input's unit (N for a force).
+    pub amplitude: f64,
+    /// φ, degrees.
+    pub phase_deg: f64,
+}
+
+/// A sum of sinusoids applied at one input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Excitation {
+    /// Index of the model input it drives.
+    pub input: usize,
+    /// The components.
+    pub harmonics: Vec<Harmonic>,
+}
+
+impl Excitation {
+    /// One sinusoid `amplitude · sin(2π f t)`.
+    pub fn single(input: usize, frequency_hz: f64, amplitude: f64) -> Self {
+        Self {
+            input,
+            harmonics: vec![Harmonic {
+                frequency_hz,
+                amplitude,
+                phase_deg: 0.0,
+            }],
+        }
+    }
+
+    /// Rotor harmonics: blade count n, rotor speed in rpm, one amplitude (and phase) per
+    /// harmonic k·n·Ω, k = 1, 2, …: `f_k = k n rpm / 60`.
+    pub fn rotor(
+        input: usize,
+        blades: u32,
+        rpm: f64,
+        amplitudes: &[f64],
+        phases_deg: &[f64],
+    ) -> Result<Self> {
+        if blades == 0 {
+            return Err(Error::InvalidArgument {
+                what: "blade count 0".into(),
+                expected: "at least one blade".into(),
+            });
+        }
+        if !(rpm.is_finite() && rpm > 0.0) {
+            return Err(Error::InvalidArgument {
+                what: format!("rotor speed {rpm} rpm"),
+                expected: "a finite rotor speed above 0 rpm".into(),
+            });
+        }
+        if amplitudes.is_empty() {
+            return Err(Error::InvalidArgument {
+                what: "rotor harmonics".into(),
+                expected: "at least one harmonic amplitude".into(),
+            });
+        }
+        let f1 = blades as f64 * rpm / 60.0;
+        Ok(Self {
+            input,
+            harmonics: amplitudes
+                .iter()
+                .enumerate()
+                .map(|(k, &a)| Harmonic {
+                    frequency_hz: (k + 1) as f64 * f1,
+                    amplitude: a,
+                    phase_deg: phases_deg.get(k).copied().unwrap_or(0.0),
+                })
+                .collect(),
+        })
+    }
+
+    fn check(&self) -> Result<()> {
+        for h in &self.harmonics {
+            if !(h.frequency_hz.is_finite() && h.frequency_hz > 0.0) {
+                return Err(Error::InvalidArgument {
+                    what: format!("excitation frequency {} Hz", h.frequency_hz),
+                    expected: "a finite frequency above 0 Hz".into(),
+                });
+            }
+            if !(h.amplitude.is_finite() && h.phase_deg.is_finite()) {
+                return Err(Error::InvalidArgument {
+                    what: format!(
+                        "excitation amplitude {} / phase {}°",
+                        h.amplitude, h.phase_deg
+                    ),
+                    expected: "finite numbers".into(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// u(t).
+    pub fn value_at(&self, t: f64) -> f64 {
+        self.harmonics
+            .iter()
+            .map(|h| h.amplitude * (TWO_PI * h.frequency_hz * t + h.phase_deg.to_radians()).sin())
+            .sum()
+    }
+}
+
+/// Where a simulation starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Start {
+    /// x(0) = 0: transient and build-up visible.
+    FromRest,
+    /// x(0) on the steady-state orbit: no transient.
+    SteadyState,
+}
+
+/// How to simulate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimeOptions {
+    /// Time step, s.
+    pub dt: f64,
+    /// Duration, s (the last sample is at or just before it).
+    pub duration: f64,
+    /// Initial state.
+    pub start: Start,
+}
+
+/// How far a run from rest has settled.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settling {
+    /// 1/σ of the slowest decaying mode, s; `None` if a mode does not decay (undamped or a
+    /// rigid-body mode), in which case the response never settles.
+    pub slowest_time_constant_s: Option<f64>,
+    /// `e^{−duration/τ}`: the fraction of the initial transient still present at the end.
+    pub transient_remaining: f64,
+    /// Whether the transient has decayed below 0.1 % of its initial size.
+    pub settled: bool,
+}
+
+/// The result of a simulation: samples of every model output (per the model's order).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeHistory {
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// The excitation u(t).
+    pub input: Vec<f64>,
+    /// One series per model output (NaN-free; improper outputs are all zero and flagged in
+    /// the state-space form).
+    pub outputs: Vec<Vec<f64>>,
+    /// The transient's state at the end (for a run from rest; settled for a steady start).
+    pub settling: Settling,
+}
+
+/// Complex steady-state amplitude of every output for every harmonic: `Y[o][k] = H_o(ω_k)
+/// A_k e^{iφ_k}`, so `y_o(t) = Σ_k Im{Y[o][k] e^{iω_k t}}`.
+pub fn steady_state(model: &LinearModel, exc: &Excitation) -> Result<Vec<Vec<C64>>> {
+    exc.check()?;
+    let pairs: Vec<(usize, usize)> = (0..model.outputs().len()).map(|o| (o, exc.input)).collect();
+    let freqs: Vec<f64> = exc.harmonics.iter().map(|h| h.frequency_hz).collect();
+    let frf = frequency_response(model, &pairs, &freqs)?;
+    Ok(frf
+        .channels
+        .iter()
+        .map(|ch| {
+            ch.values
+                .iter()
+                .zip(&exc.harmonics)
+                .map(|(hv, h)| hv * C64::from_polar(h.amplitude, h.phase_deg.to_radians()))
+                .collect()
+        })
+        .collect())
+}
+
+/// Evaluates a steady state `Σ Im{Y_k e^{iω_k t}}` at time t.
+pub fn evaluate_steady(y: &[C64], exc: &Excitation, t: f64) -> f64 {
+    y.iter()
+        .zip(&exc.harmonics)
+        .map(|(yk, h)| (yk * C64::from_polar(1.0, TWO_PI * h.frequency_hz * t)).im)
+        .sum()
+}
+
+/// Slowest decay of the free response: `(σ_min, any non-decaying mode)`.
+fn slowest_decay(ss: &StateSpace) -> Option<f64> {
+    let eig = crate::zeros::eigenvalues(&ss.a);
+    let wmax = eig.iter().map(|z| z.norm()).fold(0.0_f64, f64::max);
+    let mut sigma = f64::INFINITY;
+    for z in eig {
+        let s = -z.re;
+        if s <= 1e-9 * wmax.max(1.0) {
+            return None;
+        }
+        sigma = sigma.min(s);
+    }
+    Some(sigma)
+}
+
+fn check_options(opts: &TimeOptions) -> Result<usize> {
+    if !(opts.dt.is_finite() && opts.dt > 0.0) {
+        return Err(Error::InvalidArgument {
+            what: format!("time step {} s", opts.dt),
+            expected: "a finite time step above 0 s".into(),
+        });
+    }
+    if !(opts.duration.is_finite() && opts.duration >= opts.dt) {
+        return Err(Error::InvalidArgument {
+            what: format!("duration {} s", opts.duration),
+            expected: format!(
+                "a finite duration of at least one time step ({} s)",
+                opts.dt
+            ),
+        });
+    }
+    let steps = (opts.duration / opts.dt + 1e-9).floor() as usize;
+    if steps > 50_000_000 {
+        return Err(Error::InvalidArgument {
+            what: format!("{steps} time steps"),
+            expected: "at most 5e7 steps: lengthen the time step or shorten the duration".into(),
+        });
+    }
+    Ok(steps)
+}
+
+/// Simulates a model under harmonic excitation, exactly (exosystem + matrix exponential).
+pub fn simulate(model: &LinearModel, exc: &Excitation, opts: &TimeOptions) -> Result<TimeHistory> {
+    exc.check()?;
+    let steps = check_options(opts)?;
+    let ss = StateSpace::new(model)?;
+    let n = ss.n_states();
+    let nh = exc.harmonics.len();
+    let na = n + 2 * nh;
+    // F = [[A, B c_u], [0, S]], c_u = [A_1, 0, A_2, 0, ...].
+    let mut f = DMatrix::zeros(na, na);
+    f.view_mut((0, 0), (n, n)).copy_from(&ss.a);
+    let bi = ss.b.column(exc.input).into_owned();
+    for (k, h) in exc.harmonics.iter().enumerate() {
+        let w = TWO_PI * h.frequency_hz;
+        let (s, c) = (n + 2 * k, n + 2 * k + 1);
+        for i in 0..n {
+            f[(i, s)] = bi[i] * h.amplitude;
+        }
+        f[(s, c)] = w;
+        f[(c, s)] = -w;
+    }
+    let phi = (&f * opts.dt).exp();
+    let mut z = DVector::zeros(na);
+    for (k, h) in exc.harmonics.iter().enumerate() {
+        let p = h.phase_deg.to_radians();
+        z[n + 2 * k] = p.sin();
+        z[n + 2 * k + 1] = p.cos();
+    }
+    if opts.start == Start::SteadyState {
+        // x(0) = Σ Im{(iω_k I − A)⁻¹ B A_k e^{iφ_k}}.
+        for h in &exc.harmonics {
+            let w = TWO_PI * h.frequency_hz;
+            let m = DMatrix::from_fn(n, n, |i, j| {
+                C64::new(-ss.a[(i, j)], if i == j { w } else { 0.0 })
+            });
+            let rhs = bi.map(|b| C64::from_polar(b * h.amplitude, h.phase_deg.to_radians()));
+            let x = m.lu().solve(&rhs).ok_or(Error::SingularSystem {
+                frequency_hz: h.frequency_hz,
+            })?;
+            for i in 0..n {
+                z[i] += x[i].im;
+            }
+        }
+    }
+    let ny = ss.c.nrows();
+    let di = ss.d.column(exc.input).into_owned();
+    let mut t = Vec::with_capacity(steps + 1);
+    let mut input = Vec::with_capacity(steps + 1);
+    let mut outputs = vec![Vec::with_capacity(steps + 1); ny];
+    let mut znext = DVector::zeros(na);
+    for step in 0..=steps {
+        let u: f64 = exc
+            .harmonics
+            .iter()
+            .enumerate()
+            .map(|(k, h)| h.amplitude * z[n + 2 * k])
+            .sum();
+        t.push(step as f64 * opts.dt);
+        input.push(u);
+        let x = z.rows(0, n);
+        for o in 0..ny {
+            outputs[o].push((ss.c.row(o) * x)[0] + di[o] * u);
+        }
+        phi.mul_to(&z, &mut znext);
+        std::mem::swap(&mut z, &mut znext);
+    }
+    let duration = steps as f64 * opts.dt;
+    let settling = match opts.start {
+        Start::SteadyState => Settling {
+            slowest_time_constant_s: slowest_decay(&ss).map(|s| 1.0 / s),
+            transient_remaining: 0.0,
+            settled: true,
+        },
+        Start::FromRest => {
+            let tau = slowest_decay(&ss).map(|s| 1.0 / s);
+            let rem = tau.map_or(1.0, |tau| (-duration / tau).exp());
+            Settling {
+                slowest_time_constant_s: tau,
+                transient_remaining: rem,
+                settled: rem < 1e-3,
+            }
+        }
+    };
+    Ok(TimeHistory {
+        t,
+        input,
+        outputs,
+        settling,
+    })
+}
+
+/// First-order-hold step matrices `(Φ, Γ₁, Γ₂)` for a time step `dt`.
+pub fn foh_matrices(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    dt: f64,
+) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    let (n, m) = (a.nrows(), b.ncols());
+    let mut f = DMatrix::zeros(n + 2 * m, n + 2 * m);
+    f.view_mut((0, 0), (n, n)).copy_from(&(a * dt));
+    f.view_mut((0, n), (n, m)).copy_from(&(b * dt));
+    for j in 0..m {
+        f[(n + j, n + m + j)] = 1.0;
+    }
+    let e = f.exp();
+    (
+        e.view((0, 0), (n, n)).into_owned(),
+        e.view((0, n), (n, m)).into_owned(),
+        e.view((0, n + m), (n, m)).into_owned(),
+    )
+}
+
+/// Simulates a sampled input (samples `u[k]` at `t = k dt`, linear between samples) from rest
+/// with the first-order hold; returns every output at every sample.
+pub fn simulate_sampled(
+    model: &LinearModel,
+    input: usize,
+    u: &[f64],
+    dt: f64,
+) -> Result<Vec<Vec<f64>>> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(Error::InvalidArgument {
+            what: format!("time step {dt} s"),
+            expected: "a finite time step above 0 s".into(),
+        });
+    }
+    let ss = StateSpace::new(model)?;
+    let b = ss.b.column(input).into_owned();
+    let bm = DMatrix::from_column_slice(b.len(), 1, b.as_slice());
+    let (phi, g1, g2) = foh_matrices(&ss.a, &bm, dt);
+    let n = ss.n_states();
+    let ny = ss.c.nrows();
+    let mut x = DVector::zeros(n);
+    let mut out = vec![Vec::with_capacity(u.len()); ny];
+    for k in 0..u.len() {
+        for o in 0..ny {
+            out[o].push((ss.c.row(o) * &x)[0] + ss.d[(o, input)] * u[k]);
+        }
+        if k + 1 < u.len() {
+            x = &phi * &x + g1.column(0) * u[k] + g2.column(0) * (u[k + 1] - u[k]);
+        }
+    }
+    Ok(out)
+}
