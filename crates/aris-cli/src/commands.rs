@@ -3,9 +3,13 @@
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
-use aris::config::{Kind, Model};
+use aris::config::{Kind, Model, Source, TimeChannel};
+use aris::frf::C64;
 use aris::frf::{frequency_response, sweep};
 use aris::isolator::Isolator;
+use aris::time::{
+    simulate, slowest_time_constant, steady_state, Excitation, Start, TimeHistory, TimeOptions,
+};
 use aris::tuning::tune;
 use aris::zeros::path_zeros;
 use comfy_table::{presets, CellAlignment, Table};
@@ -73,6 +77,36 @@ pub fn run(cli: &Cli) -> Result<()> {
                 plot.as_deref(),
                 cli.json,
             )
+        }
+        Command::Time {
+            file,
+            freq,
+            rotor,
+            rotor_rpm,
+            blades,
+            harmonics,
+            amplitude,
+            duration,
+            dt,
+            from_rest,
+            channels,
+            csv,
+            plot,
+        } => {
+            check_plot_path(plot.as_deref())?;
+            let model = crate::load::load(file)?;
+            let exc = excitation(
+                &model, *freq, *rotor, *rotor_rpm, *blades, harmonics, *amplitude,
+            )?;
+            let opts = TimeArgs {
+                duration: *duration,
+                dt: *dt,
+                from_rest: *from_rest,
+                channels,
+                csv: csv.as_deref(),
+                plot: plot.as_deref(),
+            };
+            cmd_time(file, &model, &exc, &opts, cli.json)
         }
         Command::Zeros {
             file,
@@ -573,4 +607,308 @@ fn cmd_zeros(
     right(&mut tab, 1);
     println!("{tab}");
     Ok(())
+}
+
+/// The isolation case: the lowest antiresonance of the default channel's path.
+pub fn isolation_case_hz(model: &Model) -> Result<f64> {
+    let lm = &model.linear;
+    let name = model.default_channels().into_iter().next().ok_or_else(|| {
+        UsageError("the model has no outputs, so no antiresonance to excite at; give --freq".into())
+    })?;
+    let z = path_zeros(lm, lm.output_index(&name)?, 0)?;
+    z.lowest().map(|z| z.frequency_hz).ok_or_else(|| {
+        UsageError(format!(
+            "the path {} → {name} has no antiresonance to excite at; give --freq",
+            lm.inputs()[0].name
+        ))
+        .into()
+    })
+}
+
+fn excitation(
+    model: &Model,
+    freq: Option<f64>,
+    rotor: bool,
+    rotor_rpm: Option<f64>,
+    blades: Option<u32>,
+    harmonics: &[f64],
+    amplitude: f64,
+) -> Result<Excitation> {
+    let usage = |m: String| -> anyhow::Error { UsageError(m).into() };
+    if let Some(f) = freq {
+        if !(f.is_finite() && f > 0.0) {
+            return Err(usage(format!(
+                "--freq {f}: the excitation frequency must be above 0 Hz"
+            )));
+        }
+        return Ok(Excitation::single(0, f, amplitude));
+    }
+    if rotor || rotor_rpm.is_some() {
+        let file_rotor = model.rotor.as_ref();
+        if rotor && file_rotor.is_none() && rotor_rpm.is_none() {
+            return Err(usage("--rotor: the file has no `[rotor]` table (blades, rpm, amplitudes); add one or give --rotor-rpm and --blades".into()));
+        }
+        let rpm = rotor_rpm
+            .or(file_rotor.map(|r| r.rpm))
+            .expect("one of them is given");
+        let n = blades.or(file_rotor.map(|r| r.blades)).ok_or_else(|| {
+            usage("--rotor-rpm needs --blades (or a `[rotor]` table in the file)".into())
+        })?;
+        let (amps, phases) = if !harmonics.is_empty() {
+            (harmonics.to_vec(), vec![])
+        } else if let Some(r) = file_rotor {
+            (r.amplitudes.clone(), r.phases_deg.clone())
+        } else {
+            (vec![amplitude], vec![])
+        };
+        let input = file_rotor.map_or(0, |r| r.input);
+        return Excitation::rotor(input, n, rpm, &amps, &phases).map_err(|e| usage(e.to_string()));
+    }
+    Ok(Excitation::single(0, isolation_case_hz(model)?, amplitude))
+}
+
+struct TimeArgs<'a> {
+    duration: Option<f64>,
+    dt: Option<f64>,
+    from_rest: bool,
+    channels: &'a [String],
+    csv: Option<&'a Path>,
+    plot: Option<&'a Path>,
+}
+
+/// A channel's samples and steady state, in display units.
+pub struct ChannelData {
+    pub channel: TimeChannel,
+    pub samples: Vec<f64>,
+    /// Complex steady-state amplitude per harmonic (display units).
+    pub steady: Vec<C64>,
+}
+
+/// Runs a time simulation and maps the model outputs to the file's time channels.
+pub fn time_channels(
+    model: &Model,
+    exc: &Excitation,
+    opts: &TimeOptions,
+    names: &[String],
+) -> Result<(TimeHistory, Vec<ChannelData>)> {
+    let all = model.time_channels();
+    let chosen: Vec<TimeChannel> = if names.is_empty() {
+        all
+    } else {
+        names
+            .iter()
+            .map(|n| {
+                all.iter().find(|c| &c.name == n).cloned().ok_or_else(|| {
+                    anyhow::Error::from(UsageError(format!(
+                        "unknown channel `{n}`; available: {}",
+                        all.iter()
+                            .map(|c| c.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )))
+                })
+            })
+            .collect::<Result<_>>()?
+    };
+    let th = simulate(&model.linear, exc, opts)?;
+    let ys = steady_state(&model.linear, exc)?;
+    let data = chosen
+        .into_iter()
+        .map(|c| {
+            let (samples, steady): (Vec<f64>, Vec<C64>) = match c.source {
+                Source::Input => (
+                    th.input.iter().map(|v| v * c.scale).collect(),
+                    exc.harmonics
+                        .iter()
+                        .map(|h| C64::from_polar(h.amplitude * c.scale, h.phase_deg.to_radians()))
+                        .collect(),
+                ),
+                Source::Output(o) => (
+                    th.outputs[o].iter().map(|v| v * c.scale).collect(),
+                    ys[o].iter().map(|y| y * c.scale).collect(),
+                ),
+            };
+            ChannelData {
+                channel: c,
+                samples,
+                steady,
+            }
+        })
+        .collect();
+    Ok((th, data))
+}
+
+fn cmd_time(
+    file: &Path,
+    model: &Model,
+    exc: &Excitation,
+    a: &TimeArgs,
+    json_out: bool,
+) -> Result<()> {
+    let fmin = exc
+        .harmonics
+        .iter()
+        .map(|h| h.frequency_hz)
+        .fold(f64::INFINITY, f64::min);
+    let fmax = exc
+        .harmonics
+        .iter()
+        .map(|h| h.frequency_hz)
+        .fold(0.0, f64::max);
+    let tau = slowest_time_constant(&model.linear)?;
+    let duration = match a.duration {
+        Some(d) => d,
+        None if a.from_rest => tau.map_or(20.0 / fmin, |t| (5.0 * t).clamp(5.0 / fmin, 60.0)),
+        None => 5.0 / fmin,
+    };
+    let dt = a.dt.unwrap_or(1.0 / (64.0 * fmax));
+    let opts = TimeOptions {
+        dt,
+        duration,
+        start: if a.from_rest {
+            Start::FromRest
+        } else {
+            Start::SteadyState
+        },
+    };
+    let (th, data) = time_channels(model, exc, &opts, a.channels)?;
+    let mut written = Vec::new();
+    if let Some(path) = a.csv {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let mut header = vec!["t_s".to_string()];
+        header.extend(data.iter().map(|d| d.channel.name.clone()));
+        w.write_record(&header)?;
+        for (n, t) in th.t.iter().enumerate() {
+            let mut rec = vec![format!("{t:.9e}")];
+            rec.extend(data.iter().map(|d| format!("{:.9e}", d.samples[n])));
+            w.write_record(&rec)?;
+        }
+        crate::write::atomic(path, &w.into_inner().context("cannot format the CSV")?)?;
+        written.push(path.display().to_string());
+    }
+    if let Some(path) = a.plot {
+        let fig = crate::plot::TimePlot {
+            title: format!(
+                "{}: {}",
+                model.title.clone().unwrap_or_else(|| "time history".into()),
+                describe_excitation(exc)
+            ),
+            t: &th.t,
+            channels: data
+                .iter()
+                .map(|d| {
+                    (
+                        format!("{} / {}", d.channel.name, d.channel.unit),
+                        d.samples.as_slice(),
+                    )
+                })
+                .collect(),
+        };
+        crate::plot::write(&fig, path)?;
+        written.push(path.display().to_string());
+    }
+    let s = &th.settling;
+    let unsettled = a.from_rest && !s.settled;
+    if json_out {
+        let mut channels = serde_json::Map::new();
+        for d in &data {
+            let first = d.steady[0];
+            channels.insert(
+                d.channel.name.clone(),
+                json!({
+                    "unit": d.channel.unit,
+                    "amplitude": first.norm(),
+                    "phase_deg": first.im.atan2(first.re).to_degrees(),
+                    "harmonics": exc.harmonics.iter().zip(&d.steady).map(|(h, y)| json!({
+                        "frequency_hz": h.frequency_hz,
+                        "amplitude": y.norm(),
+                        "phase_deg": y.im.atan2(y.re).to_degrees(),
+                    })).collect::<Vec<_>>(),
+                    "max_abs_simulated": d.samples.iter().fold(0.0_f64, |m, v| m.max(v.abs())),
+                }),
+            );
+        }
+        return print_json(&json!({
+            "file": file.display().to_string(),
+            "excitation": exc.harmonics.iter().map(|h| json!({
+                "frequency_hz": h.frequency_hz, "amplitude": h.amplitude, "phase_deg": h.phase_deg,
+            })).collect::<Vec<_>>(),
+            "start": if a.from_rest { "rest" } else { "steady_state" },
+            "dt_s": dt,
+            "duration_s": *th.t.last().unwrap_or(&0.0),
+            "samples": th.t.len(),
+            "settling": {
+                "slowest_time_constant_s": s.slowest_time_constant_s,
+                "transient_remaining": s.transient_remaining,
+                "settled": s.settled,
+            },
+            "channels": channels,
+            "written": written,
+        }));
+    }
+    println!(
+        "{} — {}, {} samples of {:.3e} s over {:.4} s, {}",
+        model
+            .title
+            .clone()
+            .unwrap_or_else(|| file.display().to_string()),
+        describe_excitation(exc),
+        th.t.len(),
+        dt,
+        th.t.last().unwrap_or(&0.0),
+        if a.from_rest {
+            "from rest"
+        } else {
+            "started on the steady state"
+        }
+    );
+    let mut tab = table();
+    let mut header = vec!["channel".to_string(), "unit".into()];
+    for h in &exc.harmonics {
+        header.push(format!("amplitude at {:.2} Hz", h.frequency_hz));
+        header.push("phase / deg".into());
+    }
+    header.push("max |simulated|".into());
+    tab.set_header(header);
+    for d in &data {
+        let mut row = vec![d.channel.name.clone(), d.channel.unit.clone()];
+        for y in &d.steady {
+            row.push(format!("{:.4e}", y.norm()));
+            row.push(format!("{:.2}", y.im.atan2(y.re).to_degrees()));
+        }
+        row.push(format!(
+            "{:.4e}",
+            d.samples.iter().fold(0.0_f64, |m, v| m.max(v.abs()))
+        ));
+        tab.add_row(row);
+    }
+    right(&mut tab, 2);
+    println!("{tab}");
+    println!(
+        "amplitudes and phases: steady state, y = A sin(ωt + φ) against the excitation's sin(ωt)"
+    );
+    for w in written {
+        println!("wrote {w}");
+    }
+    if unsettled {
+        let advice = match s.slowest_time_constant_s {
+            Some(t) => format!(
+                "the slowest mode decays with τ = {t:.3} s, so {:.3}% of the transient is left; run with --duration {:.1} (10 τ) or without --from-rest",
+                100.0 * s.transient_remaining,
+                10.0 * t
+            ),
+            None => "a mode of this model does not decay (undamped or rigid-body), so it never settles; run without --from-rest for the steady state".into(),
+        };
+        eprintln!("warning: not yet at steady state: {advice}");
+    }
+    Ok(())
+}
+
+fn describe_excitation(exc: &Excitation) -> String {
+    let parts: Vec<String> = exc
+        .harmonics
+        .iter()
+        .map(|h| format!("{} N at {:.3} Hz", h.amplitude, h.frequency_hz))
+        .collect();
+    format!("F = {}", parts.join(" + "))
 }

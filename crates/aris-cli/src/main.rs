@@ -72,6 +72,51 @@ pub enum Command {
         #[arg(long)]
         plot: Option<PathBuf>,
     },
+    /// Time history under sinusoidal or rotor-harmonic excitation; by default the isolation
+    /// case (a sinusoid at the model's antiresonance), started on the steady state.
+    Time {
+        /// The model file (TOML).
+        file: PathBuf,
+        /// Excitation frequency, Hz (default: the model's antiresonance, the isolation case).
+        #[arg(long, allow_negative_numbers = true, conflicts_with_all = ["rotor", "rotor_rpm"])]
+        freq: Option<f64>,
+        /// Use the file's `[rotor]` excitation (blade count, speed, harmonic amplitudes).
+        #[arg(long)]
+        rotor: bool,
+        /// Rotor speed, rpm: excite at the blade-passage harmonics n·Ω, 2n·Ω, …
+        #[arg(long, allow_negative_numbers = true)]
+        rotor_rpm: Option<f64>,
+        /// Blade count n (with --rotor-rpm; default: the file's `[rotor]`).
+        #[arg(long)]
+        blades: Option<u32>,
+        /// Amplitude of each rotor harmonic, N, comma-separated (default: the file's
+        /// `[rotor]`, or --amplitude for n·Ω alone).
+        #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+        harmonics: Vec<f64>,
+        /// Amplitude of a single-frequency excitation, N.
+        #[arg(long, default_value_t = 1000.0, allow_negative_numbers = true)]
+        amplitude: f64,
+        /// Duration, s (default: 5 periods of the lowest frequency; from rest, 5 time
+        /// constants of the slowest mode, at most 60 s).
+        #[arg(long, allow_negative_numbers = true)]
+        duration: Option<f64>,
+        /// Time step, s (default: 64 samples per period of the highest frequency). The scheme
+        /// is exact for harmonic excitation: the step only sets the sampling.
+        #[arg(long, allow_negative_numbers = true)]
+        dt: Option<f64>,
+        /// Start from rest (transient and build-up visible) instead of on the steady state.
+        #[arg(long)]
+        from_rest: bool,
+        /// A channel by name; repeat for several. Default: all.
+        #[arg(long = "channel")]
+        channels: Vec<String>,
+        /// Write the samples as CSV (`t_s`, then the channels).
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Write a plot (.svg or .png).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
     /// Transmission zeros (antiresonances) of input→output paths of any model.
     Zeros {
         /// The model file (TOML).

@@ -66,26 +66,59 @@ fn fmt_num(v: f64) -> String {
     }
 }
 
+/// Something that can be drawn on any plotters backend.
+pub trait Figure {
+    /// Size in pixels.
+    fn size(&self) -> (u32, u32) {
+        (1100, 760)
+    }
+    /// Draws the figure.
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<()>
+    where
+        DB::ErrorType: 'static;
+}
+
+impl Figure for FrfPlot<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        draw(root, self)
+    }
+}
+
+/// Renders a figure to an SVG document.
+pub fn to_svg<F: Figure>(fig: &F) -> Result<String> {
+    register_font();
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, fig.size()).into_drawing_area();
+        fig.draw(&root)?;
+        root.present()
+            .map_err(|e| anyhow!("cannot render the plot: {e}"))?;
+    }
+    Ok(svg)
+}
+
 /// Writes the plot to `path` (`.svg` or `.png`), atomically.
 pub fn write_frf(plot: &FrfPlot, path: &Path) -> Result<()> {
+    write(plot, path)
+}
+
+/// Writes a figure to `path` (`.svg` or `.png`), atomically.
+pub fn write<F: Figure>(plot: &F, path: &Path) -> Result<()> {
     register_font();
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase())
         .unwrap_or_default();
-    let size = (1100u32, 760u32);
+    let size = plot.size();
     match ext.as_str() {
-        "svg" => {
-            let mut svg = String::new();
-            {
-                let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-                draw(&root, plot)?;
-                root.present()
-                    .map_err(|e| anyhow!("cannot render the plot: {e}"))?;
-            }
-            crate::write::atomic(path, svg.as_bytes())
-        }
+        "svg" => crate::write::atomic(path, to_svg(plot)?.as_bytes()),
         "png" => {
             let dir = match path.parent() {
                 Some(p) if !p.as_os_str().is_empty() => p,
@@ -98,7 +131,7 @@ pub fn write_frf(plot: &FrfPlot, path: &Path) -> Result<()> {
                 .with_context(|| format!("cannot create a temporary file in {}", dir.display()))?;
             {
                 let root = BitMapBackend::new(tmp.path(), size).into_drawing_area();
-                draw(&root, plot)?;
+                plot.draw(&root)?;
                 root.present()
                     .map_err(|e| anyhow!("cannot render the plot: {e}"))?;
             }
@@ -267,4 +300,160 @@ where
         ))?;
     }
     Ok(())
+}
+
+/// Stacked time histories, one panel per channel (the paper's Figs. 12 and 13).
+pub struct TimePlot<'a> {
+    pub title: String,
+    pub t: &'a [f64],
+    /// (label with unit, samples)
+    pub channels: Vec<(String, &'a [f64])>,
+}
+
+impl Figure for TimePlot<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1100, 130 * self.channels.len().max(1) as u32 + 110)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("cannot render the plot: {e:?}");
+        root.fill(&WHITE).map_err(err)?;
+        let root = root
+            .titled(
+                &self.title,
+                ("sans-serif", 22).into_font().style(FontStyle::Bold),
+            )
+            .map_err(err)?;
+        let n = self.channels.len().max(1);
+        let h = root.dim_in_pixel().1;
+        let bottom_axis = 50u32;
+        let panel = (h.saturating_sub(bottom_axis)) / n as u32;
+        let mut rest = root.clone();
+        let (t0, t1) = (self.t[0], *self.t.last().expect("samples"));
+        for (k, (label, y)) in self.channels.iter().enumerate() {
+            let last = k + 1 == n;
+            let area = if last {
+                rest.clone()
+            } else {
+                let (area, next) = rest.split_vertically(panel);
+                rest = next;
+                area
+            };
+            let ymax = y.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            let ymax = if ymax > 0.0 { ymax * 1.15 } else { 1.0 };
+            let c = COLORS[k % COLORS.len()];
+            let mut ch = ChartBuilder::on(&area)
+                .margin_left(12)
+                .margin_right(40)
+                .margin_top(6)
+                .x_label_area_size(if last { bottom_axis } else { 0 })
+                .y_label_area_size(110)
+                .build_cartesian_2d(t0..t1, -ymax..ymax)
+                .map_err(err)?;
+            let mut mesh = ch.configure_mesh();
+            mesh.y_desc(label.as_str())
+                .y_labels(3)
+                .y_label_formatter(&|v| fmt_num(*v))
+                .x_label_formatter(&|v| fmt_num(*v))
+                .label_style(("sans-serif", 15).into_font())
+                .axis_desc_style(("sans-serif", 15).into_font())
+                .light_line_style(RGBColor(240, 240, 240))
+                .bold_line_style(RGBColor(215, 215, 215));
+            if last {
+                mesh.x_desc("time / s");
+            }
+            mesh.draw().map_err(err)?;
+            ch.draw_series(LineSeries::new(
+                self.t.iter().cloned().zip(y.iter().cloned()),
+                c.stroke_width(1),
+            ))
+            .map_err(err)?;
+        }
+        Ok(())
+    }
+}
+
+/// Line spectra in and out (the paper's Fig. 3): amplitude per rotor harmonic, log scale.
+pub struct SpectrumPlot {
+    pub title: String,
+    pub y_label: String,
+    /// (label, [(frequency Hz, amplitude)])
+    pub series: Vec<(String, Vec<(f64, f64)>)>,
+    pub x_max_hz: f64,
+}
+
+impl Figure for SpectrumPlot {
+    fn size(&self) -> (u32, u32) {
+        (1100, 560)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("cannot render the plot: {e:?}");
+        root.fill(&WHITE).map_err(err)?;
+        let vals: Vec<f64> = self
+            .series
+            .iter()
+            .flat_map(|(_, s)| s.iter().map(|p| p.1))
+            .filter(|v| *v > 0.0 && v.is_finite())
+            .collect();
+        let vmax = vals.iter().cloned().fold(f64::MIN_POSITIVE, f64::max);
+        let vmin = vals.iter().cloned().fold(vmax, f64::min).max(vmax * 1e-6);
+        let (lo, hi) = (vmin / 3.0, vmax * 3.0);
+        let mut ch = ChartBuilder::on(root)
+            .caption(
+                &self.title,
+                ("sans-serif", 22).into_font().style(FontStyle::Bold),
+            )
+            .margin(12)
+            .margin_right(40)
+            .x_label_area_size(50)
+            .y_label_area_size(90)
+            .build_cartesian_2d(0.0..self.x_max_hz, (lo..hi).log_scale())
+            .map_err(err)?;
+        ch.configure_mesh()
+            .x_desc("frequency / Hz")
+            .y_desc(self.y_label.as_str())
+            .x_label_formatter(&|v| fmt_num(*v))
+            .y_label_formatter(&|v| fmt_num(*v))
+            .label_style(("sans-serif", 16).into_font())
+            .axis_desc_style(("sans-serif", 16).into_font())
+            .light_line_style(RGBColor(240, 240, 240))
+            .bold_line_style(RGBColor(210, 210, 210))
+            .draw()
+            .map_err(err)?;
+        let ns = self.series.len().max(1) as f64;
+        for (k, (label, pts)) in self.series.iter().enumerate() {
+            let c = COLORS[k % COLORS.len()];
+            // Side-by-side stems, offset by a fraction of the axis so both remain visible.
+            let off = (k as f64 - (ns - 1.0) / 2.0) * self.x_max_hz * 0.006;
+            ch.draw_series(pts.iter().map(|&(f, a)| {
+                PathElement::new(
+                    vec![(f + off, lo), (f + off, a.clamp(lo, hi))],
+                    c.stroke_width(5),
+                )
+            }))
+            .map_err(err)?
+            .label(label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(5)));
+            ch.draw_series(
+                pts.iter()
+                    .map(|&(f, a)| Circle::new((f + off, a.clamp(lo, hi)), 4, c.filled())),
+            )
+            .map_err(err)?;
+        }
+        ch.configure_series_labels()
+            .background_style(WHITE.mix(0.9))
+            .border_style(RGBColor(180, 180, 180))
+            .label_font(("sans-serif", 16).into_font())
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(err)?;
+        Ok(())
+    }
 }

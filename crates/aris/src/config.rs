@@ -187,6 +187,22 @@ pub struct RawOutput {
     pub on: Spanned<BTreeMap<String, Spanned<f64>>>,
 }
 
+/// `[rotor]`: the rotor's blade-passage excitation.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRotor {
+    /// Blade count n.
+    pub blades: Spanned<i64>,
+    /// Rotor speed, rpm.
+    pub rpm: Spanned<f64>,
+    /// Amplitude of each harmonic k·n·Ω (k = 1, 2, …), in the input's unit (N).
+    pub amplitudes: Spanned<Vec<f64>>,
+    /// Phase of each harmonic, degrees (default 0).
+    pub phases_deg: Option<Spanned<Vec<f64>>>,
+    /// The input it drives (default: the model's first input, `f_r` for a rig).
+    pub input: Option<Spanned<String>>,
+}
+
 /// The whole file as written.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -205,6 +221,42 @@ pub struct RawFile {
     pub input: Option<Vec<Spanned<RawInput>>>,
     /// Generic outputs.
     pub output: Option<Vec<Spanned<RawOutput>>>,
+    /// Rotor excitation.
+    pub rotor: Option<Spanned<RawRotor>>,
+}
+
+/// The rotor's excitation: blade count, speed and the amplitude of each n·Ω harmonic.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rotor {
+    /// Blade count n.
+    pub blades: u32,
+    /// Rotor speed, rpm.
+    pub rpm: f64,
+    /// Amplitude of harmonic k·n·Ω, k = 1, 2, …, in the input's unit.
+    pub amplitudes: Vec<f64>,
+    /// Phase of each harmonic, degrees.
+    pub phases_deg: Vec<f64>,
+    /// Index of the input it drives.
+    pub input: usize,
+}
+
+impl Rotor {
+    /// The excitation this rotor produces.
+    pub fn excitation(&self) -> crate::time::Excitation {
+        crate::time::Excitation::rotor(
+            self.input,
+            self.blades,
+            self.rpm,
+            &self.amplitudes,
+            &self.phases_deg,
+        )
+        .expect("validated when the file was read")
+    }
+
+    /// n·Ω in Hz.
+    pub fn blade_passage_hz(&self) -> f64 {
+        self.blades as f64 * self.rpm / 60.0
+    }
 }
 
 /// The paper's test rig with one isolator.
@@ -236,6 +288,8 @@ pub struct Model {
     pub kind: Kind,
     /// The linear model every analysis runs on.
     pub linear: LinearModel,
+    /// The rotor excitation, if the file gives one.
+    pub rotor: Option<Rotor>,
 }
 
 impl Model {
@@ -262,25 +316,160 @@ impl Model {
             });
         }
         let title = raw.title.clone();
-        if rigfile {
+        let raw_rotor = raw.rotor.clone();
+        let (kind, linear) = if rigfile {
             let rm = rig_model(raw)?;
             let linear = rm.rig.model(&rm.isolator)?;
-            Ok(Model {
-                title,
-                kind: Kind::Rig(rm),
-                linear,
-            })
+            (Kind::Rig(rm), linear)
         } else if generic {
-            Ok(Model {
-                title,
-                kind: Kind::Generic,
-                linear: generic_model(raw)?,
-            })
+            (Kind::Generic, generic_model(raw)?)
         } else {
-            Err(Error::InvalidModel {
+            return Err(Error::InvalidModel {
                 message: "the file describes no model: give `[rig]` with `[isolator]`, or `[model]` with `[[element]]`s".into(),
                 span: None,
-            })
+            });
+        };
+        let rotor = raw_rotor.map(|r| rotor(&r, &linear)).transpose()?;
+        Ok(Model {
+            title,
+            kind,
+            linear,
+            rotor,
+        })
+    }
+}
+
+fn rotor(raw: &Spanned<RawRotor>, linear: &LinearModel) -> Result<Rotor> {
+    let r = raw.get_ref();
+    let blades = *r.blades.get_ref();
+    if !(1..=64).contains(&blades) {
+        return Err(Error::InvalidParameter {
+            key: "rotor.blades".into(),
+            value: blades as f64,
+            expected: "the blade count must be an integer from 1 to 64".into(),
+            span: Some(r.blades.span()),
+        });
+    }
+    let rpm = *r.rpm.get_ref();
+    if !(rpm.is_finite() && rpm > 0.0) {
+        return Err(Error::InvalidParameter {
+            key: "rotor.rpm".into(),
+            value: rpm,
+            expected: "the rotor speed must be a finite number above 0 rpm".into(),
+            span: Some(r.rpm.span()),
+        });
+    }
+    let amplitudes = r.amplitudes.get_ref().clone();
+    if amplitudes.is_empty() || amplitudes.iter().any(|a| !a.is_finite() || *a < 0.0) {
+        return Err(Error::InvalidModel {
+            message: "`rotor.amplitudes` must list at least one finite amplitude >= 0 (N), one per harmonic n·Ω, 2n·Ω, …".into(),
+            span: Some(r.amplitudes.span()),
+        });
+    }
+    let phases_deg = match &r.phases_deg {
+        Some(p) => {
+            if p.get_ref().len() != amplitudes.len() || p.get_ref().iter().any(|x| !x.is_finite()) {
+                return Err(Error::InvalidModel {
+                    message: format!(
+                        "`rotor.phases_deg` must give one finite phase per amplitude ({} of them)",
+                        amplitudes.len()
+                    ),
+                    span: Some(p.span()),
+                });
+            }
+            p.get_ref().clone()
+        }
+        None => vec![0.0; amplitudes.len()],
+    };
+    let input = match &r.input {
+        Some(name) => linear
+            .input_index(name.get_ref())
+            .map_err(|e| Error::InvalidModel {
+                message: e.to_string(),
+                span: Some(name.span()),
+            })?,
+        None => 0,
+    };
+    Ok(Rotor {
+        blades: blades as u32,
+        rpm,
+        amplitudes,
+        phases_deg,
+        input,
+    })
+}
+
+/// Where a time-history channel comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Source {
+    /// The excitation itself.
+    Input,
+    /// A model output (by index), per unit input.
+    Output(usize),
+}
+
+/// A channel of a time history: a scaled input or output, in display units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeChannel {
+    /// Name, e.g. `dz_mm`.
+    pub name: String,
+    /// Unit of the channel, e.g. `mm`.
+    pub unit: String,
+    /// Where it comes from.
+    pub source: Source,
+    /// Factor from the source's SI value to the channel's unit.
+    pub scale: f64,
+}
+
+impl Model {
+    /// The channels of a time history. For a rig, those of the paper's Figs. 12 and 13:
+    /// `force_r` (N), `acc_r`, `acc_f`, `acc_d` (m/s²), `dz_mm` (mm), and `dp_bar` (bar,
+    /// hydraulic) or `phi_d` (rad, mechanical). For a generic model: `u` and every output.
+    pub fn time_channels(&self) -> Vec<TimeChannel> {
+        let lm = &self.linear;
+        let out = |name: &str, src: &str, unit: &str, scale: f64| TimeChannel {
+            name: name.into(),
+            unit: unit.into(),
+            source: Source::Output(lm.output_index(src).expect("rig outputs exist")),
+            scale,
+        };
+        match &self.kind {
+            Kind::Rig(r) => {
+                let mut v = vec![
+                    TimeChannel {
+                        name: "force_r".into(),
+                        unit: "N".into(),
+                        source: Source::Input,
+                        scale: 1.0,
+                    },
+                    out("acc_r", "acc_r", "m/s²", 1.0),
+                    out("acc_f", "acc_f", "m/s²", 1.0),
+                    out("dz_mm", "dz", "mm", 1e3),
+                    out("acc_d", "acc_d", "m/s²", 1.0),
+                ];
+                match r.isolator {
+                    Isolator::Hydraulic(_) => v.push(out("dp_bar", "delta_p", "bar", 1e-5)),
+                    Isolator::Mechanical(_) => v.push(out("phi_d", "phi_d", "rad", 1.0)),
+                }
+                v
+            }
+            Kind::Generic => {
+                let mut v = vec![TimeChannel {
+                    name: "u".into(),
+                    unit: "N".into(),
+                    source: Source::Input,
+                    scale: 1.0,
+                }];
+                for (i, o) in lm.outputs().iter().enumerate() {
+                    v.push(TimeChannel {
+                        name: o.name.clone(),
+                        unit: o.unit.trim_end_matches("/N").to_string(),
+                        source: Source::Output(i),
+                        scale: 1.0,
+                    });
+                }
+                v
+            }
         }
     }
 

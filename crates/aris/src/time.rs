@@ -221,6 +221,13 @@ fn slowest_decay(ss: &StateSpace) -> Option<f64> {
     Some(sigma)
 }
 
+/// Time constant 1/σ (s) of the model's slowest decaying mode; `None` if some mode does not
+/// decay (undamped, or a rigid-body mode).
+pub fn slowest_time_constant(model: &LinearModel) -> Result<Option<f64>> {
+    let ss = StateSpace::new(model)?;
+    Ok(slowest_decay(&ss).map(|s| 1.0 / s))
+}
+
 fn check_options(opts: &TimeOptions) -> Result<usize> {
     if !(opts.dt.is_finite() && opts.dt > 0.0) {
         return Err(Error::InvalidArgument {
