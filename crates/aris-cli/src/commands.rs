@@ -108,6 +108,7 @@ pub fn run(cli: &Cli) -> Result<()> {
             };
             cmd_time(file, &model, &exc, &opts, cli.json)
         }
+        Command::Report { file, output } => crate::report::run(file, output.as_deref(), cli.json),
         Command::Zeros {
             file,
             channels,
@@ -373,13 +374,17 @@ fn cmd_modes(file: &Path, json_out: bool) -> Result<()> {
     Ok(())
 }
 
-fn antiresonance_markers(model: &Model, lo: f64, hi: f64) -> Vec<(String, f64)> {
+fn antiresonance_markers(model: &Model, lo: f64, hi: f64) -> Vec<crate::plot::Marker> {
     match tune(model, None) {
         Ok(ts) => ts
             .iter()
             .filter_map(|t| t.model_hz())
             .filter(|f| (lo..=hi).contains(f))
-            .map(|f| (format!("antiresonance {f:.2} Hz"), f))
+            .map(|f| crate::plot::Marker {
+                label: format!("antiresonance {f:.2} Hz"),
+                frequency_hz: f,
+                kind: crate::plot::MarkerKind::Antiresonance,
+            })
             .collect(),
         Err(_) => vec![],
     }

@@ -34,12 +34,17 @@ impl std::error::Error for FileError {}
 
 /// Reads and validates a model file.
 pub fn load(path: &Path) -> Result<Model, FileError> {
+    load_with_source(path).map(|(m, _)| m)
+}
+
+/// Reads and validates a model file; also returns its text.
+pub fn load_with_source(path: &Path) -> Result<(Model, String), FileError> {
     let source = std::fs::read_to_string(path).map_err(|e| FileError {
         path: path.to_path_buf(),
         message: format!("cannot read the model file: {e}"),
         at: None,
     })?;
-    Model::from_toml(&source).map_err(|e| {
+    let model = Model::from_toml(&source).map_err(|e| {
         let at = e.span().map(|span| {
             let (line, col) = line_col(&source, span.start);
             let text = source.lines().nth(line - 1).unwrap_or("").to_string();
@@ -50,5 +55,6 @@ pub fn load(path: &Path) -> Result<Model, FileError> {
             message: e.to_string(),
             at,
         }
-    })
+    })?;
+    Ok((model, source))
 }

@@ -7,6 +7,7 @@
 mod commands;
 mod load;
 mod plot;
+mod report;
 mod write;
 
 use std::path::PathBuf;
@@ -116,6 +117,16 @@ pub enum Command {
         /// Write a plot (.svg or .png).
         #[arg(long)]
         plot: Option<PathBuf>,
+    },
+    /// The paper's results for this model in one self-contained HTML page (plus a PNG and a
+    /// CSV per figure and summary.json): parameters, tuning, modes, transmissibility,
+    /// isolation-case time histories, rotor harmonics and isolation efficiency.
+    Report {
+        /// The model file (TOML).
+        file: PathBuf,
+        /// Output directory (default: `<file stem>-report` in the current directory).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
     },
     /// Transmission zeros (antiresonances) of input→output paths of any model.
     Zeros {

@@ -23,8 +23,33 @@ pub struct FrfPlot<'a> {
     pub frequencies_hz: &'a [f64],
     pub series: Vec<Series<'a>>,
     pub log_x: bool,
-    /// Vertical markers: (label, frequency in Hz).
-    pub markers: Vec<(String, f64)>,
+    /// Vertical markers.
+    pub markers: Vec<Marker>,
+}
+
+/// A vertical line at a frequency.
+pub struct Marker {
+    pub label: String,
+    pub frequency_hz: f64,
+    pub kind: MarkerKind,
+}
+
+/// What a marker marks (sets its colour; one legend entry per kind).
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum MarkerKind {
+    Antiresonance,
+    Resonance,
+    Harmonic,
+}
+
+impl MarkerKind {
+    fn color(self) -> RGBColor {
+        match self {
+            MarkerKind::Antiresonance => RGBColor(90, 90, 90),
+            MarkerKind::Resonance => RGBColor(230, 120, 0),
+            MarkerKind::Harmonic => RGBColor(0, 150, 80),
+        }
+    }
 }
 
 static FONT: Once = Once::new();
@@ -135,6 +160,7 @@ pub fn write<F: Figure>(plot: &F, path: &Path) -> Result<()> {
                 root.present()
                     .map_err(|e| anyhow!("cannot render the plot: {e}"))?;
             }
+            crate::write::make_readable(tmp.as_file())?;
             tmp.persist(path)
                 .map_err(|e| e.error)
                 .with_context(|| format!("cannot write {}", path.display()))?;
@@ -236,7 +262,8 @@ where
         .light_line_style(RGBColor(235, 235, 235))
         .bold_line_style(RGBColor(200, 200, 200))
         .draw()?;
-    for (k, s) in p.series.iter().enumerate() {
+    // Drawn last-first so that the first series lies on top where curves coincide.
+    for (k, s) in p.series.iter().enumerate().rev() {
         let c = COLORS[k % COLORS.len()];
         amp.draw_series(LineSeries::new(
             p.frequencies_hz
@@ -248,16 +275,24 @@ where
         .label(s.label.as_str())
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(2)));
     }
-    for (label, f) in &p.markers {
-        let grey = RGBColor(120, 120, 120);
-        amp.draw_series(DashedLineSeries::new(
-            vec![(*f, ylo), (*f, yhi)],
+    let mut seen: Vec<MarkerKind> = Vec::new();
+    let mut order: Vec<&Marker> = p.markers.iter().collect();
+    // The antiresonance on top of a rotor harmonic that falls on it.
+    order.sort_by_key(|m| m.kind == MarkerKind::Antiresonance);
+    for m in order {
+        let c = m.kind.color();
+        let series = amp.draw_series(DashedLineSeries::new(
+            vec![(m.frequency_hz, ylo), (m.frequency_hz, yhi)],
             6,
             4,
-            grey.stroke_width(1),
-        ))?
-        .label(label.as_str())
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], grey.stroke_width(1)));
+            c.stroke_width(2),
+        ))?;
+        if !seen.contains(&m.kind) {
+            seen.push(m.kind);
+            series.label(m.label.as_str()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(2))
+            });
+        }
     }
     amp.configure_series_labels()
         .background_style(WHITE.mix(0.9))
@@ -281,7 +316,7 @@ where
         .light_line_style(RGBColor(235, 235, 235))
         .bold_line_style(RGBColor(200, 200, 200))
         .draw()?;
-    for (k, s) in p.series.iter().enumerate() {
+    for (k, s) in p.series.iter().enumerate().rev() {
         let c = COLORS[k % COLORS.len()];
         ph.draw_series(LineSeries::new(
             p.frequencies_hz
@@ -291,12 +326,14 @@ where
             c.stroke_width(2),
         ))?;
     }
-    for (_, f) in &p.markers {
+    let mut order: Vec<&Marker> = p.markers.iter().collect();
+    order.sort_by_key(|m| m.kind == MarkerKind::Antiresonance);
+    for m in order {
         ph.draw_series(DashedLineSeries::new(
-            vec![(*f, plo), (*f, phi)],
+            vec![(m.frequency_hz, plo), (m.frequency_hz, phi)],
             6,
             4,
-            RGBColor(120, 120, 120).stroke_width(1),
+            m.kind.color().stroke_width(2),
         ))?;
     }
     Ok(())

@@ -20,8 +20,22 @@ pub fn atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     tmp.write_all(bytes)
         .and_then(|_| tmp.as_file().sync_all())
         .with_context(|| format!("cannot write {}", path.display()))?;
+    make_readable(tmp.as_file())?;
     tmp.persist(path)
         .map_err(|e| e.error)
         .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}
+
+/// Temporary files are created owner-only (0600); a written result should be readable like
+/// any other file the user creates (0644).
+pub fn make_readable(f: &std::fs::File) -> Result<()> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        f.set_permissions(std::fs::Permissions::from_mode(0o644))
+            .context("cannot set the file's permissions")?;
+    }
+    let _ = f;
     Ok(())
 }
