@@ -345,21 +345,37 @@ fn time_isolation_case_matches_frequency_response() {
     let v = json(&["time", &file, "--amplitude", "500"]);
     let src = std::fs::read_to_string(&file).unwrap();
     let model = aris::config::Model::from_toml(&src).unwrap();
-    let fa = aris::tuning::tune(&model, None).unwrap()[0].model_hz().unwrap();
+    let fa = aris::tuning::tune(&model, None).unwrap()[0]
+        .model_hz()
+        .unwrap();
     assert!((v["excitation"][0]["frequency_hz"].as_f64().unwrap() - fa).abs() < 1e-12);
     let lm = &model.linear;
     let o = lm.output_index("acc_f").unwrap();
-    let h = aris::frf::frequency_response(lm, &[(o, 0)], &[fa]).unwrap().channels[0].values[0];
+    let h = aris::frf::frequency_response(lm, &[(o, 0)], &[fa])
+        .unwrap()
+        .channels[0]
+        .values[0];
     let amp = v["channels"]["acc_f"]["amplitude"].as_f64().unwrap();
     assert!((amp / (500.0 * h.norm()) - 1.0).abs() < 1e-12);
     let o = lm.output_index("delta_p").unwrap();
-    let h = aris::frf::frequency_response(lm, &[(o, 0)], &[fa]).unwrap().channels[0].values[0];
+    let h = aris::frf::frequency_response(lm, &[(o, 0)], &[fa])
+        .unwrap()
+        .channels[0]
+        .values[0];
     let dp = v["channels"]["dp_bar"]["amplitude"].as_f64().unwrap();
-    assert!((dp / (500.0 * h.norm() / 1e5) - 1.0).abs() < 1e-12, "bar = 1e5 Pa");
-    assert_eq!(v["channels"]["force_r"]["amplitude"].as_f64().unwrap(), 500.0);
+    assert!(
+        (dp / (500.0 * h.norm() / 1e5) - 1.0).abs() < 1e-12,
+        "bar = 1e5 Pa"
+    );
+    assert_eq!(
+        v["channels"]["force_r"]["amplitude"].as_f64().unwrap(),
+        500.0
+    );
     assert_eq!(v["settling"]["settled"], true);
     // The simulated maximum of a steady-state run is the steady amplitude (sampled).
-    let max = v["channels"]["acc_r"]["max_abs_simulated"].as_f64().unwrap();
+    let max = v["channels"]["acc_r"]["max_abs_simulated"]
+        .as_f64()
+        .unwrap();
     let a_r = v["channels"]["acc_r"]["amplitude"].as_f64().unwrap();
     assert!(max <= a_r * (1.0 + 1e-9) && max > 0.99 * a_r);
 }
@@ -369,18 +385,38 @@ fn time_from_rest_warns_until_settled_and_writes_csv() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("t.csv");
     let out = aris()
-        .args(["time", &ex("braun1980-mechanical.toml"), "--from-rest", "--duration", "0.5", "--freq", "20"])
+        .args([
+            "time",
+            &ex("braun1980-mechanical.toml"),
+            "--from-rest",
+            "--duration",
+            "0.5",
+            "--freq",
+            "20",
+        ])
         .arg("--csv")
         .arg(&csv)
         .output()
         .unwrap();
     assert!(out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("not yet at steady state") && err.contains("--duration"), "{err}");
+    assert!(
+        err.contains("not yet at steady state") && err.contains("--duration"),
+        "{err}"
+    );
     let text = std::fs::read_to_string(&csv).unwrap();
-    assert_eq!(text.lines().next().unwrap(), "t_s,force_r,acc_r,acc_f,dz_mm,acc_d,phi_d");
+    assert_eq!(
+        text.lines().next().unwrap(),
+        "t_s,force_r,acc_r,acc_f,dz_mm,acc_d,phi_d"
+    );
     // From rest: everything starts at zero.
-    let first: Vec<f64> = text.lines().nth(1).unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+    let first: Vec<f64> = text
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
     assert!(first.iter().all(|v| *v == 0.0), "{first:?}");
 }
 
@@ -389,34 +425,71 @@ fn time_rotor_harmonics_from_file_and_flags() {
     let dir = tempfile::tempdir().unwrap();
     let src = std::fs::read_to_string(examples().join("braun1980-hydraulic.toml")).unwrap();
     let path = dir.path().join("rotor.toml");
-    std::fs::write(&path, format!("{src}\n[rotor]\nblades = 4\nrpm = 383.0\namplitudes = [1000.0, 250.0]\n")).unwrap();
+    std::fs::write(
+        &path,
+        format!("{src}\n[rotor]\nblades = 4\nrpm = 383.0\namplitudes = [1000.0, 250.0]\n"),
+    )
+    .unwrap();
     let p = path.display().to_string();
     let v = json(&["time", &p, "--rotor"]);
-    let f: Vec<f64> = v["excitation"].as_array().unwrap().iter().map(|h| h["frequency_hz"].as_f64().unwrap()).collect();
+    let f: Vec<f64> = v["excitation"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|h| h["frequency_hz"].as_f64().unwrap())
+        .collect();
     // k·n·Ω with n = 4, Ω = 383 rpm: 25.533 Hz and 51.067 Hz.
     assert!((f[0] - 4.0 * 383.0 / 60.0).abs() < 1e-12 && (f[1] - 8.0 * 383.0 / 60.0).abs() < 1e-12);
-    assert_eq!(v["channels"]["acc_f"]["harmonics"].as_array().unwrap().len(), 2);
+    assert_eq!(
+        v["channels"]["acc_f"]["harmonics"]
+            .as_array()
+            .unwrap()
+            .len(),
+        2
+    );
     let v = json(&["time", &p, "--rotor-rpm", "400", "--harmonics", "10,20,30"]);
     assert_eq!(v["excitation"].as_array().unwrap().len(), 3);
-    let out = aris().args(["time", &ex("braun1980-hydraulic.toml"), "--rotor-rpm", "400"]).output().unwrap();
+    let out = aris()
+        .args([
+            "time",
+            &ex("braun1980-hydraulic.toml"),
+            "--rotor-rpm",
+            "400",
+        ])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--blades"));
-    let out = aris().args(["time", &ex("braun1980-hydraulic.toml"), "--rotor"]).output().unwrap();
+    let out = aris()
+        .args(["time", &ex("braun1980-hydraulic.toml"), "--rotor"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("[rotor]"));
     // A bad [rotor] table names its key and line.
-    std::fs::write(&path, format!("{src}\n[rotor]\nblades = 0\nrpm = 383.0\namplitudes = [1.0]\n")).unwrap();
+    std::fs::write(
+        &path,
+        format!("{src}\n[rotor]\nblades = 0\nrpm = 383.0\namplitudes = [1.0]\n"),
+    )
+    .unwrap();
     let out = aris().args(["tune", &p]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("rotor.blades") && err.contains("rotor.toml:"), "{err}");
+    assert!(
+        err.contains("rotor.blades") && err.contains("rotor.toml:"),
+        "{err}"
+    );
 }
 
 #[test]
 fn report_writes_page_figures_data_and_summary() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r");
-    aris().args(["report", &ex("braun1980-hydraulic.toml"), "-o"]).arg(&out).assert().success();
+    aris()
+        .args(["report", &ex("braun1980-hydraulic.toml"), "-o"])
+        .arg(&out)
+        .assert()
+        .success();
     for f in [
         "index.html",
         "summary.json",
@@ -428,13 +501,20 @@ fn report_writes_page_figures_data_and_summary() {
         "spectrum.csv",
     ] {
         let p = out.join(f);
-        assert!(p.exists() && std::fs::metadata(&p).unwrap().len() > 100, "{f}");
+        assert!(
+            p.exists() && std::fs::metadata(&p).unwrap().len() > 100,
+            "{f}"
+        );
     }
     let html = std::fs::read_to_string(out.join("index.html")).unwrap();
     assert!(html.matches("<svg").count() >= 3, "plots inline as SVG");
-    assert!(!html.contains("src=\"http") && !html.contains("href=\"http") && !html.contains("<script"), "self-contained");
+    assert!(
+        !html.contains("src=\"http") && !html.contains("href=\"http") && !html.contains("<script"),
+        "self-contained"
+    );
     assert!(html.contains("assumed") && html.contains("Isolation efficiency"));
-    let s: Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let fa = s["antiresonance_hz"].as_f64().unwrap();
     let cf = closed_form("braun1980-hydraulic.toml");
     assert!((s["antiresonance_undamped_hz"].as_f64().unwrap() / cf.exact_hz[0] - 1.0).abs() < 1e-9);
@@ -446,6 +526,10 @@ fn report_writes_page_figures_data_and_summary() {
     assert!(h["transmissibility"].is_number());
     // The generic example gets a report too.
     let out2 = dir.path().join("g");
-    aris().args(["report", &ex("two-dof-absorber.toml"), "-o"]).arg(&out2).assert().success();
+    aris()
+        .args(["report", &ex("two-dof-absorber.toml"), "-o"])
+        .arg(&out2)
+        .assert()
+        .success();
     assert!(out2.join("index.html").exists() && out2.join("frequency_response.png").exists());
 }
