@@ -442,7 +442,7 @@ fn cmd_frf(
         let title = match (&model.kind, &model.title) {
             (_, Some(t)) => t.clone(),
             (Kind::Rig(_), None) => "fuselage-c.g. transmissibility".into(),
-            (Kind::Generic, None) => "frequency response".into(),
+            (Kind::Generic | Kind::System(_), None) => "frequency response".into(),
         };
         let magnitude_label = if outs.len() == 1 {
             let c = &frf.channels[0];

@@ -8,6 +8,7 @@ mod commands;
 mod load;
 mod plot;
 mod report;
+mod report_system;
 mod write;
 
 use std::path::PathBuf;

@@ -128,14 +128,14 @@ fn written(source: &str, table: &str, key: &str) -> Option<Written> {
     None
 }
 
-fn esc(s: &str) -> String {
+pub(crate) fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
 }
 
-fn svg_inline(svg: &str) -> String {
+pub(crate) fn svg_inline(svg: &str) -> String {
     // Make the plotters SVG scale with the page: width/height → viewBox.
     if let Some(end) = svg.find('>') {
         let head = &svg[..end];
@@ -158,7 +158,7 @@ fn attr<'a>(head: &'a str, name: &str) -> Option<&'a str> {
     Some(&head[i..j])
 }
 
-fn g(v: f64) -> String {
+pub(crate) fn g(v: f64) -> String {
     if v == 0.0 {
         "0".into()
     } else if v.is_infinite() {
@@ -202,6 +202,7 @@ pub fn run(file: &Path, out: Option<&Path>, json_out: bool) -> Result<()> {
     let result = match &model.kind {
         Kind::Rig(rm) => rig_report(file, &model, rm, &source, &dir, &step),
         Kind::Generic => generic_report(file, &model, &dir, &step),
+        Kind::System(sys) => crate::report_system::system_report(file, &model, sys, &dir, &step),
     };
     bar.finish_and_clear();
     let summary = result?;
@@ -214,12 +215,17 @@ pub fn run(file: &Path, out: Option<&Path>, json_out: bool) -> Result<()> {
     Ok(())
 }
 
-fn write_figure<F: plot::Figure>(dir: &Path, name: &str, fig: &F) -> Result<String> {
+pub(crate) fn write_figure<F: plot::Figure>(dir: &Path, name: &str, fig: &F) -> Result<String> {
     plot::write(fig, &dir.join(format!("{name}.png")))?;
     plot::to_svg(fig)
 }
 
-fn write_csv(dir: &Path, name: &str, header: &[&str], rows: &[Vec<String>]) -> Result<()> {
+pub(crate) fn write_csv(
+    dir: &Path,
+    name: &str,
+    header: &[&str],
+    rows: &[Vec<String>],
+) -> Result<()> {
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(header)?;
     for r in rows {
@@ -308,7 +314,7 @@ fn tuning_table(t: &IsolatorTuning) -> String {
     )
 }
 
-fn modes_table(m: &Modes) -> String {
+pub(crate) fn modes_table(m: &Modes) -> String {
     let mut h = String::from("<table><thead><tr><th>mode</th><th>f<sub>n</sub> / Hz</th><th>f<sub>d</sub> / Hz</th><th>ζ</th>");
     for c in &m.coordinates {
         let _ = write!(h, "<th>|{}|</th>", esc(c));
@@ -843,7 +849,7 @@ fn generic_report(
     Ok(summary)
 }
 
-fn page(title: &str, body: &str) -> String {
+pub(crate) fn page(title: &str, body: &str) -> String {
     format!(
         "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\
          <title>{t} — aris report</title><style>{css}</style></head><body><main>{body}\

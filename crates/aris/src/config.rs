@@ -141,6 +141,15 @@ pub struct RawIsolator {
     pub c_z: P,
     pub k_v: P,
     pub c_v: P,
+    // System files only:
+    pub name: Option<Spanned<String>>,
+    pub gearbox_point: Option<Spanned<toml::Value>>,
+    pub fuselage_point: Option<Spanned<toml::Value>>,
+    pub axis: Option<Spanned<toml::Value>>,
+    pub hinge_lateral_stiffness: P,
+    pub hinge_bending_stiffness: P,
+    pub k: P,
+    pub c: P,
 }
 
 /// `[model]` of a generic file.
@@ -187,6 +196,62 @@ pub struct RawOutput {
     pub on: Spanned<BTreeMap<String, Spanned<f64>>>,
 }
 
+/// `[gearbox]` of a system file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGearbox {
+    /// Mass, kg.
+    pub mass: Spanned<f64>,
+    /// Inertia tensor about the c.g., kg m²: `[ixx, iyy, izz]` or a 3×3 array.
+    pub inertia: Spanned<toml::Value>,
+    /// C.g. position, m.
+    pub cg: Spanned<toml::Value>,
+    /// Rotor hub position, m.
+    pub hub: Spanned<toml::Value>,
+}
+
+/// `[[fuselage.point]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPoint {
+    /// Name.
+    pub name: Spanned<String>,
+    /// Position, m.
+    pub position: Spanned<toml::Value>,
+}
+
+/// `[[fuselage.mode]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMode {
+    /// Natural frequency, Hz.
+    pub frequency_hz: Spanned<f64>,
+    /// Modal damping ratio (default 0).
+    pub damping_ratio: Option<Spanned<f64>>,
+    /// Modal mass, kg (default 1: mass-normalised shapes).
+    pub modal_mass: Option<Spanned<f64>>,
+    /// Shape per point name: `[tx, ty, tz]` or `[tx, ty, tz, rx, ry, rz]`.
+    pub shape: Spanned<BTreeMap<String, Spanned<Vec<f64>>>>,
+}
+
+/// `[fuselage]` of a system file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFuselage {
+    /// Mass, kg.
+    pub mass: Option<Spanned<f64>>,
+    /// Inertia about the c.g., kg m².
+    pub inertia: Option<Spanned<toml::Value>>,
+    /// C.g. position, m.
+    pub cg: Option<Spanned<toml::Value>>,
+    /// Clamped to ground.
+    pub fixed: Option<bool>,
+    /// Named points.
+    pub point: Option<Vec<Spanned<RawPoint>>>,
+    /// Elastic modes.
+    pub mode: Option<Vec<Spanned<RawMode>>>,
+}
+
 /// `[rotor]`: the rotor's blade-passage excitation.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -223,6 +288,10 @@ pub struct RawFile {
     pub output: Option<Vec<Spanned<RawOutput>>>,
     /// Rotor excitation.
     pub rotor: Option<Spanned<RawRotor>>,
+    /// The gearbox of a system file.
+    pub gearbox: Option<Spanned<RawGearbox>>,
+    /// The fuselage of a system file.
+    pub fuselage: Option<Spanned<RawFuselage>>,
 }
 
 /// The rotor's excitation: blade count, speed and the amplitude of each n·Ω harmonic.
@@ -277,6 +346,8 @@ pub enum Kind {
     Rig(RigModel),
     /// Any lumped model.
     Generic,
+    /// A multi-axis nodal isolation system (gearbox, fuselage, isolators).
+    System(crate::nodal::NodalSystem),
 }
 
 /// A validated model: what the file describes, and its assembled linear model.
@@ -308,8 +379,16 @@ impl Model {
             || raw.element.is_some()
             || raw.input.is_some()
             || raw.output.is_some();
-        let rigfile = raw.rig.is_some() || raw.isolator.is_some();
-        if generic && rigfile {
+        let system = raw.gearbox.is_some() || raw.fuselage.is_some();
+        let rigfile = !system && (raw.rig.is_some() || raw.isolator.is_some());
+        if system && raw.rig.is_some() {
+            return Err(Error::InvalidModel {
+                message: "a system file (`[gearbox]`, `[fuselage]`, `[[isolator]]`) has no `[rig]`"
+                    .into(),
+                span: raw.rig.as_ref().map(|r| r.span()),
+            });
+        }
+        if generic && (rigfile || system) {
             return Err(Error::InvalidModel {
                 message: "a file describes either the test rig (`[rig]` + `[isolator]`) or a generic model (`[model]`, `[[element]]`, `[[input]]`, `[[output]]`), not both".into(),
                 span: raw.rig.as_ref().map(|r| r.span()),
@@ -317,7 +396,11 @@ impl Model {
         }
         let title = raw.title.clone();
         let raw_rotor = raw.rotor.clone();
-        let (kind, linear) = if rigfile {
+        let (kind, linear) = if system {
+            let sys = crate::system_config::system(&raw)?;
+            let linear = sys.model()?;
+            (Kind::System(sys), linear)
+        } else if rigfile {
             let rm = rig_model(raw)?;
             let linear = rm.rig.model(&rm.isolator)?;
             (Kind::Rig(rm), linear)
@@ -453,7 +536,7 @@ impl Model {
                 }
                 v
             }
-            Kind::Generic => {
+            Kind::Generic | Kind::System(_) => {
                 let mut v = vec![TimeChannel {
                     name: "u".into(),
                     unit: "N".into(),
@@ -478,6 +561,14 @@ impl Model {
         match &self.kind {
             Kind::Rig(r) => vec![&r.isolator],
             Kind::Generic => vec![],
+            Kind::System(s) => s
+                .isolators
+                .iter()
+                .filter_map(|i| match &i.link {
+                    crate::nodal::Link::Isolator(iso) => Some(iso),
+                    crate::nodal::Link::Strut { .. } => None,
+                })
+                .collect(),
         }
     }
 
@@ -486,7 +577,11 @@ impl Model {
     pub fn default_channels(&self) -> Vec<String> {
         match &self.kind {
             Kind::Rig(_) => vec![crate::rig::TRANSMISSIBILITY.to_string()],
-            Kind::Generic => self
+            Kind::System(s) if !s.fuselage.fixed => crate::nodal::FUSELAGE_OUTPUTS
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+            Kind::Generic | Kind::System(_) => self
                 .linear
                 .outputs()
                 .iter()
@@ -496,7 +591,7 @@ impl Model {
     }
 }
 
-fn invalid(key: &str, v: &Spanned<Number>, expected: &str) -> Error {
+pub(crate) fn invalid(key: &str, v: &Spanned<Number>, expected: &str) -> Error {
     Error::InvalidParameter {
         key: key.to_string(),
         value: v.get_ref().0,
@@ -507,7 +602,7 @@ fn invalid(key: &str, v: &Spanned<Number>, expected: &str) -> Error {
 
 /// What a parameter may be.
 #[derive(Clone, Copy)]
-enum Range_ {
+pub(crate) enum Range_ {
     /// finite, > 0
     Positive,
     /// finite, >= 0
@@ -516,13 +611,13 @@ enum Range_ {
     PositiveOrInf,
 }
 
-struct Table<'a> {
-    name: &'a str,
-    span: Range<usize>,
+pub(crate) struct Table<'a> {
+    pub(crate) name: &'a str,
+    pub(crate) span: Range<usize>,
 }
 
 impl Table<'_> {
-    fn get(
+    pub(crate) fn get(
         &self,
         key: &str,
         p: &P,
@@ -641,6 +736,14 @@ fn rig_model(raw: RawFile) -> Result<RigModel> {
             "the leaf-spring damping at M_F (N s/m)",
         )?,
     };
+    for k in SYSTEM_ONLY {
+        if let Some(span) = system_key_span(iso.get_ref(), k) {
+            return Err(Error::InvalidModel {
+                message: format!("`isolator.{k}` belongs to a system file (with `[gearbox]` and `[fuselage]`); the uniaxial rig places its one isolator itself"),
+                span: Some(span),
+            });
+        }
+    }
     let (isolator, zeta) = isolator(&iso, rig.m_r)?;
     Ok(RigModel {
         rig,
@@ -654,7 +757,32 @@ const HYD_ONLY: &[&str] = &[
     "a_p", "a_s", "k_p", "k_s", "c_s", "k_z", "c_z", "k_v", "c_v",
 ];
 
-fn isolator(raw: &Spanned<RawIsolator>, m_r: f64) -> Result<(Isolator, Option<f64>)> {
+/// Keys that only a system file's isolators take.
+pub(crate) const SYSTEM_ONLY: &[&str] = &[
+    "name",
+    "gearbox_point",
+    "fuselage_point",
+    "axis",
+    "hinge_lateral_stiffness",
+    "hinge_bending_stiffness",
+    "k",
+    "c",
+];
+
+pub(crate) fn system_key_span(i: &RawIsolator, k: &str) -> Option<Range<usize>> {
+    match k {
+        "name" => i.name.as_ref().map(|v| v.span()),
+        "gearbox_point" => i.gearbox_point.as_ref().map(|v| v.span()),
+        "fuselage_point" => i.fuselage_point.as_ref().map(|v| v.span()),
+        "axis" => i.axis.as_ref().map(|v| v.span()),
+        "hinge_lateral_stiffness" => i.hinge_lateral_stiffness.as_ref().map(|v| v.span()),
+        "hinge_bending_stiffness" => i.hinge_bending_stiffness.as_ref().map(|v| v.span()),
+        "k" => i.k.as_ref().map(|v| v.span()),
+        _ => i.c.as_ref().map(|v| v.span()),
+    }
+}
+
+pub(crate) fn isolator(raw: &Spanned<RawIsolator>, m_r: f64) -> Result<(Isolator, Option<f64>)> {
     let t = Table {
         name: "isolator",
         span: raw.span(),

@@ -12,6 +12,8 @@ use crate::zeros::{path_zeros, PathZeros};
 /// One isolator's tuning.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IsolatorTuning {
+    /// Its name (`isolator` for a rig's single one).
+    pub name: String,
     /// The isolator.
     pub isolator: Isolator,
     /// Zeros of the path F_R → M_F z̈_F of the assembled model, with its damping: complex
@@ -41,6 +43,44 @@ impl IsolatorTuning {
 pub fn tune(model: &Model, target_hz: Option<f64>) -> Result<Vec<IsolatorTuning>> {
     match &model.kind {
         Kind::Generic => Ok(vec![]),
+        Kind::System(sys) => {
+            // Each isolator's own antiresonance (the zero of its transfer stiffness, which
+            // does not depend on the bodies) from the full isolator model between two
+            // free masses: the gearbox's and the fuselage's.
+            let m_f = if sys.fuselage.fixed {
+                sys.gearbox.body.mass
+            } else {
+                sys.fuselage.body.mass
+            };
+            let rig = crate::rig::Rig {
+                m_r: sys.gearbox.body.mass,
+                m_f,
+                k_air: 0.0,
+                c_air: 0.0,
+                k_leaf_r: 0.0,
+                c_leaf_r: 0.0,
+                k_leaf_f: 0.0,
+                c_leaf_f: 0.0,
+            };
+            let mut out = Vec::new();
+            for placed in &sys.isolators {
+                let crate::nodal::Link::Isolator(iso) = &placed.link else {
+                    continue;
+                };
+                let lm = rig.model(iso)?;
+                let o = lm.output_index(rig::TRANSMISSIBILITY)?;
+                let i = lm.input_index(rig::INPUT)?;
+                out.push(IsolatorTuning {
+                    name: placed.name.clone(),
+                    isolator: iso.clone(),
+                    model: path_zeros(&lm, o, i)?,
+                    model_undamped: path_zeros(&lm.without_damping(), o, i)?,
+                    closed_form: iso.closed_form_tuning()?,
+                    pendulum_mass: target_hz.map(|t| iso.pendulum_mass_for(t)).transpose()?,
+                });
+            }
+            Ok(out)
+        }
         Kind::Rig(r) => {
             let lm = &model.linear;
             let o = lm.output_index(rig::TRANSMISSIBILITY)?;
@@ -51,6 +91,7 @@ pub fn tune(model: &Model, target_hz: Option<f64>) -> Result<Vec<IsolatorTuning>
                 .map(|t| r.isolator.pendulum_mass_for(t))
                 .transpose()?;
             Ok(vec![IsolatorTuning {
+                name: "isolator".into(),
                 isolator: r.isolator.clone(),
                 model: zeros,
                 model_undamped: undamped,
