@@ -204,6 +204,7 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
             .map(|(k, t)| {
                 json!({
                     "index": k,
+                    "name": t.name,
                     "type": t.isolator.type_name(),
                     "m_d_kg": t.isolator.pendulum_mass(),
                     "ratio": ratio(&t.isolator),
@@ -235,15 +236,21 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
         return print_json(&json!({ "file": file.display().to_string(), "isolators": isolators }));
     }
     for (k, t) in tunings.iter().enumerate() {
-        println!("isolator {} — {}", k + 1, describe(&t.isolator));
+        let label = if t.name == "isolator" {
+            format!("isolator {}", k + 1)
+        } else {
+            format!("isolator `{}`", t.name)
+        };
+        println!("{label} — {}", describe(&t.isolator));
         let mut tab = table();
         tab.set_header(vec!["antiresonance", "by", "f_a / Hz"]);
         let fmt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.4}"));
-        tab.add_row(vec![
-            "full model".into(),
-            "lowest transmission zero F_R → M_F z̈_F, |s|/2π".into(),
-            fmt(t.model_hz()),
-        ]);
+        let path = if matches!(model.kind, Kind::System(_)) {
+            "lowest transmission zero of the isolator between the gearbox and fuselage masses, |s|/2π"
+        } else {
+            "lowest transmission zero F_R → M_F z̈_F, |s|/2π"
+        };
+        tab.add_row(vec!["full model".into(), path.into(), fmt(t.model_hz())]);
         tab.add_row(vec![
             "full model, undamped".into(),
             "the same with all damping removed".into(),
@@ -293,6 +300,17 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
             println!("{tab}");
         }
     }
+    if let (Some(target), Kind::System(_)) = (target_hz, &model.kind) {
+        println!("suggested pendulum masses for a common tuning at {target} Hz (exact equations), to write into the file:");
+        for t in &tunings {
+            if let Some(p) = t.pendulum_mass {
+                println!(
+                    "  [[isolator]] name = \"{}\"  →  m_d = {}   # {}",
+                    t.name, p.exact_kg, t.closed_form.exact_equation
+                );
+            }
+        }
+    }
     Ok(())
 }
 
@@ -336,13 +354,18 @@ fn cmd_modes(file: &Path, json_out: bool) -> Result<()> {
         }));
     }
     let mut tab = table();
+    let wide = m.coordinates.len() > 6;
     let mut header = vec![
         "mode".to_string(),
         "f_n / Hz".into(),
         "f_d / Hz".into(),
         "ζ".into(),
     ];
-    header.extend(m.coordinates.iter().map(|c| format!("|{c}|")));
+    if wide {
+        header.push("largest shape entries (|value|, largest = 1)".into());
+    } else {
+        header.extend(m.coordinates.iter().map(|c| format!("|{c}|")));
+    }
     tab.set_header(header);
     for (k, md) in m.modes.iter().enumerate() {
         let mut row = vec![
@@ -351,7 +374,11 @@ fn cmd_modes(file: &Path, json_out: bool) -> Result<()> {
             format!("{:.4}", md.damped_frequency_hz),
             format!("{:.5}", md.damping_ratio),
         ];
-        row.extend(md.shape.iter().map(|v| format!("{:.3}", v.norm())));
+        if wide {
+            row.push(dominant(&m.coordinates, &md.shape, 3));
+        } else {
+            row.extend(md.shape.iter().map(|v| format!("{:.3}", v.norm())));
+        }
         tab.add_row(row);
     }
     right(&mut tab, 0);
@@ -365,6 +392,7 @@ fn cmd_modes(file: &Path, json_out: bool) -> Result<()> {
                 .coordinates
                 .iter()
                 .zip(s)
+                .filter(|(_, v)| v.abs() >= 0.05)
                 .map(|(c, v)| format!("{c} = {v:.3}"))
                 .collect();
             println!("  {}", parts.join(", "));
@@ -372,6 +400,17 @@ fn cmd_modes(file: &Path, json_out: bool) -> Result<()> {
     }
     println!("shape columns: magnitude of each coordinate, largest = 1 (phases in --json)");
     Ok(())
+}
+
+/// The `n` largest entries of a mode shape, as "name 1.000, name 0.420".
+pub fn dominant(coords: &[String], shape: &[C64], n: usize) -> String {
+    let mut idx: Vec<usize> = (0..shape.len()).collect();
+    idx.sort_by(|&a, &b| shape[b].norm().total_cmp(&shape[a].norm()));
+    idx.iter()
+        .take(n)
+        .map(|&i| format!("{} {:.3}", coords[i], shape[i].norm()))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn antiresonance_markers(model: &Model, lo: f64, hi: f64) -> Vec<crate::plot::Marker> {
@@ -434,6 +473,7 @@ fn cmd_frf(
             .iter()
             .zip(mags.iter().zip(&phases))
             .map(|(c, (m, p))| crate::plot::Series {
+                color: None,
                 label: format!("{} [{}]", c.output, c.unit),
                 magnitude: m,
                 phase_deg: p,

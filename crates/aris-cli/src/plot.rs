@@ -12,6 +12,8 @@ use plotters::style::FontStyle;
 /// One curve.
 pub struct Series<'a> {
     pub label: String,
+    /// Colour; `None` picks from the palette by position.
+    pub color: Option<RGBColor>,
     pub magnitude: &'a [f64],
     pub phase_deg: &'a [f64],
 }
@@ -68,7 +70,7 @@ fn register_font() {
     });
 }
 
-const COLORS: [RGBColor; 6] = [
+pub const COLORS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -262,9 +264,8 @@ where
         .light_line_style(RGBColor(235, 235, 235))
         .bold_line_style(RGBColor(200, 200, 200))
         .draw()?;
-    // Drawn last-first so that the first series lies on top where curves coincide.
-    for (k, s) in p.series.iter().enumerate().rev() {
-        let c = COLORS[k % COLORS.len()];
+    for (k, s) in p.series.iter().enumerate() {
+        let c = s.color.unwrap_or(COLORS[k % COLORS.len()]);
         amp.draw_series(LineSeries::new(
             p.frequencies_hz
                 .iter()
@@ -316,8 +317,8 @@ where
         .light_line_style(RGBColor(235, 235, 235))
         .bold_line_style(RGBColor(200, 200, 200))
         .draw()?;
-    for (k, s) in p.series.iter().enumerate().rev() {
-        let c = COLORS[k % COLORS.len()];
+    for (k, s) in p.series.iter().enumerate() {
+        let c = s.color.unwrap_or(COLORS[k % COLORS.len()]);
         ph.draw_series(LineSeries::new(
             p.frequencies_hz
                 .iter()

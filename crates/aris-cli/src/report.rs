@@ -315,9 +315,14 @@ fn tuning_table(t: &IsolatorTuning) -> String {
 }
 
 pub(crate) fn modes_table(m: &Modes) -> String {
+    let wide = m.coordinates.len() > 6;
     let mut h = String::from("<table><thead><tr><th>mode</th><th>f<sub>n</sub> / Hz</th><th>f<sub>d</sub> / Hz</th><th>ζ</th>");
-    for c in &m.coordinates {
-        let _ = write!(h, "<th>|{}|</th>", esc(c));
+    if wide {
+        h.push_str("<th>largest shape entries</th>");
+    } else {
+        for c in &m.coordinates {
+            let _ = write!(h, "<th>|{}|</th>", esc(c));
+        }
     }
     h.push_str("</tr></thead><tbody>");
     for (k, md) in m.modes.iter().enumerate() {
@@ -329,8 +334,16 @@ pub(crate) fn modes_table(m: &Modes) -> String {
             md.damped_frequency_hz,
             md.damping_ratio
         );
-        for v in &md.shape {
-            let _ = write!(h, "<td class=\"num\">{:.3}</td>", v.norm());
+        if wide {
+            let _ = write!(
+                h,
+                "<td>{}</td>",
+                esc(&crate::commands::dominant(&m.coordinates, &md.shape, 3))
+            );
+        } else {
+            for v in &md.shape {
+                let _ = write!(h, "<td class=\"num\">{:.3}</td>", v.norm());
+            }
         }
         h.push_str("</tr>");
     }
@@ -446,16 +459,19 @@ fn rig_report(
         .title
         .clone()
         .unwrap_or_else(|| file.display().to_string());
+    // The reference first, so that the isolator's curve lies on top where they coincide.
     let series = vec![
         Series {
-            label: "with isolator".into(),
-            magnitude: &mag,
-            phase_deg: &ph,
-        },
-        Series {
             label: "rigid mount (reference)".into(),
+            color: Some(plot::COLORS[1]),
             magnitude: &rmag,
             phase_deg: &rph,
+        },
+        Series {
+            label: "with isolator".into(),
+            color: Some(plot::COLORS[0]),
+            magnitude: &mag,
+            phase_deg: &ph,
         },
     ];
     let fig_t = FrfPlot {
@@ -770,6 +786,7 @@ fn generic_report(
             .zip(mags.iter().zip(&phs))
             .map(|(c, (m, p))| Series {
                 label: format!("{} [{}]", c.output, c.unit),
+                color: None,
                 magnitude: m,
                 phase_deg: p,
             })

@@ -65,3 +65,5 @@ pub mod tuning;
 pub mod zeros;
 
 pub use error::{Error, Result};
+/// The linear-algebra crate whose types appear in this API (matrices, vectors, complex numbers).
+pub use nalgebra;

@@ -415,7 +415,7 @@ impl NodalSystem {
             for k in 0..3 {
                 m.add_output(Output::of(
                     FUSELAGE_OUTPUTS[k],
-                    "N/(N or N m)",
+                    "N/load",
                     Quantity::Acceleration,
                     vec![(f.u[k], b.mass)],
                 ))?;
@@ -427,7 +427,7 @@ impl NodalSystem {
                     .collect();
                 m.add_output(Output::of(
                     FUSELAGE_OUTPUTS[3 + k],
-                    "N m/(N or N m)",
+                    "N m/load",
                     Quantity::Acceleration,
                     on,
                 ))?;
@@ -437,7 +437,7 @@ impl NodalSystem {
                     let on = self.fuselage_along(&Some(*f), q, &p.name, &p.position, &AXES[k]);
                     m.add_output(Output::of(
                         format!("{}.{ax}", p.name),
-                        "m/s²/(N or N m)",
+                        "m/s²/load",
                         Quantity::Acceleration,
                         on,
                     ))?;
