@@ -2,6 +2,7 @@
 //! axis at each rotor harmonic, the transmissibility matrix at the blade-passage frequency,
 //! the fuselage points, the modes, the isolators' tuning and a 3-D sketch of the arrangement.
 
+#![allow(clippy::needless_range_loop)] // indices pair the six hub loads with the six fuselage loads
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -449,7 +450,7 @@ pub fn system_report(
     let body = format!(
         "<h1>{t}</h1><p class=\"lead\">Multi-axis nodal isolation system (D. Braun 1980, section 2 and Fig. 1): gearbox {gm} kg on {ni} isolators, fuselage {fm} kg{el}. Model file <code>{f}</code>.</p>\
          <div class=\"keys\"><div><b>{common}</b><span>isolator tuning (undamped model)</span></div>\
-         <div><b>{e_fz}</b><span>vertical isolation at n·Ω = {f1:.2} Hz</span></div>\
+         <div><b>{e_fz:.2} %</b><span>vertical isolation at n·Ω = {f1:.2} Hz</span></div>\
          <div><b>{nrb}</b><span>rigid-body modes (free-free: 6)</span></div></div>\
          <h2>1. Arrangement</h2><figure>{sk}<figcaption>Isolator lines from the gearbox point to the fuselage point; ideal quasi-hinges couple only along each axis.</figcaption></figure>\
          <table><thead><tr><th>isolator</th><th>type</th><th>gearbox point / m</th><th>fuselage point / m</th><th>axis</th><th>M<sub>D</sub> / kg</th><th>f<sub>a</sub> model / exact / simplified, Hz</th><th>hinge lateral / bending</th></tr></thead><tbody>{iso_rows}</tbody></table>\
@@ -466,7 +467,7 @@ pub fn system_report(
         el = if sys.fuselage.modes.is_empty() { ", rigid".to_string() } else { format!(" with {} elastic modes", sys.fuselage.modes.len()) },
         f = esc(&file.display().to_string()),
         common = common.map_or("–".into(), |f| format!("{f:.3} Hz")),
-        e_fz = format!("{:.2} %", 100.0 * eff(2, 0).2),
+        e_fz = 100.0 * eff(2, 0).2,
         nrb = modes.rigid_body.len(),
         sk = svg_inline(&svg_k),
         ft = svg_inline(&svg_t),

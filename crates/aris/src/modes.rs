@@ -61,11 +61,30 @@ pub fn modes(model: &LinearModel) -> Result<Modes> {
     let u = evd.U();
     let lams: Vec<C64> = (0..n).map(|i| C64::new(s[i].re, s[i].im)).collect();
     let wmax = lams.iter().map(|z| z.norm()).fold(0.0_f64, f64::max);
-    let tol = 1e-6 * wmax;
+    // Rigid-body roots: counted from the structure, not guessed from their size. Each
+    // rigid-body direction of K that no damper touches gives a double root at 0, which the
+    // eigensolver returns anywhere up to ~√ε·max|λ| (so a size threshold would hide genuine
+    // low modes of a very stiff model): the 2·n_rigid roots nearest 0 are removed. If a
+    // damper does act on a rigid direction, its roots are split (0 and −c/m) and the
+    // threshold 1e-6·max|λ| is used instead.
+    let rigid = rigid_body_shapes(&r.k, &r.basis);
+    let undamped_rigid = rigid_null_is_undamped(&r.k, &r.c);
+    let mut by_size: Vec<usize> = (0..n).collect();
+    by_size.sort_by(|&a, &b| lams[a].norm().total_cmp(&lams[b].norm()));
+    let mut drop = vec![false; n];
+    if undamped_rigid {
+        for &i in by_size.iter().take((2 * rigid.len()).min(n)) {
+            drop[i] = true;
+        }
+    } else {
+        for i in 0..n {
+            drop[i] = lams[i].norm() <= 1e-6 * wmax;
+        }
+    }
     let mut out = Vec::new();
     for (j, &lam) in lams.iter().enumerate() {
         let r_abs = lam.norm();
-        if r_abs <= tol {
+        if drop[j] || r_abs == 0.0 {
             continue;
         }
         let is_real = lam.im.abs() <= 1e-9 * r_abs;
@@ -96,7 +115,7 @@ pub fn modes(model: &LinearModel) -> Result<Modes> {
     Ok(Modes {
         coordinates: model.coordinates().to_vec(),
         modes: out,
-        rigid_body: rigid_body_shapes(&r.k, &r.basis),
+        rigid_body: rigid,
     })
 }
 
@@ -117,6 +136,17 @@ fn normalize(shape: &mut [C64]) {
             }
         }
     }
+}
+
+/// Whether the damping leaves the stiffness's null space alone (‖C v‖ ≈ 0 for every v with
+/// K v = 0), so that each rigid-body direction is a double root at 0.
+fn rigid_null_is_undamped(k: &DMatrix<f64>, c: &DMatrix<f64>) -> bool {
+    let eig = k.clone().symmetric_eigen();
+    let max = eig.eigenvalues.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let cn = c.norm();
+    (0..k.nrows())
+        .filter(|&i| eig.eigenvalues[i].abs() <= 1e-10 * max || max == 0.0)
+        .all(|i| (c * eig.eigenvectors.column(i)).norm() <= 1e-10 * cn.max(f64::MIN_POSITIVE))
 }
 
 /// Null space of the reduced stiffness (eigenvalues ≤ 1e-10·max), mapped to coordinates.

@@ -43,6 +43,10 @@ pub struct RigidBody {
     pub cg: Vector3<f64>,
 }
 
+/// A mode shape at one point: the point's name, its translation (m per unit modal
+/// coordinate) and optionally its rotation (rad per unit modal coordinate).
+pub type ShapeAt = (String, Vector3<f64>, Option<Vector3<f64>>);
+
 /// One elastic mode of the fuselage.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ElasticMode {
@@ -54,7 +58,7 @@ pub struct ElasticMode {
     pub modal_mass: f64,
     /// Shape at each point by name: translation (m per unit q) and, optionally, rotation
     /// (rad per unit q).
-    pub shapes: Vec<(String, Vector3<f64>, Option<Vector3<f64>>)>,
+    pub shapes: Vec<ShapeAt>,
 }
 
 /// A named point on the fuselage.
@@ -223,11 +227,7 @@ fn join(a: &Combination, b: &Combination) -> Combination {
 }
 
 impl NodalSystem {
-    fn fuselage_mode_shape(
-        &self,
-        point: &str,
-        j: usize,
-    ) -> Option<&(String, Vector3<f64>, Option<Vector3<f64>>)> {
+    fn fuselage_mode_shape(&self, point: &str, j: usize) -> Option<&ShapeAt> {
         self.fuselage.modes[j]
             .shapes
             .iter()

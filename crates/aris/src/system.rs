@@ -296,6 +296,12 @@ impl LinearModel {
         m
     }
 
+    /// Replaces output `index` (used to analyse a variant of an output, e.g. its displacement
+    /// form for transmission zeros).
+    pub fn replace_output(&mut self, index: usize, output: Output) {
+        self.outputs[index] = output;
+    }
+
     /// Index of an input by name.
     pub fn input_index(&self, name: &str) -> Result<usize> {
         self.inputs

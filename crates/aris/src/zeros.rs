@@ -137,10 +137,43 @@ pub(crate) fn eigenvalues(m: &DMatrix<f64>) -> Vec<C64> {
 }
 
 /// Transmission zeros of the path from input `input` to output `output` of a model.
+///
+/// An output that observes only velocities (only accelerations) is `s` (`s²`) times the
+/// displacement output with the same coefficients: its zeros are those of the displacement
+/// path plus one (two) at the origin. They are computed that way, so that exact zeros at the
+/// origin never have to be told apart numerically from low antiresonances of a stiff model.
 pub fn path_zeros(model: &LinearModel, output: usize, input: usize) -> Result<PathZeros> {
-    let r = model.reduce()?;
-    let ss = StateSpace::from_reduced(model, &r)?;
-    path_zeros_ss(model, &r, &ss, output, input)
+    let out = &model.outputs()[output];
+    let (d, v, a) = (
+        out.displacement.iter().any(|t| t.1 != 0.0),
+        out.velocity.iter().any(|t| t.1 != 0.0),
+        out.acceleration.iter().any(|t| t.1 != 0.0),
+    );
+    let strip = match (d, v, a) {
+        (false, true, false) => Some((out.velocity.clone(), 1)),
+        (false, false, true) => Some((out.acceleration.clone(), 2)),
+        _ => None,
+    };
+    let Some((on, k)) = strip else {
+        let r = model.reduce()?;
+        let ss = StateSpace::from_reduced(model, &r)?;
+        return path_zeros_ss(model, &r, &ss, output, input);
+    };
+    let mut m = model.clone();
+    m.replace_output(
+        output,
+        crate::system::Output::of(
+            out.name.clone(),
+            out.unit.clone(),
+            crate::system::Quantity::Displacement,
+            on,
+        ),
+    );
+    let r = m.reduce()?;
+    let ss = StateSpace::from_reduced(&m, &r)?;
+    let mut z = path_zeros_ss(&m, &r, &ss, output, input)?;
+    z.at_origin += k;
+    Ok(z)
 }
 
 /// Polishes a zero by Newton's method on the physical transfer function
@@ -154,7 +187,7 @@ pub fn path_zeros(model: &LinearModel, output: usize, input: usize) -> Result<Pa
 /// zeros span many decades (a bearing antiresonance at 10⁷ rad/s beside a tuning at 30), the
 /// lowest can lose digits; the second-order solve does not. The step is kept only if it stays
 /// within 1e-3 of the start and reduces |H|.
-fn refine(r: &Reduced, output: usize, input: usize, s0: C64) -> C64 {
+fn refine(r: &Reduced, output: usize, input: usize, s0: C64) -> Refined {
     let out = &r.outputs[output];
     let n = r.m.nrows();
     let eval = |s: C64| -> Option<(C64, C64)> {
@@ -179,10 +212,14 @@ fn refine(r: &Reduced, output: usize, input: usize, s0: C64) -> C64 {
         let dh = dy.dot(&x) - w.dot(&(dz * &x));
         Some((h, dh))
     };
-    let Some((h0, _)) = eval(s0) else { return s0 };
+    let Some((h0, _)) = eval(s0) else {
+        return Refined::Kept(s0);
+    };
     let mut s = s0;
-    for _ in 0..8 {
-        let Some((h, dh)) = eval(s) else { return s0 };
+    for _ in 0..40 {
+        let Some((h, dh)) = eval(s) else {
+            break;
+        };
         if dh.norm() == 0.0 || !dh.re.is_finite() {
             break;
         }
@@ -192,10 +229,27 @@ fn refine(r: &Reduced, output: usize, input: usize, s0: C64) -> C64 {
             break;
         }
     }
-    match eval(s) {
-        Some((h, _)) if (s - s0).norm() <= 1e-3 * s0.norm() && h.norm() <= h0.norm() => s,
-        _ => s0,
+    // A zero at the origin draws Newton towards 0 (linearly for a multiple zero): one that
+    // has shrunk a thousandfold is at the origin; a genuine zero stays where it was.
+    if s.norm() <= 1e-3 * s0.norm() {
+        return Refined::Origin;
     }
+    match eval(s) {
+        Some((h, _)) if (s - s0).norm() <= 1e-3 * s0.norm() && h.norm() <= h0.norm() => {
+            Refined::Polished(s)
+        }
+        _ => Refined::Kept(s0),
+    }
+}
+
+/// What the Newton polish made of a candidate zero.
+enum Refined {
+    /// Moved to a nearby, more accurate position.
+    Polished(C64),
+    /// Left as computed (the polish did not improve it).
+    Kept(C64),
+    /// It is a zero at the origin.
+    Origin,
 }
 
 /// As [`path_zeros`], from an already reduced model and its state-space form.
@@ -228,7 +282,10 @@ pub fn path_zeros_ss(
         .map(|z| z.norm())
         .fold(0.0_f64, f64::max)
         .max(1e-300);
-    let origin_tol = 1e-6 * wmax;
+    // Exact zeros at the origin come out of the eigensolver at about ε‖A‖ (simple) to
+    // √ε‖A‖ (double); those below 1e-12·max|λ| are taken as such, the rest are polished and
+    // classified by where Newton's method takes them.
+    let origin_tol = 1e-12 * wmax;
     let mut out = PathZeros {
         output: oname,
         input: iname,
@@ -237,13 +294,24 @@ pub fn path_zeros_ss(
         at_origin: 0,
     };
     for z in zs {
-        let z = if z.norm() > origin_tol && z.im >= 0.0 {
-            refine(r, output, input, z)
+        if z.im < 0.0 && z.im.abs() > 1e-9 * z.norm() {
+            continue; // the conjugate of an upper-half-plane zero
+        }
+        let pair = z.im.abs() > 1e-9 * z.norm();
+        let refined = if z.norm() <= origin_tol {
+            Refined::Origin
         } else {
-            z
+            refine(r, output, input, z)
+        };
+        let z = match refined {
+            Refined::Origin => {
+                out.at_origin += if pair { 2 } else { 1 };
+                continue;
+            }
+            Refined::Polished(z) | Refined::Kept(z) => z,
         };
         let r = z.norm();
-        if r <= origin_tol {
+        if r == 0.0 {
             out.at_origin += 1;
         } else if z.im.abs() <= 1e-9 * r {
             out.real.push(z.re);

@@ -13,6 +13,14 @@ use aris::system::{Element, ElementKind, Input, LinearModel, Output, Quantity};
 use nalgebra::DMatrix;
 use proptest::prelude::*;
 
+/// Case count: the default, or PROPTEST_CASES for a longer local search.
+fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
+}
+
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 
 fn free_rig(m_r: f64, m_f: f64) -> Rig {
@@ -54,7 +62,7 @@ prop_compose! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(128))]
+    #![proptest_config(ProptestConfig::with_cases(cases(128)))]
 
     /// Appendix B as printed (with the scan's `M_p` read as M_F, M_D): the assembled
     /// hydraulic M, C, K equal the paper's matrices entry by entry.
@@ -121,7 +129,10 @@ proptest! {
                 prop_assert!(ss.proper[o]);
                 let h_ss = ss.transfer_at(o, 0, TWO_PI * f).unwrap();
                 let h_d = ch.values[0];
-                prop_assert!((h_ss - h_d).norm() <= 1e-8 * h_d.norm().max(1e-30),
+                // Both paths solve systems whose condition number reaches ~1e9 here (a
+                // fluid stiffness up to 1e10 N/m beside a 2e3 N/m air spring, at 1 Hz), so
+                // 1e-6 is what double precision guarantees; a modelling error shows as O(1).
+                prop_assert!((h_ss - h_d).norm() <= 1e-6 * h_d.norm().max(1e-30),
                     "{}: state space {} vs direct {}", ch.output, h_ss, h_d);
             }
         }
@@ -379,4 +390,55 @@ fn mechanism_is_reported() {
         .unwrap();
     let err = modes(&lm).unwrap_err();
     assert!(err.to_string().contains("floating"), "{err}");
+}
+
+/// A very stiff design (bar inertia 1.5e-6 kg m², a 1e10 N/m bearing: modes from 2 Hz to
+/// ~1e8 Hz) on the free-free rig: every undamped mode is found and equals the symmetric
+/// eigenproblem M^{-1/2} K M^{-1/2} (an independent solver path), and the one rigid-body
+/// mode is not mistaken for, or allowed to hide, a low mode.
+#[test]
+fn stiff_model_keeps_its_low_modes() {
+    let m = Mechanical {
+        m_d: 4.92,
+        i_d: 1.4559e-6,
+        r_d: 1.5685,
+        e: 0.13604,
+        k_d: 1e5,
+        c_d: 0.0,
+        k_f: 2.49e9,
+        c_f: 0.0,
+        k_r: 1e7,
+        c_r: 0.0,
+        k_t: 0.0,
+        c_t: 0.0,
+    };
+    let lm = free_rig(50.0, 100.0)
+        .model(&Isolator::Mechanical(m))
+        .unwrap();
+    let md = modes(&lm).unwrap();
+    assert_eq!(md.rigid_body.len(), 1);
+    let a = lm.assemble();
+    let mh = a.m.map_diagonal(|x| 1.0 / x.sqrt());
+    let s = DMatrix::from_diagonal(&mh) * &a.k * DMatrix::from_diagonal(&mh);
+    let mut w: Vec<f64> = s
+        .symmetric_eigen()
+        .eigenvalues
+        .iter()
+        .map(|l| l.max(0.0).sqrt() / TWO_PI)
+        .collect();
+    w.sort_by(f64::total_cmp);
+    let elastic = &w[1..];
+    assert_eq!(
+        md.modes.len(),
+        elastic.len(),
+        "{:?} vs {elastic:?}",
+        md.modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>()
+    );
+    for (m, e) in md.modes.iter().zip(elastic) {
+        assert!(
+            (m.frequency_hz / e - 1.0).abs() < 1e-6,
+            "{} vs {e}",
+            m.frequency_hz
+        );
+    }
 }

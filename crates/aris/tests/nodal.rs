@@ -15,6 +15,14 @@ use aris::system::{Output, Quantity};
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
 
+/// Case count: the default, or PROPTEST_CASES for a longer local search.
+fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
+}
+
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 
 fn body(mass: f64, i: [f64; 3], cg: [f64; 3]) -> RigidBody {
@@ -276,7 +284,7 @@ prop_compose! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(ProptestConfig::with_cases(cases(48)))]
 
     /// The paper's claim (section 2): with ideal quasi-hinges and every isolator tuned to the
     /// same frequency, the fuselage response at that frequency vanishes for every hub load

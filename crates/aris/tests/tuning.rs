@@ -12,6 +12,14 @@ use aris::rig::{Rig, INPUT, TRANSMISSIBILITY};
 use aris::zeros::path_zeros;
 use proptest::prelude::*;
 
+/// Case count: the default, or PROPTEST_CASES for a longer local search.
+fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
+}
+
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 
 fn rig(m_r: f64, m_f: f64, k_air: f64, k_leaf: f64) -> Rig {
@@ -68,7 +76,10 @@ fn eq5_as_printed(h: &Hydraulic, w: f64) -> f64 {
 prop_compose! {
     fn mechanical(rigid: bool)(
         m_d in 0.5f64..5.0, q in 2.0f64..12.0, e in 0.02f64..0.2,
-        k_d in 1e5f64..1e7, lkf in 7.0f64..10.0, lkr in 7.0f64..10.0,
+        // Elastomeric bearings: 1e7 to 1e9 N/m radially ("very high radial stiffness",
+        // Table 1). Beyond k_R/k_D ≈ 1e4 the notch itself is only resolved to ~1e-9 in
+        // double precision (the dynamic stiffness' condition number is ~k_R/(ω_a² M_D)).
+        k_d in 1e5f64..1e7, lkf in 7.0f64..9.0, lkr in 7.0f64..9.0,
         k_t in 0.0f64..2e3, i_d in 0.0f64..0.05,
     ) -> Mechanical {
         Mechanical {
@@ -101,7 +112,7 @@ prop_compose! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(128))]
+    #![proptest_config(ProptestConfig::with_cases(cases(128)))]
 
     /// Eq. (2): both roots (the tuning and, with bar inertia, the second antiresonance) equal
     /// the full four-coordinate model's zeros; the library's Eq. (2) equals the printed one.
