@@ -70,13 +70,15 @@ fn register_font() {
     });
 }
 
-pub const COLORS: [RGBColor; 6] = [
+pub const COLORS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(255, 127, 14),
     RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(30, 30, 30),
 ];
 
 fn fmt_num(v: f64) -> String {
@@ -490,6 +492,82 @@ impl Figure for SpectrumPlot {
             .border_style(RGBColor(180, 180, 180))
             .label_font(("sans-serif", 16).into_font())
             .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(err)?;
+        Ok(())
+    }
+}
+
+/// Curves on log–log axes (e.g. a residual over a stiffness).
+pub struct CurvePlot {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+impl Figure for CurvePlot {
+    fn size(&self) -> (u32, u32) {
+        (1000, 600)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("cannot render the plot: {e:?}");
+        root.fill(&WHITE).map_err(err)?;
+        let pts: Vec<(f64, f64)> = self
+            .series
+            .iter()
+            .flat_map(|(_, s)| s.iter().cloned())
+            .filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.0.is_finite() && p.1.is_finite())
+            .collect();
+        let (x0, x1) = pts.iter().fold((f64::INFINITY, 0.0_f64), |(a, b), p| {
+            (a.min(p.0), b.max(p.0))
+        });
+        let ymax = pts.iter().fold(f64::MIN_POSITIVE, |a, p| a.max(p.1));
+        let ymin = pts.iter().fold(ymax, |a, p| a.min(p.1)).max(ymax * 1e-9);
+        let mut ch = ChartBuilder::on(root)
+            .caption(
+                &self.title,
+                ("sans-serif", 20).into_font().style(FontStyle::Bold),
+            )
+            .margin(12)
+            .margin_right(40)
+            .x_label_area_size(50)
+            .y_label_area_size(90)
+            .build_cartesian_2d((x0..x1).log_scale(), (ymin / 2.0..ymax * 2.0).log_scale())
+            .map_err(err)?;
+        ch.configure_mesh()
+            .x_desc(self.x_label.as_str())
+            .y_desc(self.y_label.as_str())
+            .x_label_formatter(&|v| fmt_num(*v))
+            .y_label_formatter(&|v| fmt_num(*v))
+            .label_style(("sans-serif", 16).into_font())
+            .axis_desc_style(("sans-serif", 16).into_font())
+            .light_line_style(RGBColor(240, 240, 240))
+            .bold_line_style(RGBColor(210, 210, 210))
+            .draw()
+            .map_err(err)?;
+        for (k, (label, s)) in self.series.iter().enumerate() {
+            let c = COLORS[k % COLORS.len()];
+            ch.draw_series(LineSeries::new(
+                s.iter()
+                    .cloned()
+                    .filter(|p| p.1 > 0.0)
+                    .map(|(x, y)| (x, y.max(ymin / 2.0))),
+                c.stroke_width(2),
+            ))
+            .map_err(err)?
+            .label(label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(2)));
+        }
+        ch.configure_series_labels()
+            .background_style(WHITE.mix(0.9))
+            .border_style(RGBColor(180, 180, 180))
+            .label_font(("sans-serif", 15).into_font())
+            .position(SeriesLabelPosition::UpperLeft)
             .draw()
             .map_err(err)?;
         Ok(())

@@ -255,6 +255,96 @@ pub fn system_report(
         markers,
     };
     let svg_t = write_figure(dir, "transmissibility", &fig)?;
+    // Hinge stiffness: the residual at the tuning frequency as the quasi-hinges stiffen.
+    step("hinge stiffness");
+    let f_tune = common.unwrap_or(f1);
+    let rig_t = frequency_response(&rigid_lm, &pairs, &[f_tune])?;
+    let residual = |lateral: f64, bending: f64| -> Result<Vec<f64>> {
+        let mut s2 = sys.clone();
+        for i in &mut s2.isolators {
+            i.hinge_lateral = lateral;
+            i.hinge_bending = bending;
+        }
+        let r = frequency_response(&s2.model()?, &pairs, &[f_tune])?;
+        Ok((0..6)
+            .map(|j| {
+                r.channels[j * 6 + j].values[0].norm() / rig_t.channels[j * 6 + j].values[0].norm()
+            })
+            .collect())
+    };
+    let ks: Vec<f64> = (0..=24)
+        .map(|i| 10f64.powf(1.0 + 6.0 * i as f64 / 24.0))
+        .collect();
+    let lateral: Vec<Vec<f64>> = ks
+        .iter()
+        .map(|&k| residual(k, 0.0))
+        .collect::<Result<_>>()?;
+    let bending_ok = sys
+        .fuselage
+        .modes
+        .iter()
+        .all(|m| m.shapes.iter().all(|s| s.2.is_some()));
+    let kb: Vec<f64> = (0..=24)
+        .map(|i| 10f64.powf(6.0 * i as f64 / 24.0))
+        .collect();
+    let bending: Option<Vec<Vec<f64>>> = if bending_ok {
+        Some(
+            kb.iter()
+                .map(|&k| residual(0.0, k))
+                .collect::<Result<_>>()?,
+        )
+    } else {
+        None
+    };
+    let mut curves: Vec<(String, Vec<(f64, f64)>)> = (0..6)
+        .map(|j| {
+            (
+                format!("{}: lateral stiffness (N/m)", AXIS_LABEL[j]),
+                ks.iter().zip(&lateral).map(|(&k, r)| (k, r[j])).collect(),
+            )
+        })
+        .collect();
+    if let Some(b) = &bending {
+        curves.push((
+            "Fz: bending stiffness (N m/rad)".into(),
+            kb.iter().zip(b).map(|(&k, r)| (k.max(1.0), r[2])).collect(),
+        ));
+    }
+    let hinge_fig = crate::plot::CurvePlot {
+        title: format!("Residual transmissibility at {f_tune:.2} Hz over quasi-hinge stiffness"),
+        x_label: "hinge stiffness of every isolator (lateral N/m, bending N m/rad)".into(),
+        y_label: "|T_jj| / |T_rigid,jj|  (= 1 − η)".into(),
+        series: curves,
+    };
+    let svg_h = write_figure(dir, "hinge", &hinge_fig)?;
+    let mut rows = Vec::new();
+    for (k, r) in ks.iter().zip(&lateral) {
+        let mut row = vec!["lateral".to_string(), format!("{k:.6e}")];
+        row.extend(r.iter().map(|v| format!("{v:.10e}")));
+        rows.push(row);
+    }
+    if let Some(b) = &bending {
+        for (k, r) in kb.iter().zip(b) {
+            let mut row = vec!["bending".to_string(), format!("{k:.6e}")];
+            row.extend(r.iter().map(|v| format!("{v:.10e}")));
+            rows.push(row);
+        }
+    }
+    write_csv(
+        dir,
+        "hinge",
+        &[
+            "hinge",
+            "stiffness",
+            "residual_fx",
+            "residual_fy",
+            "residual_fz",
+            "residual_mx",
+            "residual_my",
+            "residual_mz",
+        ],
+        &rows,
+    )?;
     let sketch = Sketch {
         sys,
         title: "Arrangement (x forward, y left, z up; m)".into(),
@@ -459,7 +549,8 @@ pub fn system_report(
          <table><thead><tr><th>harmonic</th><th>f / Hz</th><th>Fx</th><th>Fy</th><th>Fz</th><th>Mx</th><th>My</th><th>Mz</th></tr></thead><tbody>{eff_rows}</tbody></table>\
          <h2>4. Transmissibility matrix at n·Ω = {f1:.3} Hz</h2><p>|fuselage c.g. load / hub load| (N/N, N/(N m), N m/N, N m/(N m)).</p>{mat}\
          <h3>Fuselage points at n·Ω</h3>{pts}\
-         <h2>5. Modes of the coupled system</h2>{modes_tab}",
+         <h2>5. Secondary stiffness in the quasi-hinges</h2><p>The paper: damping and secondary springs in the transmission suspension impair the isolation. Every isolator's hinges given the same lateral (and, where the mode shapes carry rotations, bending) stiffness; the residual at the tuning frequency rises continuously from the ideal hinges' value (which only damping sets).</p><figure>{sh}<figcaption>Residual fraction 1 − η per axis at the isolators' tuning frequency.</figcaption></figure>\
+         <h2>6. Modes of the coupled system</h2>{modes_tab}",
         t = esc(&title),
         gm = g(sys.gearbox.body.mass),
         ni = sys.isolators.len(),
@@ -471,6 +562,7 @@ pub fn system_report(
         nrb = modes.rigid_body.len(),
         sk = svg_inline(&svg_k),
         ft = svg_inline(&svg_t),
+        sh = svg_inline(&svg_h),
         modes_tab = modes_table(&modes),
     );
     crate::write::atomic(&dir.join("index.html"), page(&title, &body).as_bytes())?;

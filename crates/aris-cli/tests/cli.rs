@@ -533,3 +533,160 @@ fn report_writes_page_figures_data_and_summary() {
         .success();
     assert!(out2.join("index.html").exists() && out2.join("frequency_response.png").exists());
 }
+
+/// The five-axis examples: every isolator tuned to the BK 117's 4Ω (the model's own zero
+/// equals Eq. 2/5 and the target), six rigid-body modes, per-axis isolation > 98 % at 4Ω
+/// with the examples' damping, and the report's files.
+#[test]
+fn five_axis_system_examples() {
+    let target = 4.0 * 383.0 / 60.0;
+    for name in ["five-axis-system.toml", "five-axis-system-elastic.toml"] {
+        let v = json(&["tune", &ex(name)]);
+        let isos = v["isolators"].as_array().unwrap();
+        assert_eq!(isos.len(), 6);
+        for i in isos {
+            let f = i["antiresonance_hz"]["model_undamped"].as_f64().unwrap();
+            assert!((f / target - 1.0).abs() < 1e-9, "{}: {f}", i["name"]);
+            assert!((i["antiresonance_hz"]["exact"].as_f64().unwrap() / target - 1.0).abs() < 1e-9);
+        }
+        let m = json(&["modes", &ex(name)]);
+        assert_eq!(m["rigid_body_modes"].as_array().unwrap().len(), 6, "{name}");
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("r");
+        aris()
+            .args(["report", &ex(name), "-o"])
+            .arg(&out)
+            .assert()
+            .success();
+        let s: Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        let h = &s["harmonics"][0];
+        assert!((h["frequency_hz"].as_f64().unwrap() - target).abs() < 1e-9);
+        for axis in ["Fx", "Fy", "Fz", "Mx", "My", "Mz"] {
+            let e = h["isolation_efficiency"][axis].as_f64().unwrap();
+            assert!(e > 0.98 && e < 1.0, "{name} {axis}: {e}");
+        }
+        for f in [
+            "index.html",
+            "arrangement.png",
+            "transmissibility.png",
+            "transmissibility.csv",
+            "isolation.csv",
+            "hinge.png",
+            "hinge.csv",
+        ] {
+            assert!(out.join(f).exists(), "{name}: {f}");
+        }
+    }
+    // Suggestions for a common target, by name.
+    let out = aris()
+        .args(["tune", &ex("five-axis-system.toml"), "--target-hz", "22"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("name = \"front_left\"") && text.contains("m_d ="),
+        "{text}"
+    );
+    // Channels by name: a fuselage point's acceleration for a hub moment.
+    let v = json(&[
+        "frf",
+        &ex("five-axis-system-elastic.toml"),
+        "--from",
+        "5",
+        "--to",
+        "50",
+        "--points",
+        "4",
+        "--input",
+        "hub_my",
+        "--channel",
+        "pilot_seat.az",
+    ]);
+    assert_eq!(v["channels"][0]["name"], "pilot_seat.az");
+}
+
+/// Geometry and modal errors in a system file are named with their line.
+#[test]
+fn bad_system_files_get_clear_errors() {
+    let src = std::fs::read_to_string(examples().join("five-axis-system-elastic.toml")).unwrap();
+    let cases: Vec<(&str, String, &[&str])> = vec![
+        (
+            "zero length",
+            src.replacen(
+                "fuselage_point = [0.5, 0.4, 0.3]",
+                "fuselage_point = [0.4, 0.3, 0.6]",
+                1,
+            ),
+            &["front_left", "zero length"],
+        ),
+        (
+            "zero axis",
+            src.replacen("axis = [-0.1, -0.1, 0.3]", "axis = [0, 0, 0]", 1),
+            &["front_left", "axis is zero"],
+        ),
+        (
+            "missing mode shape",
+            src.replacen("rear_left = [0.0, 0.0, -0.006]\n", "", 1),
+            &["no shape at `rear_left`"],
+        ),
+        (
+            "singular inertia",
+            src.replacen(
+                "inertia = [110.0, 120.0, 60.0]",
+                "inertia = [110.0, 0.0, 60.0]",
+                1,
+            ),
+            &["gearbox.inertia", "singular"],
+        ),
+        (
+            "bad vector",
+            src.replacen("hub = [0.05, 0.0, 1.8]", "hub = [0.05, 1.8]", 1),
+            &["gearbox.hub", "three finite numbers"],
+        ),
+        (
+            "unknown point",
+            src.replacen(
+                "fuselage_point = [0.5, 0.4, 0.3]",
+                "fuselage_point = \"nowhere\"",
+                1,
+            ),
+            &["`nowhere`", "pilot_seat"],
+        ),
+        (
+            "strut with isolator keys",
+            src.replacen("type = \"hydraulic\"", "type = \"strut\"", 1),
+            &["strut"],
+        ),
+        (
+            "rig key in system",
+            src.replacen("[gearbox]", "[rig]\nm_r = 1.0\nm_f = 1.0\n[gearbox]", 1),
+            &["no `[rig]`"],
+        ),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (what, text, needles) in cases {
+        assert_ne!(text, src, "{what}: the replacement did not apply");
+        let path = dir.path().join("sys.toml");
+        std::fs::write(&path, &text).unwrap();
+        let out = aris().arg("modes").arg(&path).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{what}: {err}");
+        assert!(err.contains("sys.toml:"), "{what}: no line in {err}");
+        for n in needles {
+            assert!(err.contains(n), "{what}: expected `{n}` in:\n{err}");
+        }
+    }
+    // A system key in a rig file.
+    let rig = std::fs::read_to_string(examples().join("braun1980-hydraulic.toml")).unwrap();
+    let path = dir.path().join("rig.toml");
+    std::fs::write(
+        &path,
+        rig.replace("m_d = 1.27", "m_d = 1.27\naxis = [0, 0, 1]"),
+    )
+    .unwrap();
+    let out = aris().arg("tune").arg(&path).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("belongs to a system file"));
+}
