@@ -832,23 +832,12 @@ fn cmd_time(
         written.push(path.display().to_string());
     }
     if let Some(path) = a.plot {
-        let fig = crate::plot::TimePlot {
-            title: format!(
-                "{}: {}",
-                model.title.clone().unwrap_or_else(|| "time history".into()),
-                describe_excitation(exc)
-            ),
-            t: &th.t,
-            channels: data
-                .iter()
-                .map(|d| {
-                    (
-                        format!("{} / {}", d.channel.name, d.channel.unit),
-                        d.samples.as_slice(),
-                    )
-                })
-                .collect(),
-        };
+        let title = format!(
+            "{}: {}",
+            model.title.clone().unwrap_or_else(|| "time history".into()),
+            describe_excitation(exc)
+        );
+        let fig = crate::plot::TimePlot::of_channels(title, &th.t, &data);
         crate::plot::write(&fig, path)?;
         written.push(path.display().to_string());
     }

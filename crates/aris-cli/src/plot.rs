@@ -350,6 +350,29 @@ pub struct TimePlot<'a> {
     pub channels: Vec<(String, &'a [f64])>,
 }
 
+impl<'a> TimePlot<'a> {
+    /// One panel per channel, labelled `name / unit`.
+    pub fn of_channels(
+        title: String,
+        t: &'a [f64],
+        data: &'a [crate::commands::ChannelData],
+    ) -> Self {
+        Self {
+            title,
+            t,
+            channels: data
+                .iter()
+                .map(|d| {
+                    (
+                        format!("{} / {}", d.channel.name, d.channel.unit),
+                        d.samples.as_slice(),
+                    )
+                })
+                .collect(),
+        }
+    }
+}
+
 impl Figure for TimePlot<'_> {
     fn size(&self) -> (u32, u32) {
         (1100, 130 * self.channels.len().max(1) as u32 + 110)

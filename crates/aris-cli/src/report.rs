@@ -483,19 +483,11 @@ fn rig_report(
         markers,
     };
     let svg_t = write_figure(dir, "transmissibility", &fig_t)?;
-    let fig_time = TimePlot {
-        title: format!("Isolation case: F_R = 1000 N at f_a = {fa:.3} Hz, steady state"),
-        t: &th.t,
-        channels: chans
-            .iter()
-            .map(|d| {
-                (
-                    format!("{} / {}", d.channel.name, d.channel.unit),
-                    d.samples.as_slice(),
-                )
-            })
-            .collect(),
-    };
+    let fig_time = TimePlot::of_channels(
+        format!("Isolation case: F_R = 1000 N at f_a = {fa:.3} Hz, steady state"),
+        &th.t,
+        &chans,
+    );
     let svg_time = write_figure(dir, "time_history", &fig_time)?;
     let spec_in: Vec<(f64, f64)> = rotor_exc
         .harmonics

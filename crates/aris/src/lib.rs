@@ -56,6 +56,7 @@ pub mod isolation;
 pub mod isolator;
 pub mod modes;
 pub mod nodal;
+pub mod problems;
 pub mod rig;
 pub mod statespace;
 pub mod system;

@@ -47,6 +47,21 @@ pub const INPUT: &str = "f_r";
 pub const TRANSMISSIBILITY: &str = "transmissibility";
 
 impl Rig {
+    /// A rig with no springs or dampers of its own: the free-free condition of the flying
+    /// helicopter, M_R and M_F joined only by the isolator.
+    pub fn free_free(m_r: f64, m_f: f64) -> Self {
+        Self {
+            m_r,
+            m_f,
+            k_air: 0.0,
+            c_air: 0.0,
+            k_leaf_r: 0.0,
+            c_leaf_r: 0.0,
+            k_leaf_f: 0.0,
+            c_leaf_f: 0.0,
+        }
+    }
+
     /// The reference for isolation efficiency: the same rig with the isolator replaced by a
     /// rigid link (z_R = z_F, eliminated exactly) and without the isolator's own masses. For a
     /// free-free rig its transmissibility is M_F / (M_R + M_F) at every frequency.

@@ -52,16 +52,7 @@ pub fn tune(model: &Model, target_hz: Option<f64>) -> Result<Vec<IsolatorTuning>
             } else {
                 sys.fuselage.body.mass
             };
-            let rig = crate::rig::Rig {
-                m_r: sys.gearbox.body.mass,
-                m_f,
-                k_air: 0.0,
-                c_air: 0.0,
-                k_leaf_r: 0.0,
-                c_leaf_r: 0.0,
-                k_leaf_f: 0.0,
-                c_leaf_f: 0.0,
-            };
+            let rig = crate::rig::Rig::free_free(sys.gearbox.body.mass, m_f);
             let mut out = Vec::new();
             for placed in &sys.isolators {
                 let crate::nodal::Link::Isolator(iso) = &placed.link else {

@@ -24,16 +24,7 @@ fn cases(default: u32) -> u32 {
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 
 fn free_rig(m_r: f64, m_f: f64) -> Rig {
-    Rig {
-        m_r,
-        m_f,
-        k_air: 0.0,
-        c_air: 0.0,
-        k_leaf_r: 0.0,
-        c_leaf_r: 0.0,
-        k_leaf_f: 0.0,
-        c_leaf_f: 0.0,
-    }
+    Rig::free_free(m_r, m_f)
 }
 
 fn close(a: &DMatrix<f64>, b: &DMatrix<f64>, tol: f64) -> bool {
@@ -173,35 +164,9 @@ proptest! {
 #[test]
 fn sdof_frf_is_analytic() {
     let (m, k, c) = (2.0, 8.0e3, 12.0);
-    let mut lm = LinearModel::new();
-    let z = lm.coordinate("z");
-    lm.add(Element::new("m", ElementKind::Inertia(m), vec![(z, 1.0)]))
-        .unwrap();
-    lm.add(Element::new("k", ElementKind::Spring(k), vec![(z, 1.0)]))
-        .unwrap();
-    lm.add(Element::new("c", ElementKind::Damper(c), vec![(z, 1.0)]))
-        .unwrap();
-    lm.add_input(Input {
-        name: "f".into(),
-        on: vec![(z, 1.0)],
-    })
-    .unwrap();
-    lm.add_output(Output::of(
-        "x",
-        "m/N",
-        Quantity::Displacement,
-        vec![(z, 1.0)],
-    ))
-    .unwrap();
-    lm.add_output(Output::of(
-        "a",
-        "m/s²/N",
-        Quantity::Acceleration,
-        vec![(z, 1.0)],
-    ))
-    .unwrap();
+    let lm = aris::problems::sdof(m, k, c);
     let fs: Vec<f64> = (1..200).map(|i| i as f64 * 0.1).collect();
-    let frf = frequency_response(&lm, &[(0, 0), (1, 0)], &fs).unwrap();
+    let frf = frequency_response(&lm, &[(0, 0), (2, 0)], &fs).unwrap();
     let phase = frf.channels[0].phase_deg();
     for (n, &f) in fs.iter().enumerate() {
         let w = TWO_PI * f;

@@ -173,16 +173,7 @@ fn uniaxial_rig_is_a_special_case() {
         ..h
     };
     let iso = Isolator::Hydraulic(h);
-    let rig = Rig {
-        m_r: 135.0,
-        m_f: 300.0,
-        k_air: 0.0,
-        c_air: 0.0,
-        k_leaf_r: 0.0,
-        c_leaf_r: 0.0,
-        k_leaf_f: 0.0,
-        c_leaf_f: 0.0,
-    };
+    let rig = Rig::free_free(135.0, 300.0);
     let sys = NodalSystem {
         gearbox: Gearbox {
             body: body(135.0, [10.0, 11.0, 12.0], [0.0, 0.0, 1.0]),

@@ -5,38 +5,14 @@
 use aris::config::{Kind, Model};
 use aris::frf::{frequency_response, peak, C64};
 use aris::isolation::isolation;
-use aris::system::{Element, ElementKind, Input, LinearModel, Output, Quantity};
+use aris::system::{Element, ElementKind, Output, Quantity};
 use aris::time::{
     evaluate_steady, simulate, simulate_sampled, steady_state, Excitation, Start, TimeOptions,
 };
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 
-fn sdof(m: f64, k: f64, c: f64) -> LinearModel {
-    let mut lm = LinearModel::new();
-    let z = lm.coordinate("z");
-    lm.add(Element::new("m", ElementKind::Inertia(m), vec![(z, 1.0)]))
-        .unwrap();
-    lm.add(Element::new("k", ElementKind::Spring(k), vec![(z, 1.0)]))
-        .unwrap();
-    lm.add(Element::new("c", ElementKind::Damper(c), vec![(z, 1.0)]))
-        .unwrap();
-    lm.add_input(Input {
-        name: "f".into(),
-        on: vec![(z, 1.0)],
-    })
-    .unwrap();
-    lm.add_output(Output::of(
-        "x",
-        "m/N",
-        Quantity::Displacement,
-        vec![(z, 1.0)],
-    ))
-    .unwrap();
-    lm.add_output(Output::of("v", "m/s/N", Quantity::Velocity, vec![(z, 1.0)]))
-        .unwrap();
-    lm
-}
+use aris::problems::sdof;
 
 fn example(name: &str) -> Model {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -133,7 +109,7 @@ fn from_rest_converges_to_steady_state_and_steady_start_equals_it() {
     };
     let th = simulate(&lm, &exc, &long).unwrap();
     assert!(th.settling.settled && th.settling.transient_remaining < 1e-12);
-    for o in 0..3 {
+    for o in 0..lm.outputs().len() {
         // Amplitude and phase of the last period by projection on e^{iωt} (64 samples).
         let n = th.t.len();
         let mut acc = C64::new(0.0, 0.0);
@@ -158,7 +134,7 @@ fn from_rest_converges_to_steady_state_and_steady_start_equals_it() {
         },
     )
     .unwrap();
-    for o in 0..3 {
+    for o in 0..lm.outputs().len() {
         let amp = ys[o][0].norm();
         for (n, &t) in st.t.iter().enumerate() {
             let y = evaluate_steady(&ys[o], &exc, t);
@@ -298,16 +274,7 @@ fn hydraulic_table2_example_isolates_better_than_99_percent() {
 /// Free-free rig: T_rigid = M_F / (M_R + M_F) at every frequency (the definition's reference).
 #[test]
 fn rigid_reference_of_free_free_rig() {
-    let rig = aris::rig::Rig {
-        m_r: 135.0,
-        m_f: 300.0,
-        k_air: 0.0,
-        c_air: 0.0,
-        k_leaf_r: 0.0,
-        c_leaf_r: 0.0,
-        k_leaf_f: 0.0,
-        c_leaf_f: 0.0,
-    };
+    let rig = aris::rig::Rig::free_free(135.0, 300.0);
     let lm = rig.rigid_model().unwrap();
     let r = frequency_response(&lm, &[(0, 0)], &[0.3, 7.0, 300.0]).unwrap();
     for v in &r.channels[0].values {
