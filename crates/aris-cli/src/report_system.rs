@@ -371,6 +371,32 @@ pub fn system_report(
         .collect();
     let hdr: Vec<&str> = header.iter().map(String::as_str).collect();
     write_csv(dir, "transmissibility", &hdr, &rows)?;
+    // The whole 6×6 matrix over frequency, magnitude and phase.
+    let mut header = vec!["freq_hz".to_string()];
+    for j in 0..6 {
+        for o in 0..6 {
+            header.push(format!("{}_{}_mag", HUB_INPUTS[j], FUSELAGE_OUTPUTS[o]));
+            header.push(format!(
+                "{}_{}_phase_deg",
+                HUB_INPUTS[j], FUSELAGE_OUTPUTS[o]
+            ));
+        }
+    }
+    let phase36: Vec<Vec<f64>> = (0..36)
+        .map(|c| aris::frf::unwrap_phase_deg(&frf.channels[c].values[..n]))
+        .collect();
+    let rows: Vec<Vec<String>> = (0..n)
+        .map(|k| {
+            let mut r = vec![format!("{:.8e}", freqs[k])];
+            for c in 0..36 {
+                r.push(format!("{:.10e}", frf.channels[c].values[k].norm()));
+                r.push(format!("{:.6}", phase36[c][k]));
+            }
+            r
+        })
+        .collect();
+    let hdr: Vec<&str> = header.iter().map(String::as_str).collect();
+    write_csv(dir, "transmissibility_matrix", &hdr, &rows)?;
     // Per-axis isolation at each harmonic.
     let eff = |j: usize, k: usize| {
         let t = frf.channels[j * 6 + j].values[n + k].norm();
@@ -547,7 +573,7 @@ pub fn system_report(
          <h2>2. Per-axis transmissibility</h2><figure>{ft}<figcaption>Fuselage c.g. load per hub load of the same component (diagonal of the transmissibility matrix). Dashed: isolator tuning (grey), resonances (orange), rotor harmonics (green).</figcaption></figure>\
          <h2>3. Isolation per axis at the rotor harmonics</h2><p>Rotor: {rotor_note}. Isolation efficiency η = 1 − |T<sub>jj</sub>| / |T<sub>rigid,jj</sub>|, with T<sub>rigid</sub> the gearbox joined rigidly to the fuselage's rigid-body motion at the gearbox c.g.</p>\
          <table><thead><tr><th>harmonic</th><th>f / Hz</th><th>Fx</th><th>Fy</th><th>Fz</th><th>Mx</th><th>My</th><th>Mz</th></tr></thead><tbody>{eff_rows}</tbody></table>\
-         <h2>4. Transmissibility matrix at n·Ω = {f1:.3} Hz</h2><p>|fuselage c.g. load / hub load| (N/N, N/(N m), N m/N, N m/(N m)).</p>{mat}\
+         <h2>4. Transmissibility matrix at n·Ω = {f1:.3} Hz</h2><p>|fuselage c.g. load / hub load| (N/N, N/(N m), N m/N, N m/(N m)); the whole matrix over frequency is in <code>transmissibility_matrix.csv</code>.</p>{mat}\
          <h3>Fuselage points at n·Ω</h3>{pts}\
          <h2>5. Secondary stiffness in the quasi-hinges</h2><p>The paper: damping and secondary springs in the transmission suspension impair the isolation. Every isolator's hinges given the same lateral (and, where the mode shapes carry rotations, bending) stiffness; the residual at the tuning frequency rises continuously from the ideal hinges' value (which only damping sets).</p><figure>{sh}<figcaption>Residual fraction 1 − η per axis at the isolators' tuning frequency.</figcaption></figure>\
          <h2>6. Modes of the coupled system</h2>{modes_tab}",

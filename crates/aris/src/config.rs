@@ -546,7 +546,11 @@ impl Model {
                 for (i, o) in lm.outputs().iter().enumerate() {
                     v.push(TimeChannel {
                         name: o.name.clone(),
-                        unit: o.unit.trim_end_matches("/N").to_string(),
+                        unit: o
+                            .unit
+                            .trim_end_matches("/N")
+                            .trim_end_matches("/load")
+                            .to_string(),
                         source: Source::Output(i),
                         scale: 1.0,
                     });

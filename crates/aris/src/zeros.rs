@@ -282,6 +282,22 @@ pub fn path_zeros_ss(
         .map(|z| z.norm())
         .fold(0.0_f64, f64::max)
         .max(1e-300);
+    // The lowest vibration frequency: the poles without the rigid-body ones (2 per zero-
+    // stiffness direction, removed by count). A "zero" 1e-3 times below it is numerical
+    // debris of zeros at the origin next to the rigid-body poles, where the dynamic stiffness
+    // is singular and Newton's polish cannot reach; it is counted at the origin.
+    let n_rigid = {
+        let e = r.k.clone().symmetric_eigen();
+        let max = e.eigenvalues.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        e.eigenvalues
+            .iter()
+            .filter(|v| v.abs() <= 1e-10 * max)
+            .count()
+    };
+    let mut sizes: Vec<f64> = eig.iter().map(|z| z.norm()).collect();
+    sizes.sort_by(f64::total_cmp);
+    let w_low = sizes.get(2 * n_rigid).copied().unwrap_or(wmax);
+    let debris_tol = 1e-3 * w_low;
     // Exact zeros at the origin come out of the eigensolver at about ε‖A‖ (simple) to
     // √ε‖A‖ (double); those below 1e-12·max|λ| are taken as such, the rest are polished and
     // classified by where Newton's method takes them.
@@ -298,7 +314,7 @@ pub fn path_zeros_ss(
             continue; // the conjugate of an upper-half-plane zero
         }
         let pair = z.im.abs() > 1e-9 * z.norm();
-        let refined = if z.norm() <= origin_tol {
+        let refined = if z.norm() <= origin_tol || (n_rigid > 0 && z.norm() <= debris_tol) {
             Refined::Origin
         } else {
             refine(r, output, input, z)
