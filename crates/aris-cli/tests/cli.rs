@@ -218,7 +218,25 @@ fn generic_model_file_zeros_and_frf() {
         .iter()
         .map(|c| c["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names, ["x1", "a2"]);
+    assert_eq!(names, ["x1", "a2", "absorber_force"]);
+    // Den Hartog: at the absorber frequency the absorber spring's force k2 (z1 − z2) equals
+    // the applied force, so the main mass stands still.
+    let f = format!("{expect}");
+    let v = json(&[
+        "frf",
+        &ex("two-dof-absorber.toml"),
+        "--from",
+        &f,
+        "--to",
+        "100",
+        "--points",
+        "2",
+        "--channel",
+        "absorber_force",
+    ]);
+    let mag = v["channels"][0]["magnitude"][0].as_f64().unwrap();
+    assert!((mag - 1.0).abs() < 1e-9, "{mag}");
+    assert_eq!(v["channels"][0]["unit"], "N/N");
     // `tune` on a generic file says what to do instead.
     let out = aris()
         .args(["tune", &ex("two-dof-absorber.toml")])
@@ -261,6 +279,11 @@ fn bad_files_get_clear_errors() {
             "generic: negative spring",
             "[model]\ncoordinates = [\"a\"]\n[[element]]\nkind = \"spring\"\nvalue = -5\non = { a = 1.0 }\n[[input]]\nname = \"f\"\non = { a = 1.0 }\n".into(),
             &[":5:", "stiffness must be >= 0"],
+        ),
+        (
+            "generic: force of a mass",
+            "[model]\ncoordinates = [\"a\"]\n[[element]]\nname = \"m\"\nkind = \"mass\"\nvalue = 1\non = { a = 1.0 }\n[[input]]\nname = \"f\"\non = { a = 1.0 }\n[[output]]\nname = \"fm\"\nquantity = \"force\"\nelement = \"m\"\n".into(),
+            &[":14:", "not a finite spring or a damper"],
         ),
         (
             "generic: unknown kind",

@@ -190,10 +190,12 @@ pub struct RawInput {
 pub struct RawOutput {
     /// Its name.
     pub name: Spanned<String>,
-    /// "displacement" | "velocity" | "acceleration".
+    /// "displacement" | "velocity" | "acceleration" | "force".
     pub quantity: Spanned<String>,
-    /// Coefficients by coordinate name.
-    pub on: Spanned<BTreeMap<String, Spanned<f64>>>,
+    /// Coefficients by coordinate name (for a motion).
+    pub on: Option<Spanned<BTreeMap<String, Spanned<f64>>>>,
+    /// The element whose force is observed (for `quantity = "force"`).
+    pub element: Option<Spanned<String>>,
 }
 
 /// `[gearbox]` of a system file.
@@ -1159,22 +1161,75 @@ fn generic_model(raw: RawFile) -> Result<LinearModel> {
     }
     for out in raw.output.unwrap_or_default() {
         let o = out.get_ref();
-        let on = combination(&coords, &o.on, &format!("output `{}`", o.name.get_ref()))?;
-        let q = match o.quantity.get_ref().as_str() {
-            "displacement" => Quantity::Displacement,
-            "velocity" => Quantity::Velocity,
-            "acceleration" => Quantity::Acceleration,
-            other => {
+        let what = format!("output `{}`", o.name.get_ref());
+        let output = if o.quantity.get_ref() == "force" {
+            // The force in a spring or damper: k (a·z) or c (a·ż), per unit input.
+            let el = o.element.as_ref().ok_or_else(|| Error::MissingParameter {
+                key: format!("{what}: element"),
+                expected: "the name of the spring or damper whose force is observed".into(),
+                span: Some(out.span()),
+            })?;
+            if let Some(on) = &o.on {
                 return Err(Error::InvalidModel {
-                    message: format!(
-                        "unknown quantity `{other}`: expected \"displacement\", \"velocity\" or \"acceleration\""
-                    ),
-                    span: Some(o.quantity.span()),
-                })
+                    message: format!("{what}: a force output names its `element`, not `on`"),
+                    span: Some(on.span()),
+                });
             }
+            let found = lm
+                .elements()
+                .iter()
+                .find(|e| e.name == format!("{}.value", el.get_ref()))
+                .ok_or_else(|| Error::InvalidModel {
+                    message: format!(
+                        "{what}: no element is named `{}` (give the element a `name`)",
+                        el.get_ref()
+                    ),
+                    span: Some(el.span()),
+                })?;
+            let scaled = |v: f64| found.on.iter().map(|&(i, a)| (i, v * a)).collect();
+            let (displacement, velocity) = match found.kind {
+                ElementKind::Spring(k) => (scaled(k), vec![]),
+                ElementKind::Damper(c) => (vec![], scaled(c)),
+                _ => {
+                    return Err(Error::InvalidModel {
+                        message: format!(
+                            "{what}: `{}` is not a finite spring or a damper (the force in a mass is its inertia, in a rigid link a reaction)",
+                            el.get_ref()
+                        ),
+                        span: Some(el.span()),
+                    })
+                }
+            };
+            Output {
+                name: o.name.get_ref().clone(),
+                unit: "N/N".into(),
+                displacement,
+                velocity,
+                acceleration: vec![],
+            }
+        } else {
+            let on_raw = o.on.as_ref().ok_or_else(|| Error::MissingParameter {
+                key: format!("{what}: on"),
+                expected: "the combination it observes, e.g. on = { x1 = 1.0 }".into(),
+                span: Some(out.span()),
+            })?;
+            let on = combination(&coords, on_raw, &what)?;
+            let q = match o.quantity.get_ref().as_str() {
+                "displacement" => Quantity::Displacement,
+                "velocity" => Quantity::Velocity,
+                "acceleration" => Quantity::Acceleration,
+                other => {
+                    return Err(Error::InvalidModel {
+                        message: format!(
+                            "unknown quantity `{other}`: expected \"displacement\", \"velocity\", \"acceleration\" or \"force\""
+                        ),
+                        span: Some(o.quantity.span()),
+                    })
+                }
+            };
+            Output::of(o.name.get_ref().clone(), format!("{}/N", q.unit()), q, on)
         };
-        let unit = format!("{}/N", q.unit());
-        lm.add_output(Output::of(o.name.get_ref().clone(), unit, q, on))
+        lm.add_output(output)
             .map_err(|err| at(err, o.name.span()))?;
     }
     if lm.inputs().is_empty() {
