@@ -15,7 +15,7 @@
 //! non-symmetric eigensolver (`Mat::eigen`), applied to the balanced, condensed A, so the
 //! banded-pencil QZ pitfall recorded in `shared/ECOSYSTEM.md` does not arise.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result};
 use crate::frf::C64;
@@ -154,15 +154,70 @@ fn rigid_body_shapes(k: &DMatrix<f64>, basis: &DMatrix<f64>) -> Vec<Vec<f64>> {
     let n = k.nrows();
     let eig = k.clone().symmetric_eigen();
     let max = eig.eigenvalues.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    (0..n)
+    let cols: Vec<DVector<f64>> = (0..n)
         .filter(|&i| eig.eigenvalues[i].abs() <= 1e-10 * max || max == 0.0)
-        .map(|i| {
-            let z = basis * eig.eigenvectors.column(i);
-            let big = z
+        .map(|i| basis * eig.eigenvectors.column(i))
+        .collect();
+    if cols.is_empty() {
+        return vec![];
+    }
+    // The null space's eigenvectors are an arbitrary basis. Make it readable: pick one pivot
+    // coordinate per mode (Gaussian elimination with complete pivoting on the basis) and
+    // combine the vectors so that each mode is 1 at its own pivot and 0 at the others — for
+    // a free body, one unit translation or rotation each, the rest following rigidly.
+    let z = DMatrix::from_columns(&cols);
+    let r = z.ncols();
+    let mut work = z.clone();
+    let mut pivots = Vec::with_capacity(r);
+    let mut used_cols = vec![false; r];
+    for _ in 0..r {
+        let (mut bi, mut bj, mut bv) = (0, 0, -1.0);
+        for i in 0..work.nrows() {
+            if pivots.contains(&i) {
+                continue;
+            }
+            for j in 0..r {
+                if !used_cols[j] && work[(i, j)].abs() > bv {
+                    (bi, bj, bv) = (i, j, work[(i, j)].abs());
+                }
+            }
+        }
+        used_cols[bj] = true;
+        pivots.push(bi);
+        let p = work[(bi, bj)];
+        for j in 0..r {
+            if j != bj {
+                let f = work[(bi, j)] / p;
+                for i in 0..work.nrows() {
+                    let v = work[(i, bj)];
+                    work[(i, j)] -= f * v;
+                }
+            }
+        }
+    }
+    let sel = DMatrix::from_fn(r, r, |a, b| z[(pivots[a], b)]);
+    let combined = match sel.try_inverse() {
+        Some(inv) => &z * inv,
+        None => z,
+    };
+    (0..r)
+        .map(|c| {
+            let col = combined.column(c);
+            let big = col
                 .iter()
                 .cloned()
                 .fold(0.0_f64, |m, v| if v.abs() > m.abs() { v } else { m });
-            z.iter().map(|v| v / big).collect()
+            let big = if big == 0.0 { 1.0 } else { big };
+            col.iter()
+                .map(|v| {
+                    let x = v / big;
+                    if x.abs() < 1e-12 {
+                        0.0
+                    } else {
+                        x
+                    }
+                })
+                .collect()
         })
         .collect()
 }
