@@ -227,6 +227,16 @@ fn free_free_system_rigid_modes_and_reciprocity() {
     let mut lm = sys.model().unwrap();
     let md = modes(&lm).unwrap();
     assert_eq!(md.rigid_body.len(), 6, "six rigid-body modes");
+    // Each is a motion without strain: K z = 0 and every hinge constraint G z = 0.
+    let asm = lm.assemble();
+    for shape in &md.rigid_body {
+        let z = nalgebra::DVector::from_column_slice(shape);
+        assert!(
+            (&asm.k * &z).norm() <= 1e-8 * asm.k.norm() * z.norm(),
+            "K z ≠ 0"
+        );
+        assert!((&asm.g * &z).norm() <= 1e-10 * z.norm(), "G z ≠ 0");
+    }
     for (n, name) in HUB_INPUTS.iter().enumerate() {
         let on = lm.inputs()[n].on.clone();
         lm.add_output(Output::of(
