@@ -4,22 +4,16 @@
 //! textbook modes.
 #![allow(non_snake_case, clippy::needless_range_loop)]
 
+mod common;
 use aris::frf::{frequency_response, solve_at, C64};
 use aris::isolator::{Hydraulic, Isolator, Mechanical};
 use aris::modes::modes;
 use aris::rig::{Rig, INPUT, TRANSMISSIBILITY};
 use aris::statespace::StateSpace;
 use aris::system::{Element, ElementKind, Input, LinearModel, Output, Quantity};
+use common::cases;
 use nalgebra::DMatrix;
 use proptest::prelude::*;
-
-/// Case count: the default, or PROPTEST_CASES for a longer local search.
-fn cases(default: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(default)
-}
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 

@@ -3,6 +3,7 @@
 //! identities (six rigid-body modes, reciprocity).
 #![allow(clippy::needless_range_loop)]
 
+mod common;
 use aris::frf::frequency_response;
 use aris::isolator::{Hydraulic, Isolator};
 use aris::modes::modes;
@@ -12,16 +13,9 @@ use aris::nodal::{
 };
 use aris::rig::{Rig, INPUT, TRANSMISSIBILITY};
 use aris::system::{Output, Quantity};
+use common::cases;
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
-
-/// Case count: the default, or PROPTEST_CASES for a longer local search.
-fn cases(default: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(default)
-}
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 

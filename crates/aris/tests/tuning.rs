@@ -7,18 +7,12 @@
 //! error shows at the 1e-3 level or above).
 #![allow(non_snake_case, clippy::needless_range_loop)]
 
+mod common;
 use aris::isolator::{Hydraulic, Isolator, Mechanical};
 use aris::rig::{Rig, INPUT, TRANSMISSIBILITY};
 use aris::zeros::path_zeros;
+use common::cases;
 use proptest::prelude::*;
-
-/// Case count: the default, or PROPTEST_CASES for a longer local search.
-fn cases(default: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(default)
-}
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 
