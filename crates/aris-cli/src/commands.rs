@@ -502,7 +502,7 @@ fn cmd_frf(
             log_x: log,
             markers: antiresonance_markers(model, freqs[0], freqs[freqs.len() - 1]),
         };
-        crate::plot::write_frf(&plot, path)?;
+        crate::plot::write(&plot, path)?;
         written.push(path.display().to_string());
     }
     if json_out {

@@ -132,11 +132,6 @@ pub fn to_svg<F: Figure>(fig: &F) -> Result<String> {
     Ok(svg)
 }
 
-/// Writes the plot to `path` (`.svg` or `.png`), atomically.
-pub fn write_frf(plot: &FrfPlot, path: &Path) -> Result<()> {
-    write(plot, path)
-}
-
 /// Writes a figure to `path` (`.svg` or `.png`), atomically.
 pub fn write<F: Figure>(plot: &F, path: &Path) -> Result<()> {
     register_font();

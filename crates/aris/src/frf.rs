@@ -15,7 +15,7 @@
 use nalgebra::{Complex, DMatrix};
 
 use crate::error::{Error, Result};
-use crate::system::{LinearModel, Reduced};
+use crate::system::{LinearModel, Reduced, ReducedOutput};
 
 /// Complex numbers used throughout.
 pub type C64 = Complex<f64>;
@@ -142,6 +142,18 @@ pub fn solve_at(r: &Reduced, omega: f64) -> Result<DMatrix<C64>> {
     Ok(q)
 }
 
+/// `H = (d + iω v − ω² a)·Q[:, input]`: an output's response from the solved coordinates.
+fn observe(out: &ReducedOutput, q: &DMatrix<C64>, input: usize, w: f64) -> C64 {
+    (0..q.nrows())
+        .map(|k| {
+            C64::new(
+                out.displacement[k] - w * w * out.acceleration[k],
+                w * out.velocity[k],
+            ) * q[(k, input)]
+        })
+        .sum()
+}
+
 /// Frequency response of the given (output, input) pairs at the given frequencies (Hz).
 pub fn frequency_response(
     model: &LinearModel,
@@ -162,16 +174,7 @@ pub fn frequency_response(
         let w = 2.0 * std::f64::consts::PI * f;
         let q = solve_at(&r, w)?;
         for (ch, &(o, i)) in channels.iter_mut().zip(pairs) {
-            let out = &r.outputs[o];
-            let mut h = C64::new(0.0, 0.0);
-            for k in 0..q.nrows() {
-                let coef = C64::new(
-                    out.displacement[k] - w * w * out.acceleration[k],
-                    w * out.velocity[k],
-                );
-                h += coef * q[(k, i)];
-            }
-            ch.values.push(h);
+            ch.values.push(observe(&r.outputs[o], &q, i, w));
         }
     }
     Ok(FrequencyResponse {
@@ -195,14 +198,7 @@ pub fn peak(
     let mag = |f: f64| -> Result<f64> {
         let w = 2.0 * std::f64::consts::PI * f;
         let q = solve_at(&r, w)?;
-        let mut h = C64::new(0.0, 0.0);
-        for k in 0..q.nrows() {
-            h += C64::new(
-                out.displacement[k] - w * w * out.acceleration[k],
-                w * out.velocity[k],
-            ) * q[(k, input)];
-        }
-        Ok(h.norm())
+        Ok(observe(out, &q, input, w).norm())
     };
     let grid = sweep(lo_hz, hi_hz, 400, lo_hz > 0.0)?;
     let mut best = 0;

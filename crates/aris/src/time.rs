@@ -122,14 +122,6 @@ impl Excitation {
         }
         Ok(())
     }
-
-    /// u(t).
-    pub fn value_at(&self, t: f64) -> f64 {
-        self.harmonics
-            .iter()
-            .map(|h| h.amplitude * (TWO_PI * h.frequency_hz * t + h.phase_deg.to_radians()).sin())
-            .sum()
-    }
 }
 
 /// Where a simulation starts.
