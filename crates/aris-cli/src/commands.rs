@@ -1,8 +1,9 @@
 //! The subcommands: call the library, then present (table, JSON, CSV, plot).
 
+use std::io::Write as _;
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use aris::config::{Kind, Model, Source, TimeChannel};
 use aris::frf::C64;
 use aris::frf::{frequency_response, sweep};
@@ -46,6 +47,84 @@ fn check_plot_path(path: Option<&Path>) -> Result<()> {
     Ok(())
 }
 
+/// `--from`/`--to` (and `--log`) as a frequency range, with the flags named.
+fn check_range(from: f64, to: f64, log: bool) -> Result<()> {
+    let bad = |m: String| -> Result<()> { Err(UsageError(m).into()) };
+    if !(from.is_finite() && from >= 0.0) {
+        return bad(format!(
+            "--from {from}: the first frequency must be a finite number of at least 0 Hz"
+        ));
+    }
+    if !to.is_finite() {
+        return bad(format!(
+            "--to {to}: the last frequency must be a finite number"
+        ));
+    }
+    if to <= from {
+        return bad(format!(
+            "--to {to} with --from {from}: the last frequency (--to) must be above the start frequency (--from)"
+        ));
+    }
+    if log && from <= 0.0 {
+        return bad(format!(
+            "--log with --from {from}: a logarithmic sweep must start above 0 Hz"
+        ));
+    }
+    Ok(())
+}
+
+/// The output paths of a run, checked before any work: each may be written (see
+/// `write::resolve`) and they are not the same file.
+fn check_outputs(csv: Option<&Path>, plot: Option<&Path>) -> Result<()> {
+    for p in [csv, plot].into_iter().flatten() {
+        crate::write::resolve(p)?;
+    }
+    if let (Some(c), Some(p)) = (csv, plot) {
+        crate::write::distinct(c, p)?;
+    }
+    Ok(())
+}
+
+/// An output failed after others were written: the error, and which outputs exist (whole).
+#[derive(Debug)]
+pub struct PartialOutput {
+    pub written: Vec<String>,
+    pub error: anyhow::Error,
+}
+
+impl std::fmt::Display for PartialOutput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{:#}; already written (complete): {}",
+            self.error,
+            self.written.join(", ")
+        )
+    }
+}
+
+impl std::error::Error for PartialOutput {}
+
+/// Adds the outputs already written to an error, if there are any.
+fn after(written: &[String]) -> impl FnOnce(anyhow::Error) -> anyhow::Error + '_ {
+    move |error| {
+        if written.is_empty() {
+            error
+        } else {
+            PartialOutput {
+                written: written.to_vec(),
+                error,
+            }
+            .into()
+        }
+    }
+}
+
+/// A CSV writer's failure as the I/O error it is (so it reads "cannot write FILE: …").
+pub fn csv_io(e: csv::Error) -> anyhow::Error {
+    std::io::Error::from(e).into()
+}
+
 /// Runs one command.
 pub fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
@@ -64,8 +143,11 @@ pub fn run(cli: &Cli) -> Result<()> {
         } => {
             check_plot_path(plot.as_deref())?;
             let model = crate::load::load(file)?;
-            let freqs = sweep(*from, *to, *points, *log)?;
+            check_range(*from, *to, *log)?;
             let (input, outs) = resolve(&model, channels, input.as_deref())?;
+            crate::limits::check_sweep(*points, outs.len(), plot.is_some())?;
+            check_outputs(csv.as_deref(), plot.as_deref())?;
+            let freqs = sweep(*from, *to, *points, *log)?;
             cmd_frf(
                 file,
                 &model,
@@ -95,6 +177,7 @@ pub fn run(cli: &Cli) -> Result<()> {
         } => {
             check_plot_path(plot.as_deref())?;
             let model = crate::load::load(file)?;
+            check_outputs(csv.as_deref(), plot.as_deref())?;
             let exc = excitation(
                 &model, *freq, *rotor, *rotor_rpm, *blades, harmonics, *amplitude,
             )?;
@@ -157,8 +240,7 @@ fn right(t: &mut Table, from: usize) {
 }
 
 fn print_json(v: &Value) -> Result<()> {
-    println!("{}", serde_json::to_string_pretty(v)?);
-    Ok(())
+    crate::out::json(v)
 }
 
 fn describe(iso: &Isolator) -> String {
@@ -191,8 +273,7 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
     let model = crate::load::load(file)?;
     if matches!(model.kind, Kind::Generic) {
         bail!(
-            "{} is a generic model with no isolator to tune; `aris zeros {}` lists the antiresonances of its paths",
-            file.display(),
+            "a generic model has no isolator to tune; `aris zeros {}` lists the antiresonances of its paths",
             file.display()
         );
     }
@@ -241,7 +322,7 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
         } else {
             format!("isolator `{}`", t.name)
         };
-        println!("{label} — {}", describe(&t.isolator));
+        crate::outln!("{label} — {}", describe(&t.isolator));
         let mut tab = table();
         tab.set_header(vec!["antiresonance", "by", "f_a / Hz"]);
         let fmt = |v: Option<f64>| v.map_or("–".to_string(), |v| format!("{v:.4}"));
@@ -278,7 +359,7 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
             ]);
         }
         right(&mut tab, 2);
-        println!("{tab}");
+        crate::outln!("{tab}");
         if let (Some(p), Some(target)) = (t.pendulum_mass, target_hz) {
             let mut tab = table();
             tab.set_header(vec![
@@ -297,16 +378,18 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
                 format!("{:.5}", p.simplified_kg),
             ]);
             right(&mut tab, 2);
-            println!("{tab}");
+            crate::outln!("{tab}");
         }
     }
     if let (Some(target), Kind::System(_)) = (target_hz, &model.kind) {
-        println!("suggested pendulum masses for a common tuning at {target} Hz (exact equations), to write into the file:");
+        crate::outln!("suggested pendulum masses for a common tuning at {target} Hz (exact equations), to write into the file:");
         for t in &tunings {
             if let Some(p) = t.pendulum_mass {
-                println!(
+                crate::outln!(
                     "  [[isolator]] name = \"{}\"  →  m_d = {}   # {}",
-                    t.name, p.exact_kg, t.closed_form.exact_equation
+                    t.name,
+                    p.exact_kg,
+                    t.closed_form.exact_equation
                 );
             }
         }
@@ -382,11 +465,11 @@ fn cmd_modes(file: &Path, json_out: bool) -> Result<()> {
         tab.add_row(row);
     }
     right(&mut tab, 0);
-    println!("{tab}");
+    crate::outln!("{tab}");
     if m.rigid_body.is_empty() {
-        println!("no rigid-body modes");
+        crate::outln!("no rigid-body modes");
     } else {
-        println!("{} rigid-body mode(s) at 0 Hz:", m.rigid_body.len());
+        crate::outln!("{} rigid-body mode(s) at 0 Hz:", m.rigid_body.len());
         for s in &m.rigid_body {
             let parts: Vec<String> = m
                 .coordinates
@@ -395,10 +478,10 @@ fn cmd_modes(file: &Path, json_out: bool) -> Result<()> {
                 .filter(|(_, v)| v.abs() >= 0.05)
                 .map(|(c, v)| format!("{c} = {v:.3}"))
                 .collect();
-            println!("  {}", parts.join(", "));
+            crate::outln!("  {}", parts.join(", "));
         }
     }
-    println!("shape columns: magnitude of each coordinate, largest = 1 (phases in --json)");
+    crate::outln!("shape columns: magnitude of each coordinate, largest = 1 (phases in --json)");
     Ok(())
 }
 
@@ -448,23 +531,27 @@ fn cmd_frf(
     let phases: Vec<Vec<f64>> = frf.channels.iter().map(|c| c.phase_deg()).collect();
     let mut written = Vec::new();
     if let Some(path) = csv_path {
-        let mut w = csv::Writer::from_writer(Vec::new());
         let mut header = vec!["freq_hz".to_string()];
         for c in &frf.channels {
             header.push(format!("{}_mag", c.output));
             header.push(format!("{}_phase_deg", c.output));
         }
-        w.write_record(&header)?;
-        for (n, f) in freqs.iter().enumerate() {
-            let mut rec = vec![format!("{f:.10e}")];
-            for (m, p) in mags.iter().zip(&phases) {
-                rec.push(format!("{:.10e}", m[n]));
-                rec.push(format!("{:.6}", p[n]));
+        crate::write::stream(path, |out| {
+            let mut w = csv::Writer::from_writer(out);
+            w.write_record(&header).map_err(csv_io)?;
+            let mut rec = Vec::with_capacity(header.len());
+            for (n, f) in freqs.iter().enumerate() {
+                rec.clear();
+                rec.push(format!("{f:.10e}"));
+                for (m, p) in mags.iter().zip(&phases) {
+                    rec.push(format!("{:.10e}", m[n]));
+                    rec.push(format!("{:.6}", p[n]));
+                }
+                w.write_record(&rec).map_err(csv_io)?;
             }
-            w.write_record(&rec)?;
-        }
-        let bytes = w.into_inner().context("cannot format the CSV")?;
-        crate::write::atomic(path, &bytes)?;
+            w.flush()?;
+            Ok(())
+        })?;
         written.push(path.display().to_string());
     }
     if let Some(path) = plot_path {
@@ -502,32 +589,32 @@ fn cmd_frf(
             log_x: log,
             markers: antiresonance_markers(model, freqs[0], freqs[freqs.len() - 1]),
         };
-        crate::plot::write(&plot, path)?;
+        crate::plot::write(&plot, path).map_err(after(&written))?;
         written.push(path.display().to_string());
     }
     if json_out {
-        let channels: Vec<Value> = frf
+        // Streamed: serialised straight to standard output, never built as one text. Fields
+        // in alphabetical order, as `json!`'s sorted maps print them.
+        let channels: Vec<FrfChannelJson> = frf
             .channels
             .iter()
             .zip(mags.iter().zip(&phases))
-            .map(|(c, (m, p))| {
-                json!({
-                    "name": c.output,
-                    "unit": c.unit,
-                    "magnitude": m,
-                    "phase_deg": p,
-                    "re": c.values.iter().map(|v| v.re).collect::<Vec<_>>(),
-                    "im": c.values.iter().map(|v| v.im).collect::<Vec<_>>(),
-                })
+            .map(|(c, (m, p))| FrfChannelJson {
+                im: Parts(&c.values, |v| v.im),
+                magnitude: m,
+                name: &c.output,
+                phase_deg: p,
+                re: Parts(&c.values, |v| v.re),
+                unit: &c.unit,
             })
             .collect();
-        return print_json(&json!({
-            "file": file.display().to_string(),
-            "input": lm.inputs()[input].name,
-            "frequencies_hz": freqs,
-            "channels": channels,
-            "written": written,
-        }));
+        return crate::out::json(&FrfJson {
+            channels,
+            file: file.display().to_string(),
+            frequencies_hz: freqs,
+            input: &lm.inputs()[input].name,
+            written: &written,
+        });
     }
     let mut tab = table();
     tab.set_header(vec![
@@ -545,7 +632,7 @@ fn cmd_frf(
         ]);
     }
     right(&mut tab, 2);
-    println!(
+    crate::outln!(
         "frequency response from `{}`, {} points, {} to {} Hz{}",
         lm.inputs()[input].name,
         freqs.len(),
@@ -553,7 +640,7 @@ fn cmd_frf(
         freqs[freqs.len() - 1],
         if log { " (log)" } else { "" }
     );
-    println!("{tab}");
+    crate::outln!("{tab}");
     if freqs.len() <= 40 {
         let mut t = table();
         let mut header = vec!["f / Hz".to_string()];
@@ -571,12 +658,41 @@ fn cmd_frf(
             t.add_row(row);
         }
         right(&mut t, 0);
-        println!("{t}");
+        crate::outln!("{t}");
     }
     for w in written {
-        println!("wrote {w}");
+        crate::outln!("wrote {w}");
     }
     Ok(())
+}
+
+/// `aris frf --json`.
+#[derive(serde::Serialize)]
+struct FrfJson<'a> {
+    channels: Vec<FrfChannelJson<'a>>,
+    file: String,
+    frequencies_hz: &'a [f64],
+    input: &'a str,
+    written: &'a [String],
+}
+
+#[derive(serde::Serialize)]
+struct FrfChannelJson<'a> {
+    im: Parts<'a>,
+    magnitude: &'a [f64],
+    name: &'a str,
+    phase_deg: &'a [f64],
+    re: Parts<'a>,
+    unit: &'a str,
+}
+
+/// One part of complex values, serialised as an array without collecting it.
+struct Parts<'a>(&'a [C64], fn(&C64) -> f64);
+
+impl serde::Serialize for Parts<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.collect_seq(self.0.iter().map(self.1))
+    }
 }
 
 fn argmax_min(v: &[f64]) -> (usize, usize) {
@@ -650,7 +766,7 @@ fn cmd_zeros(
         }
     }
     right(&mut tab, 1);
-    println!("{tab}");
+    crate::outln!("{tab}");
     Ok(())
 }
 
@@ -807,6 +923,28 @@ fn cmd_time(
         None => 5.0 / fmin,
     };
     let dt = a.dt.unwrap_or(1.0 / (64.0 * fmax));
+    let given = format!(
+        "--duration {duration} s{} with --dt {dt:.4e} s{}",
+        if a.duration.is_some() {
+            ""
+        } else {
+            " (default)"
+        },
+        if a.dt.is_some() { "" } else { " (default)" },
+    );
+    let n_channels = if a.channels.is_empty() {
+        model.time_channels().len()
+    } else {
+        a.channels.len()
+    };
+    crate::limits::check_time(
+        duration,
+        dt,
+        &given,
+        model.linear.outputs().len(),
+        n_channels,
+        a.plot.is_some(),
+    )?;
     let opts = TimeOptions {
         dt,
         duration,
@@ -819,16 +957,21 @@ fn cmd_time(
     let (th, data) = time_channels(model, exc, &opts, a.channels)?;
     let mut written = Vec::new();
     if let Some(path) = a.csv {
-        let mut w = csv::Writer::from_writer(Vec::new());
         let mut header = vec!["t_s".to_string()];
         header.extend(data.iter().map(|d| d.channel.name.clone()));
-        w.write_record(&header)?;
-        for (n, t) in th.t.iter().enumerate() {
-            let mut rec = vec![format!("{t:.9e}")];
-            rec.extend(data.iter().map(|d| format!("{:.9e}", d.samples[n])));
-            w.write_record(&rec)?;
-        }
-        crate::write::atomic(path, &w.into_inner().context("cannot format the CSV")?)?;
+        crate::write::stream(path, |out| {
+            let mut w = csv::Writer::from_writer(out);
+            w.write_record(&header).map_err(csv_io)?;
+            let mut rec = Vec::with_capacity(header.len());
+            for (n, t) in th.t.iter().enumerate() {
+                rec.clear();
+                rec.push(format!("{t:.9e}"));
+                rec.extend(data.iter().map(|d| format!("{:.9e}", d.samples[n])));
+                w.write_record(&rec).map_err(csv_io)?;
+            }
+            w.flush()?;
+            Ok(())
+        })?;
         written.push(path.display().to_string());
     }
     if let Some(path) = a.plot {
@@ -838,7 +981,7 @@ fn cmd_time(
             describe_excitation(exc)
         );
         let fig = crate::plot::TimePlot::of_channels(title, &th.t, &data);
-        crate::plot::write(&fig, path)?;
+        crate::plot::write(&fig, path).map_err(after(&written))?;
         written.push(path.display().to_string());
     }
     let s = &th.settling;
@@ -880,7 +1023,7 @@ fn cmd_time(
             "written": written,
         }));
     }
-    println!(
+    crate::outln!(
         "{} — {}, {} samples of {:.3e} s over {:.4} s, {}",
         model
             .title
@@ -917,12 +1060,12 @@ fn cmd_time(
         tab.add_row(row);
     }
     right(&mut tab, 2);
-    println!("{tab}");
-    println!(
+    crate::outln!("{tab}");
+    crate::outln!(
         "amplitudes and phases: steady state, y = A sin(ωt + φ) against the excitation's sin(ωt)"
     );
     for w in written {
-        println!("wrote {w}");
+        crate::outln!("wrote {w}");
     }
     if unsettled {
         let advice = match s.slowest_time_constant_s {
@@ -933,7 +1076,10 @@ fn cmd_time(
             ),
             None => "a mode of this model does not decay (undamped or rigid-body), so it never settles; run without --from-rest for the steady state".into(),
         };
-        eprintln!("warning: not yet at steady state: {advice}");
+        let _ = writeln!(
+            std::io::stderr(),
+            "warning: not yet at steady state: {advice}"
+        );
     }
     Ok(())
 }

@@ -44,6 +44,7 @@ pub fn load_with_source(path: &Path) -> Result<(Model, String), FileError> {
         message: format!("cannot read the model file: {e}"),
         at: None,
     })?;
+    crate::write::protect(path);
     let model = Model::from_toml(&source).map_err(|e| {
         let at = e.span().map(|span| {
             let (line, col) = line_col(&source, span.start);

@@ -2,16 +2,22 @@
 //!
 //! A thin layer: parse arguments (clap), load and validate the model file, call the library,
 //! present the result as a table (default), JSON (`--json`), CSV or a plot. Exit codes: 0 on
-//! success, 1 when an analysis fails, 2 when the input (a file or an argument) is at fault.
+//! success, 1 when an analysis fails (or an output cannot be written), 2 when the input (a
+//! file, an argument or an output path) is at fault; a closed standard output (`| head`) ends
+//! the run quietly with 0, and SIGINT/SIGTERM/SIGHUP with 128 + the signal after removing
+//! temporary files.
 
 mod commands;
+mod limits;
 mod load;
+mod out;
 mod plot;
 mod report;
 mod report_system;
 mod write;
 
-use std::path::PathBuf;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -54,8 +60,9 @@ pub enum Command {
         /// Last frequency, Hz (included).
         #[arg(long, allow_negative_numbers = true)]
         to: f64,
-        /// Number of frequencies.
-        #[arg(long)]
+        /// Number of frequencies (at least 2; `2e4` is accepted; bounded by the memory the
+        /// results need, at most 2 GiB).
+        #[arg(long, value_parser = limits::parse_count)]
         points: usize,
         /// Space the frequencies logarithmically.
         #[arg(long)]
@@ -142,23 +149,79 @@ pub enum Command {
     },
 }
 
+impl Command {
+    /// The model file the command reads.
+    pub fn file(&self) -> &Path {
+        match self {
+            Command::Tune { file, .. }
+            | Command::Modes { file }
+            | Command::Frf { file, .. }
+            | Command::Time { file, .. }
+            | Command::Report { file, .. }
+            | Command::Zeros { file, .. } => file,
+        }
+    }
+}
+
+/// How a failed run ends.
+#[derive(Debug, PartialEq)]
+enum Failure {
+    /// Standard output was closed by its reader: exit 0 without a message.
+    Quiet,
+    /// The input is at fault: exit 2.
+    Input,
+    /// An analysis failed: exit 1, the message names the model file.
+    Analysis,
+    /// Writing an output or standard output failed: exit 1.
+    Output,
+}
+
+fn classify(e: &anyhow::Error) -> Failure {
+    if let Some(p) = e.downcast_ref::<commands::PartialOutput>() {
+        return match classify(&p.error) {
+            Failure::Quiet => Failure::Output,
+            f => f,
+        };
+    }
+    if let Some(s) = e.downcast_ref::<out::StdoutError>() {
+        return if s.is_broken_pipe() {
+            Failure::Quiet
+        } else {
+            Failure::Output
+        };
+    }
+    if e.downcast_ref::<load::FileError>().is_some()
+        || e.downcast_ref::<commands::UsageError>().is_some()
+        || e.downcast_ref::<write::Refused>().is_some()
+        || matches!(
+            e.downcast_ref::<aris::Error>(),
+            Some(aris::Error::InvalidArgument { .. } | aris::Error::UnknownName { .. })
+        )
+    {
+        return Failure::Input;
+    }
+    if e.downcast_ref::<write::WriteError>().is_some() {
+        return Failure::Output;
+    }
+    Failure::Analysis
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match commands::run(&cli) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            let input_fault = e.downcast_ref::<load::FileError>().is_some()
-                || e.downcast_ref::<commands::UsageError>().is_some()
-                || matches!(
-                    e.downcast_ref::<aris::Error>(),
-                    Some(aris::Error::InvalidArgument { .. } | aris::Error::UnknownName { .. })
-                );
-            eprintln!("error: {e:#}");
-            if input_fault {
-                ExitCode::from(2)
-            } else {
-                ExitCode::from(1)
-            }
-        }
+    write::install_signal_cleanup();
+    let Err(e) = commands::run(&cli).and_then(|()| out::flush()) else {
+        return ExitCode::SUCCESS;
+    };
+    let failure = classify(&e);
+    let message = match failure {
+        Failure::Quiet => return ExitCode::SUCCESS,
+        Failure::Analysis => format!("error: {}: {e:#}", cli.command.file().display()),
+        Failure::Input | Failure::Output => format!("error: {e:#}"),
+    };
+    let _ = writeln!(std::io::stderr(), "{message}");
+    if failure == Failure::Input {
+        ExitCode::from(2)
+    } else {
+        ExitCode::from(1)
     }
 }

@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::sync::Once;
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{anyhow, bail, Result};
 use plotters::coord::ranged1d::{AsRangedCoord, Ranged, ValueFormatter};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -143,28 +143,13 @@ pub fn write<F: Figure>(plot: &F, path: &Path) -> Result<()> {
     let size = plot.size();
     match ext.as_str() {
         "svg" => crate::write::atomic(path, to_svg(plot)?.as_bytes()),
-        "png" => {
-            let dir = match path.parent() {
-                Some(p) if !p.as_os_str().is_empty() => p,
-                _ => Path::new("."),
-            };
-            let tmp = tempfile::Builder::new()
-                .prefix(".aris-")
-                .suffix(".png")
-                .tempfile_in(dir)
-                .with_context(|| format!("cannot create a temporary file in {}", dir.display()))?;
-            {
-                let root = BitMapBackend::new(tmp.path(), size).into_drawing_area();
-                plot.draw(&root)?;
-                root.present()
-                    .map_err(|e| anyhow!("cannot render the plot: {e}"))?;
-            }
-            crate::write::make_readable(tmp.as_file())?;
-            tmp.persist(path)
-                .map_err(|e| e.error)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+        "png" => crate::write::with_temp_path(path, |tmp| {
+            let root = BitMapBackend::new(tmp, size).into_drawing_area();
+            plot.draw(&root)?;
+            root.present()
+                .map_err(|e| anyhow!("cannot render the plot {}: {e}", path.display()))?;
             Ok(())
-        }
+        }),
         _ => bail!(
             "cannot plot to {}: the file name must end in .svg or .png",
             path.display()

@@ -187,8 +187,10 @@ pub fn run(file: &Path, out: Option<&Path>, json_out: bool) -> Result<()> {
     let dir: PathBuf = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from(format!("{stem}-report")));
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("cannot create the directory {}", dir.display()))?;
+    // Built whole in a temporary directory beside `dir`, then swapped into place: an earlier
+    // report there is replaced, never mixed with this one; an interruption leaves nothing.
+    let staging = crate::write::TempDir::for_report(&dir)?;
+    let build = staging.path();
     let bar = ProgressBar::new(8);
     bar.set_style(
         ProgressStyle::with_template("{spinner} [{bar:30}] {pos}/{len} {msg}")
@@ -200,17 +202,18 @@ pub fn run(file: &Path, out: Option<&Path>, json_out: bool) -> Result<()> {
         bar.inc(1);
     };
     let result = match &model.kind {
-        Kind::Rig(rm) => rig_report(file, &model, rm, &source, &dir, &step),
-        Kind::Generic => generic_report(file, &model, &dir, &step),
-        Kind::System(sys) => crate::report_system::system_report(file, &model, sys, &dir, &step),
+        Kind::Rig(rm) => rig_report(file, &model, rm, &source, build, &step),
+        Kind::Generic => generic_report(file, &model, build, &step),
+        Kind::System(sys) => crate::report_system::system_report(file, &model, sys, build, &step),
     };
     bar.finish_and_clear();
     let summary = result?;
+    staging.commit()?;
     if json_out {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        crate::out::json(&summary)?;
     } else {
-        println!("report written to {}", dir.join("index.html").display());
-        println!("  figures as PNG and their data as CSV beside it, numbers in summary.json");
+        crate::outln!("report written to {}", dir.join("index.html").display());
+        crate::outln!("  figures as PNG and their data as CSV beside it, numbers in summary.json");
     }
     Ok(())
 }
@@ -226,15 +229,15 @@ pub(crate) fn write_csv(
     header: &[&str],
     rows: &[Vec<String>],
 ) -> Result<()> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(header)?;
-    for r in rows {
-        w.write_record(r)?;
-    }
-    crate::write::atomic(
-        &dir.join(format!("{name}.csv")),
-        &w.into_inner().context("cannot format the CSV")?,
-    )
+    crate::write::stream(&dir.join(format!("{name}.csv")), |out| {
+        let mut w = csv::Writer::from_writer(out);
+        w.write_record(header).map_err(crate::commands::csv_io)?;
+        for r in rows {
+            w.write_record(r).map_err(crate::commands::csv_io)?;
+        }
+        w.flush()?;
+        Ok(())
+    })
 }
 
 fn params_table(source: &str, rm: &RigModel) -> String {
