@@ -269,12 +269,17 @@ pub struct Temp {
 impl Temp {
     /// A fresh temporary file for an output to `shown` (checked with [`resolve`]).
     pub fn for_output(shown: &Path) -> Result<Temp> {
+        Temp::with_suffix(shown, ".tmp")
+    }
+
+    /// The same, with a name ending in `suffix` (image writers choose the format by it).
+    pub fn with_suffix(shown: &Path, suffix: &str) -> Result<Temp> {
         let dest = resolve(shown)?;
         let dir = parent_of(&dest).to_path_buf();
         let mut reg = registry();
         let file = tempfile::Builder::new()
             .prefix(".aris-")
-            .suffix(".tmp")
+            .suffix(suffix)
             .tempfile_in(&dir)
             .map_err(write_error(&dir, "create a temporary file in"))?;
         let path = file.path().to_path_buf();
@@ -345,9 +350,13 @@ pub fn stream(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> R
 }
 
 /// Writes `path` atomically with a writer that opens the file by name (`fill` gets the
-/// temporary path).
+/// temporary path, `.aris-XXXXXX.tmp.EXT` with the destination's extension).
 pub fn with_temp_path(path: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
-    let tmp = Temp::for_output(path)?;
+    let suffix = match path.extension().and_then(|e| e.to_str()) {
+        Some(ext) => format!(".tmp.{ext}"),
+        None => ".tmp".to_string(),
+    };
+    let tmp = Temp::with_suffix(path, &suffix)?;
     fill(tmp.path())?;
     tmp.commit()
 }

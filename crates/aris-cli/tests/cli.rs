@@ -713,3 +713,499 @@ fn bad_system_files_get_clear_errors() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("belongs to a system file"));
 }
+
+// ---------------------------------------------------------------------------------------
+// CLI hygiene: standard output, limits, output paths, temporaries, reports (issue 7).
+
+/// Entries of `dir` that are aris temporaries (`.aris-XXXXXX.tmp`, `.aris-report-*`,
+/// `.aris-old-report-*`); the report marker inside a report directory is not one.
+fn leftovers(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(".aris-") && n != ".aris-report")
+        .collect()
+}
+
+fn frf_args<'a>(model: &'a str, points: &'a str) -> Vec<&'a str> {
+    vec![
+        "frf", model, "--from", "1", "--to", "50", "--points", points,
+    ]
+}
+
+/// `aris … | head`: the reader closes the pipe early; aris ends quietly with 0 (no panic,
+/// no message), as ripgrep does.
+#[test]
+fn broken_pipe_on_stdout_exits_quietly() {
+    use std::io::Read;
+    use std::process::{Command as Std, Stdio};
+    let h = ex("braun1980-hydraulic.toml");
+    let mut args = vec!["--json"];
+    args.extend(frf_args(&h, "20000"));
+    // Several MB of JSON, far more than a pipe buffers.
+    let mut child = Std::new(assert_cmd::cargo::cargo_bin("aris"))
+        .args(&args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdout = child.stdout.take().unwrap();
+    let mut first = [0u8; 64];
+    stdout.read_exact(&mut first).unwrap();
+    drop(stdout);
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(err.is_empty(), "stderr should be empty: {err}");
+}
+
+/// A full disk as standard output (`/dev/full`): an error message and exit 1, not a panic.
+#[test]
+fn full_disk_on_stdout_is_an_error() {
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+        eprintln!("no /dev/full here; skipped");
+        return;
+    };
+    let out = std::process::Command::new(assert_cmd::cargo::cargo_bin("aris"))
+        .args(["modes", &ex("braun1980-hydraulic.toml")])
+        .stdout(full)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("error: cannot write to standard output"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+/// Point and step counts too large for memory, or not counts at all: a clear message that
+/// names the flag (exit 2), never a panic, an abort or gigabytes allocated.
+#[test]
+fn huge_point_and_step_counts_are_refused_clearly() {
+    let h = ex("braun1980-hydraulic.toml");
+    let cases: Vec<(&str, Vec<&str>)> = vec![
+        ("1e9", vec!["--points 1000000000", "GiB", "limit"]),
+        (
+            "18446744073709551615",
+            vec!["--points 18446744073709551615", "limit"],
+        ),
+        ("99999999999999999999999", vec!["--points", "too large"]),
+        ("1e30", vec!["--points", "too large"]),
+        ("2.5", vec!["--points", "whole number"]),
+        ("1", vec!["--points 1", "at least 2"]),
+    ];
+    for (points, needles) in cases {
+        let out = aris().args(frf_args(&h, points)).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{points}: {err}");
+        assert!(!err.contains("panicked"), "{points}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{points}: expected `{n}` in {err}");
+        }
+    }
+    // Exponent form within the limit is a count like any other.
+    let v = json(&frf_args(&h, "2e1"));
+    assert_eq!(v["frequencies_hz"].as_array().unwrap().len(), 20);
+    // Time steps: the estimate names both flags and says which was a default.
+    for (args, needles) in [
+        (
+            vec!["--duration", "1e6", "--dt", "1e-6"],
+            vec!["--duration 1000000 s with --dt", "GiB", "lengthen --dt"],
+        ),
+        (vec!["--duration", "1e5"], vec!["(default)", "limit"]),
+        (vec!["--dt", "0"], vec!["--dt 0", "above 0"]),
+        (vec!["--duration", "-1"], vec!["--duration -1", "above 0"]),
+    ] {
+        let out = aris().args(["time", &h]).args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{args:?}: expected `{n}` in {err}");
+        }
+    }
+}
+
+/// `--from`/`--to` mistakes name the flags.
+#[test]
+fn range_errors_name_the_flags() {
+    let h = ex("braun1980-hydraulic.toml");
+    for (from, to, log, needles) in [
+        ("-1", "50", false, vec!["--from -1", "at least 0 Hz"]),
+        ("10", "5", false, vec!["--to 5 with --from 10", "above"]),
+        ("10", "10", false, vec!["--to 10 with --from 10"]),
+        ("1", "inf", false, vec!["--to inf", "finite"]),
+        ("0", "50", true, vec!["--log with --from 0", "above 0 Hz"]),
+    ] {
+        let mut args = vec!["frf", &h, "--from", from, "--to", to, "--points", "10"];
+        if log {
+            args.push("--log");
+        }
+        let out = aris().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{args:?}: expected `{n}` in {err}");
+        }
+    }
+}
+
+/// An analysis that fails (exit 1) says which file it was about.
+#[test]
+fn analysis_errors_name_the_file() {
+    let g = ex("two-dof-absorber.toml");
+    let out = aris().args(["tune", &g]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.starts_with(&format!("error: {g}: ")),
+        "expected the file first: {err}"
+    );
+}
+
+/// A model copied into a fresh temporary directory (outputs beside it).
+fn model_in_tempdir() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("model.toml");
+    std::fs::copy(examples().join("braun1980-hydraulic.toml"), &model).unwrap();
+    (dir, model)
+}
+
+/// `--csv model.toml` (directly, through a symbolic link or a hard link) is refused and the
+/// model file is left as it was.
+#[test]
+fn output_onto_the_model_file_is_refused() {
+    let (dir, model) = model_in_tempdir();
+    let before = std::fs::read(&model).unwrap();
+    let sym = dir.path().join("sym.csv");
+    let hard = dir.path().join("hard.csv");
+    std::os::unix::fs::symlink(&model, &sym).unwrap();
+    std::fs::hard_link(&model, &hard).unwrap();
+    let m = model.display().to_string();
+    for (flag, target) in [
+        ("--csv", m.clone()),
+        ("--csv", sym.display().to_string()),
+        ("--csv", hard.display().to_string()),
+        ("--plot", dir.path().join("sym.svg").display().to_string()),
+    ] {
+        if target.ends_with("sym.svg") {
+            std::os::unix::fs::symlink(&model, &target).unwrap();
+        }
+        let out = aris()
+            .args(frf_args(&m, "10"))
+            .args([flag, &target])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{target}: {err}");
+        assert!(err.contains("it is the model file being read"), "{err}");
+    }
+    assert_eq!(std::fs::read(&model).unwrap(), before);
+    assert!(leftovers(dir.path()).is_empty());
+}
+
+/// Outputs onto a FIFO, a device or a directory are refused (the rename would have replaced
+/// them by a regular file); each stays what it was.
+#[test]
+fn output_onto_non_regular_files_is_refused() {
+    use std::os::unix::fs::FileTypeExt;
+    let (dir, model) = model_in_tempdir();
+    let m = model.display().to_string();
+    let fifo = dir.path().join("pipe.csv");
+    let have_fifo = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success());
+    let sub = dir.path().join("sub.csv");
+    std::fs::create_dir(&sub).unwrap();
+    let mut cases = vec![
+        ("/dev/null".to_string(), "a character device"),
+        (sub.display().to_string(), "a directory"),
+    ];
+    if have_fifo {
+        cases.push((fifo.display().to_string(), "a FIFO"));
+    }
+    for (target, kind) in cases {
+        let out = aris()
+            .args(frf_args(&m, "10"))
+            .args(["--csv", &target])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{target}: {err}");
+        assert!(
+            err.contains(kind) && err.contains("only writes regular files"),
+            "{err}"
+        );
+    }
+    assert!(std::fs::metadata("/dev/null")
+        .unwrap()
+        .file_type()
+        .is_char_device());
+    assert!(sub.is_dir());
+    if have_fifo {
+        assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    }
+    // The same output twice in one run.
+    let twice = dir.path().join("x.svg").display().to_string();
+    let out = aris()
+        .args(frf_args(&m, "10"))
+        .args(["--csv", &twice, "--plot", &twice])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("already an output"));
+    assert!(leftovers(dir.path()).is_empty());
+}
+
+/// A symbolic link is followed: its target is replaced atomically, the link stays a link. A
+/// dangling link is refused.
+#[test]
+fn outputs_through_symlinks_replace_the_target() {
+    let (dir, model) = model_in_tempdir();
+    let m = model.display().to_string();
+    let data = dir.path().join("data");
+    std::fs::create_dir(&data).unwrap();
+    let real = data.join("real.csv");
+    std::fs::write(&real, "old").unwrap();
+    let link = dir.path().join("link.csv");
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    aris()
+        .args(frf_args(&m, "10"))
+        .args(["--csv", &link.display().to_string()])
+        .assert()
+        .success();
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    let csv = std::fs::read_to_string(&real).unwrap();
+    assert!(csv.starts_with("freq_hz,"), "{csv}");
+    assert_eq!(csv.lines().count(), 11);
+    assert!(leftovers(dir.path()).is_empty() && leftovers(&data).is_empty());
+    let dangling = dir.path().join("dangling.csv");
+    std::os::unix::fs::symlink(dir.path().join("nowhere/x.csv"), &dangling).unwrap();
+    let out = aris()
+        .args(frf_args(&m, "10"))
+        .args(["--csv", &dangling.display().to_string()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("symbolic link"));
+}
+
+/// A plot that cannot be written (unsupported extension, missing directory) is refused
+/// before any work: no CSV, no temporary file.
+#[test]
+fn bad_plot_paths_leave_nothing_behind() {
+    let (dir, model) = model_in_tempdir();
+    let m = model.display().to_string();
+    let csv = dir.path().join("out.csv");
+    for (plot, needle) in [
+        (dir.path().join("out.xyz"), ".svg or .png"),
+        (dir.path().join("missing/out.svg"), "does not exist"),
+    ] {
+        let out = aris()
+            .args(frf_args(&m, "10"))
+            .args(["--csv", &csv.display().to_string()])
+            .args(["--plot", &plot.display().to_string()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(needle), "{err}");
+        assert!(!csv.exists());
+        assert!(leftovers(dir.path()).is_empty());
+    }
+}
+
+/// The disk fills while the plot is written after the CSV: the message says the CSV exists
+/// and is complete, and the plot's temporary file is gone. Needs a tiny tmpfs (root with
+/// mount rights); skipped otherwise.
+#[test]
+fn plot_failing_after_the_csv_lists_what_was_written() {
+    let (dir, model) = model_in_tempdir();
+    let mnt = dir.path().join("small");
+    std::fs::create_dir(&mnt).unwrap();
+    let mounted = std::process::Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=16k", "tmpfs"])
+        .arg(&mnt)
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !mounted {
+        eprintln!("cannot mount a small tmpfs here; skipped");
+        return;
+    }
+    struct Unmount<'a>(&'a Path);
+    impl Drop for Unmount<'_> {
+        fn drop(&mut self) {
+            let _ = std::process::Command::new("umount").arg(self.0).status();
+        }
+    }
+    let _guard = Unmount(&mnt);
+    let csv = mnt.join("out.csv");
+    let svg = mnt.join("out.svg");
+    let out = aris()
+        .args(frf_args(&model.display().to_string(), "10"))
+        .args(["--csv", &csv.display().to_string()])
+        .args(["--plot", &svg.display().to_string()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("cannot write") && err.contains("out.svg"),
+        "{err}"
+    );
+    assert!(
+        err.contains(&format!("already written (complete): {}", csv.display())),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), 11);
+    assert!(!svg.exists());
+    assert!(leftovers(&mnt).is_empty(), "{:?}", leftovers(&mnt));
+}
+
+/// Waits until `dir` holds an aris temporary, then sends `signal` to the child; returns the
+/// exit code, or `None` if the child finished before any temporary was seen.
+fn interrupt_when_temporary_appears(
+    mut child: std::process::Child,
+    dir: &Path,
+    signal: &str,
+) -> Option<i32> {
+    let start = std::time::Instant::now();
+    while leftovers(dir).is_empty() {
+        if child.try_wait().unwrap().is_some() || start.elapsed().as_secs() > 120 {
+            let _ = child.kill();
+            let _ = child.wait();
+            return None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    std::process::Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .unwrap();
+    child.wait().unwrap().code()
+}
+
+/// SIGINT while a large CSV is being written: the temporary file is removed and the exit code
+/// is 130.
+#[test]
+fn sigint_while_writing_a_large_csv_removes_the_temporary_file() {
+    let (dir, model) = model_in_tempdir();
+    let csv = dir.path().join("big.csv");
+    let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("aris"))
+        .args(["time", &model.display().to_string()])
+        .args(["--duration", "50", "--dt", "1e-4", "--csv"])
+        .arg(&csv)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    match interrupt_when_temporary_appears(child, dir.path(), "-INT") {
+        Some(code) => assert_eq!(code, 130),
+        None => eprintln!("the run ended before its temporary file was seen"),
+    }
+    assert!(
+        leftovers(dir.path()).is_empty(),
+        "{:?}",
+        leftovers(dir.path())
+    );
+    assert!(!csv.exists());
+}
+
+/// SIGTERM during a report: the temporary report directory is removed, exit code 143.
+#[test]
+fn sigterm_during_a_report_removes_its_temporary_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rep");
+    let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("aris"))
+        .args(["report", &ex("five-axis-system-elastic.toml"), "-o"])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    match interrupt_when_temporary_appears(child, dir.path(), "-TERM") {
+        Some(code) => assert_eq!(code, 143),
+        None => eprintln!("the report ended before its temporary directory was seen"),
+    }
+    assert!(
+        leftovers(dir.path()).is_empty(),
+        "{:?}",
+        leftovers(dir.path())
+    );
+}
+
+/// A report into a directory that is not an aris report (or is a file) is refused and the
+/// directory is untouched.
+#[test]
+fn report_into_a_foreign_directory_is_refused() {
+    let (dir, model) = model_in_tempdir();
+    let foreign = dir.path().join("papers");
+    std::fs::create_dir(&foreign).unwrap();
+    std::fs::write(foreign.join("notes.txt"), "mine").unwrap();
+    for target in [foreign.clone(), model.clone()] {
+        let out = aris()
+            .args(["report", &model.display().to_string(), "-o"])
+            .arg(&target)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("refusing to write"), "{err}");
+    }
+    let names: Vec<_> = std::fs::read_dir(&foreign).unwrap().collect();
+    assert_eq!(names.len(), 1);
+    assert_eq!(
+        std::fs::read_to_string(foreign.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    assert!(leftovers(dir.path()).is_empty());
+}
+
+/// Two reports of different models into one directory: only the second model's files remain
+/// (no stale figures of the first), and no temporary or moved-aside directory is left.
+#[test]
+fn report_twice_into_one_directory_keeps_only_the_second() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rep");
+    let run = |model: &str| {
+        aris()
+            .args(["report", &ex(model), "-o"])
+            .arg(&out)
+            .assert()
+            .success();
+    };
+    run("braun1980-hydraulic.toml");
+    assert!(out.join("transmissibility.png").exists());
+    run("two-dof-absorber.toml");
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            ".aris-report",
+            "frequency_response.csv",
+            "frequency_response.png",
+            "index.html",
+            "summary.json",
+        ]
+    );
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["file"]
+        .as_str()
+        .unwrap()
+        .ends_with("two-dof-absorber.toml"));
+    assert!(
+        leftovers(dir.path()).is_empty(),
+        "{:?}",
+        leftovers(dir.path())
+    );
+}
