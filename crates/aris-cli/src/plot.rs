@@ -146,8 +146,12 @@ pub fn write<F: Figure>(plot: &F, path: &Path) -> Result<()> {
         "png" => crate::write::with_temp_path(path, |tmp| {
             let root = BitMapBackend::new(tmp, size).into_drawing_area();
             plot.draw(&root)?;
-            root.present()
-                .map_err(|e| anyhow!("cannot render the plot {}: {e}", path.display()))?;
+            // The bitmap is encoded and written to the file here, so a failure is a write error.
+            root.present().map_err(|e| crate::write::WriteError {
+                path: path.to_path_buf(),
+                what: "write the plot",
+                source: std::io::Error::other(e.to_string()),
+            })?;
             Ok(())
         }),
         _ => bail!(

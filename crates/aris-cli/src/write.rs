@@ -115,6 +115,7 @@ fn remove_path(p: &Path) {
 /// On SIGINT, SIGTERM or SIGHUP: remove every live temporary file and directory, then exit
 /// with 128 + the signal's number. The registry's lock is held while temporaries are created,
 /// renamed into place and removed, so the handler never sees half a step.
+#[cfg(unix)]
 pub fn install_signal_cleanup() {
     use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
     let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
@@ -130,6 +131,10 @@ pub fn install_signal_cleanup() {
         }
     });
 }
+
+/// Elsewhere temporaries are removed on drop only.
+#[cfg(not(unix))]
+pub fn install_signal_cleanup() {}
 
 #[cfg(unix)]
 fn identity(m: &fs::Metadata) -> (u64, u64) {
