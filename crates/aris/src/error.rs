@@ -117,6 +117,17 @@ pub enum Error {
         what: String,
     },
 
+    /// A result failed a check that guards its accuracy (an overflow, a state-space form that
+    /// disagrees with the direct solve, an unstable mode of a passive model): it is not
+    /// returned as a number.
+    #[error("{what} cannot be trusted: {condition}")]
+    Untrusted {
+        /// The result, e.g. "the damped modes".
+        what: String,
+        /// The check that failed, with its numbers.
+        condition: String,
+    },
+
     /// A name (input, output, channel, coordinate) was not found.
     #[error("unknown {what} `{name}`; available: {available}")]
     UnknownName {

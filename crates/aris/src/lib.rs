@@ -57,6 +57,7 @@ pub mod isolator;
 pub mod modes;
 pub mod nodal;
 pub mod problems;
+mod psd;
 pub mod rig;
 pub mod statespace;
 pub mod system;

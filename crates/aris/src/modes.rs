@@ -67,20 +67,29 @@ pub fn modes(model: &LinearModel) -> Result<Modes> {
     // low modes of a very stiff model): the 2·n_rigid roots nearest 0 are removed. If a
     // damper does act on a rigid direction, its roots are split (0 and −c/m) and the
     // threshold 1e-6·max|λ| is used instead.
-    let rigid = rigid_body_shapes(&r.k, &r.basis);
-    let undamped_rigid = rigid_null_is_undamped(&r.k, &r.c);
+    let rigid_dirs = r.rigid_body_directions();
+    let rigid = rigid_body_shapes(&rigid_dirs, &r.basis);
+    // Roots at the origin: two per rigid-body direction that no damper touches, one per
+    // damped one (its pair splits into 0 and −c/m); counted from the structure (the rank of
+    // the damper pattern on the rigid directions), never guessed from their size — the
+    // eigensolver returns a double root anywhere up to ~√ε·max|λ|, so a size threshold would
+    // hide genuine low modes of a very stiff model.
+    let damped_rigid = if rigid_dirs.ncols() == 0 {
+        0
+    } else {
+        let p = &rigid_dirs.transpose() * &r.c_pattern * &rigid_dirs;
+        crate::psd::psd_split_scaled(&((&p + p.transpose()) * 0.5), Some(1.0))
+            .pivots
+            .len()
+    };
+    let at_origin = (2 * rigid.len() - damped_rigid).min(n);
     let mut by_size: Vec<usize> = (0..n).collect();
     by_size.sort_by(|&a, &b| lams[a].norm().total_cmp(&lams[b].norm()));
     let mut drop = vec![false; n];
-    if undamped_rigid {
-        for &i in by_size.iter().take((2 * rigid.len()).min(n)) {
-            drop[i] = true;
-        }
-    } else {
-        for i in 0..n {
-            drop[i] = lams[i].norm() <= 1e-6 * wmax;
-        }
+    for &i in by_size.iter().take(at_origin) {
+        drop[i] = true;
     }
+    check_eigenvalues(&lams, &drop, wmax, n)?;
     let mut out = Vec::new();
     for (j, &lam) in lams.iter().enumerate() {
         let r_abs = lam.norm();
@@ -138,26 +147,53 @@ fn normalize(shape: &mut [C64]) {
     }
 }
 
-/// Whether the damping leaves the stiffness's null space alone (‖C v‖ ≈ 0 for every v with
-/// K v = 0), so that each rigid-body direction is a double root at 0.
-fn rigid_null_is_undamped(k: &DMatrix<f64>, c: &DMatrix<f64>) -> bool {
-    let eig = k.clone().symmetric_eigen();
-    let max = eig.eigenvalues.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    let cn = c.norm();
-    (0..k.nrows())
-        .filter(|&i| eig.eigenvalues[i].abs() <= 1e-10 * max || max == 0.0)
-        .all(|i| (c * eig.eigenvectors.column(i)).norm() <= 1e-10 * cn.max(f64::MIN_POSITIVE))
+/// The guards on the eigenvalues of a passive model: all finite; the rigid-body roots that
+/// were removed by count really are near the origin (within `1e-6·max|λ|`); and no remaining
+/// root grows, `Re λ ≤ tol`, with `tol` the eigensolver's backward error `n·ε·max|λ|` (a
+/// generous multiple of it) plus `1e-9·|λ|`. A failure is a numerical one (a passive model
+/// has no growing mode), reported as [`Error::Untrusted`] instead of printed.
+fn check_eigenvalues(lams: &[C64], drop: &[bool], wmax: f64, n: usize) -> Result<()> {
+    let what = || format!("the damped modes of a {n}-state system");
+    if let Some(l) = lams
+        .iter()
+        .find(|l| !(l.re.is_finite() && l.im.is_finite()))
+    {
+        return Err(Error::Untrusted {
+            what: what(),
+            condition: format!("the eigensolver returned a non-finite eigenvalue ({l})"),
+        });
+    }
+    for (l, &d) in lams.iter().zip(drop) {
+        if d && l.norm() > 1e-6 * wmax {
+            return Err(Error::Untrusted {
+                what: what(),
+                condition: format!(
+                    "a rigid-body root is at |λ| = {:.3e} rad/s, not near 0 (largest {:.3e})",
+                    l.norm(),
+                    wmax
+                ),
+            });
+        }
+        let tol = 1e3 * (n as f64) * f64::EPSILON * wmax + 1e-9 * l.norm();
+        if !d && l.re > tol {
+            return Err(Error::Untrusted {
+                what: what(),
+                condition: format!(
+                    "a mode grows (λ = {:.4e}{:+.4e}i rad/s, damping ratio {:.3e}), which a \
+                     passive model cannot do: the eigenproblem is too ill-conditioned",
+                    l.re,
+                    l.im,
+                    -l.re / l.norm()
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
-/// Null space of the reduced stiffness (eigenvalues ≤ 1e-10·max), mapped to coordinates.
-fn rigid_body_shapes(k: &DMatrix<f64>, basis: &DMatrix<f64>) -> Vec<Vec<f64>> {
-    let n = k.nrows();
-    let eig = k.clone().symmetric_eigen();
-    let max = eig.eigenvalues.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    let cols: Vec<DVector<f64>> = (0..n)
-        .filter(|&i| eig.eigenvalues[i].abs() <= 1e-10 * max || max == 0.0)
-        .map(|i| basis * eig.eigenvectors.column(i))
-        .collect();
+/// The rigid-body directions (reduced coordinates), mapped to the original coordinates.
+fn rigid_body_shapes(dirs: &DMatrix<f64>, basis: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    let cols: Vec<DVector<f64>> = (0..dirs.ncols()).map(|i| basis * dirs.column(i)).collect();
     if cols.is_empty() {
         return vec![];
     }

@@ -20,10 +20,45 @@
 //! Outputs that would need a derivative of the input (accelerations of massless points that a
 //! force acts on directly) are reported as [`Error::ImproperOutput`].
 
-use nalgebra::{DMatrix, DVector, RowDVector};
+use nalgebra::{DMatrix, RowDVector};
 
 use crate::error::{Error, Result};
+use crate::frf::C64;
+use crate::psd::{psd_split, psd_split_scaled, spd_inverse, unit_columns};
 use crate::system::{LinearModel, Reduced};
+
+fn sub(a: &DMatrix<f64>, l: &DMatrix<f64>, r: &DMatrix<f64>) -> DMatrix<f64> {
+    l.transpose() * a * r
+}
+
+fn sym(a: &DMatrix<f64>) -> DMatrix<f64> {
+    (a + a.transpose()) * 0.5
+}
+
+/// `y(s) (M s² + C s + K)⁻¹ B` on the reduced coordinates, every output × input, with
+/// `y(s) = d + s v + s² a` (the reference the state-space form is checked against).
+fn direct_at_s(r: &Reduced, s: C64) -> Option<DMatrix<C64>> {
+    let n = r.m.nrows();
+    let z = DMatrix::from_fn(n, n, |i, j| {
+        s * s * r.m[(i, j)] + s * r.c[(i, j)] + r.k[(i, j)]
+    });
+    let x = z.lu().solve(&r.b.map(|x| C64::new(x, 0.0)))?;
+    let ny = r.outputs.len();
+    let mut h = DMatrix::zeros(ny, r.b.ncols());
+    for (o, out) in r.outputs.iter().enumerate() {
+        for i in 0..r.b.ncols() {
+            let mut acc = C64::new(0.0, 0.0);
+            for k in 0..n {
+                let y = out.displacement[k] + s * out.velocity[k] + s * s * out.acceleration[k];
+                acc += y * x[(k, i)];
+            }
+            h[(o, i)] = acc;
+        }
+    }
+    h.iter()
+        .all(|z| z.re.is_finite() && z.im.is_finite())
+        .then_some(h)
+}
 
 /// `ẋ = A x + B u`, `y = C x + D u`, plus the map from the state to the original coordinates.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,64 +73,15 @@ pub struct StateSpace {
     pub d: DMatrix<f64>,
     /// Original coordinates from the state: `z = Z x + Z_u u` (this is `Z`, n × nx).
     pub z_of_x: DMatrix<f64>,
+    /// `Z_u` of `z = Z x + Z_u u` (n × nu): the statically condensed coordinates' direct
+    /// response to the input.
+    pub z_of_u: DMatrix<f64>,
     /// Which outputs have a proper state-space form (false: they need u̇).
     pub proper: Vec<bool>,
     /// Number of massive directions (second-order); the state has 2·n_m + n_d entries.
     pub n_massive: usize,
     /// Number of massless damped directions (first-order).
     pub n_damped: usize,
-}
-
-/// Relative threshold below which an eigenvalue of M or C counts as zero.
-const ZERO_REL: f64 = 1e-12;
-
-fn split(mat: &DMatrix<f64>, basis: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>, f64) {
-    // Eigenvectors of bᵀ·mat·b split into "nonzero" and "zero" groups, expressed in the
-    // columns of `basis`.
-    let n = basis.ncols();
-    if n == 0 {
-        return (basis.clone(), basis.clone(), 0.0);
-    }
-    let proj = basis.transpose() * mat * basis;
-    let proj = (&proj + proj.transpose()) * 0.5;
-    let eig = proj.symmetric_eigen();
-    let max = eig.eigenvalues.iter().cloned().fold(0.0_f64, f64::max);
-    let tol = ZERO_REL * max;
-    let (mut big, mut small) = (Vec::new(), Vec::new());
-    for i in 0..n {
-        let v: DVector<f64> = basis * eig.eigenvectors.column(i);
-        if max > 0.0 && eig.eigenvalues[i] > tol {
-            big.push(v);
-        } else {
-            small.push(v);
-        }
-    }
-    let rows = basis.nrows();
-    let cols = |v: &[DVector<f64>]| {
-        if v.is_empty() {
-            DMatrix::zeros(rows, 0)
-        } else {
-            DMatrix::from_columns(v)
-        }
-    };
-    (cols(&big), cols(&small), max)
-}
-
-fn sub(a: &DMatrix<f64>, l: &DMatrix<f64>, r: &DMatrix<f64>) -> DMatrix<f64> {
-    l.transpose() * a * r
-}
-
-fn inverse(a: &DMatrix<f64>, what: impl Fn() -> Error) -> Result<DMatrix<f64>> {
-    if a.nrows() == 0 {
-        return Ok(a.clone());
-    }
-    let inv = a.clone().lu().try_inverse().ok_or_else(&what)?;
-    // Guard against a numerically singular block: ‖A‖·‖A⁻¹‖ beyond 1e14.
-    let cond = a.norm() * inv.norm();
-    if !cond.is_finite() || cond > 1e14 {
-        return Err(what());
-    }
-    Ok(inv)
 }
 
 impl StateSpace {
@@ -106,15 +92,39 @@ impl StateSpace {
     }
 
     /// As [`StateSpace::new`], from an already reduced model.
+    ///
+    /// The splits into massive, damped-massless and algebraic directions are made on the
+    /// unit-weight patterns of M and C ([`Reduced::m_pattern`]: geometry, not values) by a
+    /// Jacobi-scaled pivoted Cholesky, zero decided against the whole pattern's scale, so they
+    /// depend neither on units, nor on the values' spread, nor on how the constraint reduction
+    /// mixed the coordinates. The result is checked before it is returned: every
+    /// entry finite, and the state-space transfer matrix equal to the direct solve of
+    /// `(M s² + C s + K) q = B u` at a test point in the right half-plane (where a passive
+    /// model has no poles) to 1e-6 relative; otherwise [`Error::Untrusted`].
     pub fn from_reduced(model: &LinearModel, r: &Reduced) -> Result<Self> {
         let n = r.m.nrows();
         let nu = r.b.ncols();
-        let ident = DMatrix::<f64>::identity(n, n);
-        let (um, us, mmax) = split(&r.m, &ident);
-        if mmax <= 0.0 || um.ncols() == 0 {
+        let finite = |m: &DMatrix<f64>| m.iter().all(|x| x.is_finite());
+        if !(finite(&r.m) && finite(&r.c) && finite(&r.k) && finite(&r.b)) {
+            return Err(Error::Untrusted {
+                what: "the assembled matrices".into(),
+                condition: "an entry of M, C, K or B overflowed to infinity or NaN".into(),
+            });
+        }
+        let max_diag = |m: &DMatrix<f64>| (0..m.nrows()).map(|i| m[(i, i)]).fold(0.0, f64::max);
+        // Massive directions: pivot coordinates of M; massless: M's null space N0.
+        let ms = psd_split(&r.m_pattern);
+        if ms.pivots.is_empty() {
             return Err(Error::NoInertia);
         }
-        let (ud, ua, _) = split(&r.c, &us);
+        let um = unit_columns(n, &ms.pivots);
+        let n0 = ms.null;
+        // On N0: damped (pivots of N0ᵀ C N0) and algebraic (its null space) directions. Zero
+        // is decided against the scale of the whole C, not of the projection.
+        let c00 = sym(&(n0.transpose() * &r.c_pattern * &n0));
+        let cs = psd_split_scaled(&c00, Some(max_diag(&r.c_pattern)));
+        let ud = &n0 * unit_columns(n0.ncols(), &cs.pivots);
+        let ua = &n0 * &cs.null;
         let (nm, nd) = (um.ncols(), ud.ncols());
         let unrestrained = |cols: &DMatrix<f64>| {
             // Name the original coordinates that the singular directions move most.
@@ -134,20 +144,27 @@ impl StateSpace {
             }
         };
         // w = [y_m, y_d] directions, and the algebraic ones.
-        let uw = {
-            let mut cols: Vec<DVector<f64>> = Vec::new();
-            for j in 0..nm {
-                cols.push(um.column(j).into_owned());
-            }
-            for j in 0..nd {
-                cols.push(ud.column(j).into_owned());
-            }
-            DMatrix::from_columns(&cols)
-        };
+        let mut uw = DMatrix::zeros(n, nm + nd);
+        uw.columns_mut(0, nm).copy_from(&um);
+        uw.columns_mut(nm, nd).copy_from(&ud);
         let nw = nm + nd;
-        // Static condensation of y_a: y_a = −G w + H u.
-        let kaa = sub(&r.k, &ua, &ua);
-        let kaa_inv = inverse(&kaa, || unrestrained(&ua))?;
+        // Static condensation of y_a: K_aa y_a = B_a u − K_aw w, so y_a = −G w + H u.
+        let kaa = sym(&sub(&r.k, &ua, &ua));
+        let kaa_inv = spd_inverse(&kaa).ok_or_else(|| {
+            // Name the algebraic directions the stiffness does not hold.
+            let kp = sym(&sub(&r.k_pattern, &ua, &ua));
+            let ks = psd_split_scaled(&kp, Some(max_diag(&r.k_pattern)));
+            if ks.null.ncols() > 0 {
+                unrestrained(&(&ua * &ks.null))
+            } else {
+                Error::Untrusted {
+                    what: "the static condensation of massless, undamped coordinates".into(),
+                    condition: "their stiffness matrix is singular to working precision after \
+                                scaling (stiffnesses on nearly dependent combinations)"
+                        .into(),
+                }
+            }
+        })?;
         let kaw = sub(&r.k, &ua, &uw);
         let ba = ua.transpose() * &r.b;
         let g = &kaa_inv * &kaw; // na × nw
@@ -156,11 +173,16 @@ impl StateSpace {
         let kwa = kaw.transpose();
         let kt = &kww - &kwa * &g; // condensed stiffness
         let bt = uw.transpose() * &r.b - &kwa * &h; // condensed input
-        let mmm = sub(&r.m, &um, &um);
-        let cww = sub(&r.c, &uw, &uw);
-        let mmm_inv = inverse(&mmm, || Error::NoInertia)?;
+        let mmm = sym(&sub(&r.m, &um, &um));
+        let cww = sym(&sub(&r.c, &uw, &uw));
+        let mmm_inv = spd_inverse(&mmm).ok_or_else(|| Error::Untrusted {
+            what: "the mass matrix".into(),
+            condition: "its massive part is singular to working precision after scaling \
+                        (inertias on nearly dependent combinations)"
+                .into(),
+        })?;
         let cdd = cww.view((nm, nm), (nd, nd)).into_owned();
-        let cdd_inv = inverse(&cdd, || unrestrained(&ud))?;
+        let cdd_inv = spd_inverse(&cdd).ok_or_else(|| unrestrained(&ud))?;
         let cmm = cww.view((0, 0), (nm, nm)).into_owned();
         let cmd = cww.view((0, nm), (nm, nd)).into_owned();
         let cdm = cww.view((nm, 0), (nd, nm)).into_owned();
@@ -207,8 +229,8 @@ impl StateSpace {
         let mut proper = vec![true; ny];
         let tiny = |row: &RowDVector<f64>, m: &DMatrix<f64>, j: usize| {
             let s = (row * m.column(j))[0];
-            let scale = row.norm() * m.column(j).norm();
-            s.abs() > 1e-10 * scale && scale > 0.0
+            let scale = row.abs() * m.column(j).abs();
+            s.abs() > 1e-10 * scale[0] && scale[0] > 0.0
         };
         for (o, out) in r.outputs.iter().enumerate() {
             let (rdisp, rvel, racc) = (&out.displacement, &out.velocity, &out.acceleration);
@@ -218,6 +240,14 @@ impl StateSpace {
                 c.set_row(o, &(rdisp * &pq + rvel * &vq + racc * &aq));
                 d.set_row(o, &(rdisp * &pu + rvel * &vu + racc * &au));
             }
+        }
+        if !(finite(&a) && finite(&b) && finite(&c) && finite(&d)) {
+            return Err(Error::Untrusted {
+                what: "the state-space form".into(),
+                condition: "an entry overflowed (stiffness over mass or damping beyond the range \
+                            of floating point)"
+                    .into(),
+            });
         }
         // Balance: A ← D⁻¹ A D.
         let scale = balance(&a);
@@ -237,16 +267,90 @@ impl StateSpace {
             cb.column_mut(j).scale_mut(scale[j]);
             zx.column_mut(j).scale_mut(scale[j]);
         }
-        Ok(StateSpace {
+        let ss = StateSpace {
             a: ab,
             b: bb,
             c: cb,
             d,
             z_of_x: zx,
+            z_of_u: &r.basis * &pu,
             proper,
             n_massive: nm,
             n_damped: nd,
-        })
+        };
+        ss.check_against_direct(r, &mmm, &kt)?;
+        Ok(ss)
+    }
+
+    /// Compares `C (sI − A)⁻¹ B + D` with the direct second-order solve at one point of the
+    /// right half-plane, `s = ω₀ e^{iπ/3}`, ω₀ the geometric mean of the massive directions'
+    /// `√(K̃_ii / M_ii)` (a frequency inside the model's band).
+    fn check_against_direct(
+        &self,
+        r: &Reduced,
+        mmm: &DMatrix<f64>,
+        kt: &DMatrix<f64>,
+    ) -> Result<()> {
+        let nm = self.n_massive;
+        let logs: Vec<f64> = (0..nm)
+            .filter(|&i| kt[(i, i)] > 0.0 && mmm[(i, i)] > 0.0)
+            .map(|i| 0.5 * (kt[(i, i)] / mmm[(i, i)]).ln())
+            .collect();
+        let w0 = if logs.is_empty() {
+            1.0
+        } else {
+            (logs.iter().sum::<f64>() / logs.len() as f64).exp()
+        };
+        let s = C64::from_polar(w0, std::f64::consts::FRAC_PI_3);
+        let (Some(hs), Some(hd)) = (self.transfer_matrix_at_s(s), direct_at_s(r, s)) else {
+            return Err(Error::Untrusted {
+                what: "the state-space form".into(),
+                condition: format!(
+                    "its transfer matrix is singular at the test point s = {:.4e}{:+.4e}i rad/s",
+                    s.re, s.im
+                ),
+            });
+        };
+        for o in 0..self.c.nrows() {
+            if !self.proper[o] {
+                continue;
+            }
+            let scale = (0..hd.ncols())
+                .map(|i| hd[(o, i)].norm())
+                .fold(0.0, f64::max);
+            for i in 0..hd.ncols() {
+                let err = (hs[(o, i)] - hd[(o, i)]).norm();
+                if !(err <= 1e-6 * scale) && !(scale == 0.0 && err == 0.0) {
+                    return Err(Error::Untrusted {
+                        what: "the state-space form".into(),
+                        condition: format!(
+                            "output #{o} from input #{i} differs from the direct solve by \
+                             {:.2e} relative at s = {:.4e}{:+.4e}i rad/s (the condensation of \
+                             massless coordinates lost accuracy)",
+                            err / scale.max(f64::MIN_POSITIVE),
+                            s.re,
+                            s.im
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `C (sI − A)⁻¹ B + D` at a complex `s` (all outputs × inputs).
+    fn transfer_matrix_at_s(&self, s: C64) -> Option<DMatrix<C64>> {
+        let n = self.n_states();
+        let m = DMatrix::from_fn(n, n, |r, c| {
+            let d = if r == c { s } else { C64::new(0.0, 0.0) };
+            d - C64::new(self.a[(r, c)], 0.0)
+        });
+        let rhs = self.b.map(|x| C64::new(x, 0.0));
+        let x = m.lu().solve(&rhs)?;
+        let h = self.c.map(|x| C64::new(x, 0.0)) * x + self.d.map(|x| C64::new(x, 0.0));
+        h.iter()
+            .all(|z| z.re.is_finite() && z.im.is_finite())
+            .then_some(h)
     }
 
     /// Number of states.
@@ -278,10 +382,16 @@ impl StateSpace {
 
 /// Diagonal balancing by powers of two (Parlett & Reinsch 1969, as in LAPACK's dgebal without
 /// permutation): returns `d` such that `D⁻¹ A D` has comparable row and column norms.
+///
+/// Bounded: at most 100 sweeps, the factor of each step computed in closed form (no inner
+/// loop), and a matrix with a non-finite entry is returned unscaled (callers reject it).
 pub(crate) fn balance(a: &DMatrix<f64>) -> Vec<f64> {
     let n = a.nrows();
-    let mut m = a.clone();
     let mut d = vec![1.0; n];
+    if a.iter().any(|x| !x.is_finite()) {
+        return d;
+    }
+    let mut m = a.clone();
     for _ in 0..100 {
         let mut converged = true;
         for i in 0..n {
@@ -293,26 +403,21 @@ pub(crate) fn balance(a: &DMatrix<f64>) -> Vec<f64> {
                     r += m[(i, j)].abs();
                 }
             }
-            if c == 0.0 || r == 0.0 {
+            if c == 0.0 || r == 0.0 || !(c + r).is_finite() {
                 continue;
             }
-            let s = c + r;
-            let mut f = 1.0;
-            let mut cc = c;
-            let mut rr = r;
-            while cc < rr / 2.0 {
-                f *= 2.0;
-                cc *= 2.0;
-                rr /= 2.0;
-            }
-            while cc >= rr * 2.0 {
-                f /= 2.0;
-                cc /= 2.0;
-                rr *= 2.0;
-            }
-            if (cc + rr) < 0.95 * s {
+            // f = 2^k with k the integer nearest log₂ √(r/c): then c·f and r/f are within a
+            // factor 2 of each other (what dgebal's doubling loop reaches), clamped so that a
+            // scale never leaves the normal range.
+            let k = (0.5 * (r / c).log2()).round().clamp(-60.0, 60.0);
+            let f = k.exp2();
+            if (c * f + r / f) < 0.95 * (c + r) {
+                let nd = d[i] * f;
+                if !(nd.is_normal() && (1e-150..1e150).contains(&nd)) {
+                    continue;
+                }
                 converged = false;
-                d[i] *= f;
+                d[i] = nd;
                 for j in 0..n {
                     m[(i, j)] /= f;
                     m[(j, i)] *= f;

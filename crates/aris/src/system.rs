@@ -382,6 +382,23 @@ impl LinearModel {
         let m = &nt * &asm.m * &basis;
         let c = &nt * &asm.c * &basis;
         let k = &nt * &asm.k * &basis;
+        // Unit-weight patterns: the same null spaces as M, C, K, decided by geometry alone.
+        let mut pat = [
+            DMatrix::zeros(n, n),
+            DMatrix::zeros(n, n),
+            DMatrix::zeros(n, n),
+        ];
+        for e in &self.elements {
+            let slot = match e.kind {
+                ElementKind::Inertia(v) if v > 0.0 => 0,
+                ElementKind::Damper(v) if v > 0.0 => 1,
+                ElementKind::Spring(v) if v > 0.0 => 2,
+                _ => continue,
+            };
+            let a = dense(n, &e.on).normalize();
+            pat[slot] += &a * a.transpose();
+        }
+        let [mp, cp, kp] = pat.map(|p| symmetrize(&nt * p * &basis));
         let mut b = DMatrix::zeros(basis.ncols(), self.inputs.len());
         for (j, input) in self.inputs.iter().enumerate() {
             b.set_column(j, &(&nt * dense(n, &input.on)));
@@ -401,6 +418,9 @@ impl LinearModel {
             m: symmetrize(m),
             c: symmetrize(c),
             k: symmetrize(k),
+            m_pattern: mp,
+            c_pattern: cp,
+            k_pattern: kp,
             b,
             outputs,
         })
@@ -429,30 +449,105 @@ pub struct Reduced {
     pub c: DMatrix<f64>,
     /// Nᵀ K N.
     pub k: DMatrix<f64>,
+    /// `Nᵀ (Σ âᵢ âᵢᵀ) N` over the inertias with a nonzero value, `âᵢ = aᵢ/|aᵢ|`: the same
+    /// null space as M, but with every element weighted 1, so which directions are massless
+    /// is decided by geometry alone, whatever the masses' values (1e-9 kg beside 1e9 kg).
+    pub m_pattern: DMatrix<f64>,
+    /// The same for the dampers (null space of C).
+    pub c_pattern: DMatrix<f64>,
+    /// The same for the springs (null space of K: the rigid-body directions).
+    pub k_pattern: DMatrix<f64>,
     /// Nᵀ F, one column per input.
     pub b: DMatrix<f64>,
     /// The outputs on q.
     pub outputs: Vec<ReducedOutput>,
 }
 
+impl Reduced {
+    /// The rigid-body directions: a basis of the reduced stiffness's null space (r × n_rigid,
+    /// columns of unit norm), decided on [`Reduced::k_pattern`] — by geometry, so a 1 N/m
+    /// spring beside a 1e15 N/m one is a restraint (K itself cannot tell: 1e15 + 1e-6 rounds
+    /// to 1e15), and rounding noise is not.
+    pub fn rigid_body_directions(&self) -> DMatrix<f64> {
+        crate::psd::psd_split(&self.k_pattern).null
+    }
+}
+
 fn symmetrize(a: DMatrix<f64>) -> DMatrix<f64> {
     (&a + a.transpose()) * 0.5
 }
 
-/// Orthonormal basis of `{z : G z = 0}` (n × (n − rank G)) from the eigenvectors of GᵀG whose
+/// Orthonormal basis of `{z : G z = 0}` (n × (n − rank G)).
+///
+/// Structure-preserving: a coordinate that no constraint touches keeps its own unit column,
+/// and coordinates are mixed only within a connected group of constraints (a union–find over
+/// the rows' nonzero columns). Within a group the basis is the eigenvectors of G_gᵀG_g whose
 /// eigenvalues are below `1e-10·max(1, λ_max)` (rows of G are unit vectors, so GᵀG is O(1)).
+/// So a massless pendulum angle beside a hinge-constrained gearbox stays an exact massless
+/// reduced coordinate instead of a rounding-level mixture of massive ones.
 fn null_space(g: &DMatrix<f64>, n: usize) -> DMatrix<f64> {
     if g.nrows() == 0 {
         return DMatrix::identity(n, n);
     }
-    let gtg = g.transpose() * g;
-    let eig = symmetrize(gtg).symmetric_eigen();
-    let lmax = eig.eigenvalues.iter().cloned().fold(0.0_f64, f64::max);
-    let tol = 1e-10 * lmax.max(1.0);
-    let cols: Vec<DVector<f64>> = (0..n)
-        .filter(|&i| eig.eigenvalues[i].abs() <= tol)
-        .map(|i| eig.eigenvectors.column(i).into_owned())
-        .collect();
+    // Union–find of coordinates joined by a constraint row.
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    let mut touched = vec![false; n];
+    for r in 0..g.nrows() {
+        let cols: Vec<usize> = (0..n).filter(|&j| g[(r, j)] != 0.0).collect();
+        for &j in &cols {
+            touched[j] = true;
+        }
+        for w in cols.windows(2) {
+            let (a, b) = (find(&mut parent, w[0]), find(&mut parent, w[1]));
+            if a != b {
+                parent[a] = b;
+            }
+        }
+    }
+    let mut cols: Vec<DVector<f64>> = Vec::new();
+    let mut done = vec![false; n];
+    for j in 0..n {
+        if done[j] {
+            continue;
+        }
+        if !touched[j] {
+            done[j] = true;
+            let mut e = DVector::zeros(n);
+            e[j] = 1.0;
+            cols.push(e);
+            continue;
+        }
+        let root = find(&mut parent, j);
+        let members: Vec<usize> = (0..n)
+            .filter(|&i| touched[i] && find(&mut parent, i) == root)
+            .collect();
+        for &i in &members {
+            done[i] = true;
+        }
+        let rows: Vec<usize> = (0..g.nrows())
+            .filter(|&r| members.iter().any(|&i| g[(r, i)] != 0.0))
+            .collect();
+        let gg = DMatrix::from_fn(rows.len(), members.len(), |a, b| g[(rows[a], members[b])]);
+        let eig = symmetrize(gg.transpose() * &gg).symmetric_eigen();
+        let lmax = eig.eigenvalues.iter().cloned().fold(0.0_f64, f64::max);
+        let tol = 1e-10 * lmax.max(1.0);
+        for k in 0..members.len() {
+            if eig.eigenvalues[k].abs() <= tol {
+                let mut v = DVector::zeros(n);
+                for (a, &i) in members.iter().enumerate() {
+                    v[i] = eig.eigenvectors[(a, k)];
+                }
+                cols.push(v);
+            }
+        }
+    }
     if cols.is_empty() {
         DMatrix::zeros(n, 0)
     } else {

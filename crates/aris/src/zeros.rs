@@ -286,14 +286,7 @@ pub fn path_zeros_ss(
     // stiffness direction, removed by count). A "zero" 1e-3 times below it is numerical
     // debris of zeros at the origin next to the rigid-body poles, where the dynamic stiffness
     // is singular and Newton's polish cannot reach; it is counted at the origin.
-    let n_rigid = {
-        let e = r.k.clone().symmetric_eigen();
-        let max = e.eigenvalues.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-        e.eigenvalues
-            .iter()
-            .filter(|v| v.abs() <= 1e-10 * max)
-            .count()
-    };
+    let n_rigid = r.rigid_body_directions().ncols();
     let mut sizes: Vec<f64> = eig.iter().map(|z| z.norm()).collect();
     sizes.sort_by(f64::total_cmp);
     let w_low = sizes.get(2 * n_rigid).copied().unwrap_or(wmax);

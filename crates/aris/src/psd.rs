@@ -1,0 +1,220 @@
+//! Rank-revealing splits of symmetric positive semi-definite matrices (M, C, K).
+//!
+//! The state-space condensation, the rigid-body count and the zero classification all have to
+//! decide which directions of a PSD matrix are zero — a massless pendulum angle, an undamped
+//! bearing point, a free body's translation. Deciding that from eigenvalues compared with the
+//! largest one fails both ways when values span many decades (a 1e-6 kg mass beside a 1e6 kg
+//! one is not massless; a 1 N/m spring beside a 1e12 N/m one is a restraint), and comparing
+//! with the largest eigenvalue *of a projection* counts rounding noise as a value (the cause
+//! of issue 7's massless-angle defect).
+//!
+//! [`psd_split`] therefore:
+//!
+//! 1. treats a direction whose diagonal is below `ABS_REL · scale` as structurally zero,
+//!    where `scale` is the largest diagonal of the *whole* matrix the decision is about (not of
+//!    a projection of it). The projected diagonal of an exact null direction is rounding noise,
+//!    `O(ε²)` to `O(ε)` of that scale; a genuine element within the documented parameter
+//!    ranges is far above `ABS_REL = 1e-14`;
+//! 2. scales the rest symmetrically to unit diagonal (Jacobi equilibration: the decision is
+//!    independent of the units and size of each coordinate);
+//! 3. runs a diagonally pivoted Cholesky factorisation `P̂ = L Lᵀ` of the scaled matrix and
+//!    stops when the largest remaining Schur-complement diagonal is below `REL = 1e-11`
+//!    (the scaled matrix has unit diagonal, so this is a relative decision per direction).
+//!
+//! The range is represented by the pivot coordinates (unit vectors — sparsity and exactly
+//! zero couplings are preserved), the null space by `[−L₁⁻ᵀ L₂ᵀ; I]` unscaled: each null
+//! vector is one non-pivot coordinate plus a combination of pivot coordinates, so
+//! `[E_pivots, N]` is unit triangular up to scaling and always invertible.
+
+use nalgebra::DMatrix;
+
+/// A direction whose diagonal is below this fraction of the matrix' largest diagonal is
+/// structurally zero.
+pub(crate) const ABS_REL: f64 = 1e-14;
+/// Pivoted Cholesky stops when the largest scaled Schur diagonal is below this.
+pub(crate) const REL: f64 = 1e-11;
+
+/// The split of a PSD matrix `P` (p × p) into range and null directions.
+#[derive(Debug, Clone)]
+pub(crate) struct PsdSplit {
+    /// Pivot coordinates spanning a complement of the null space (unit vectors `e_p`).
+    pub pivots: Vec<usize>,
+    /// Null-space basis (p × (p − rank)), each column of unit Euclidean norm; `P · null ≈ 0`.
+    pub null: DMatrix<f64>,
+}
+
+/// Splits the symmetric PSD matrix `p`.
+///
+/// Called on the unit-weight patterns of [`crate::system::Reduced`] (or their projections),
+/// whose entries are O(1) geometry, so the tolerances are plain relative numbers.
+pub(crate) fn psd_split(p: &DMatrix<f64>) -> PsdSplit {
+    psd_split_scaled(p, None)
+}
+
+/// As [`psd_split`], deciding structural zeros against `scale` (the largest diagonal of the
+/// matrix the decision is about, when `p` is a projection of it).
+pub(crate) fn psd_split_scaled(p: &DMatrix<f64>, scale: Option<f64>) -> PsdSplit {
+    let n = p.nrows();
+    let dmax = (0..n).map(|i| p[(i, i)]).fold(0.0_f64, f64::max);
+    let scale = scale.unwrap_or(dmax).max(dmax);
+    let floor = ABS_REL * scale;
+    let live: Vec<usize> = (0..n)
+        .filter(|&i| p[(i, i)].is_finite() && p[(i, i)] > floor)
+        .collect();
+    // Scaled copy on the live coordinates: P̂ = S P S, S = diag(1/√P_ii).
+    let s: Vec<f64> = live.iter().map(|&i| 1.0 / p[(i, i)].sqrt()).collect();
+    let m = live.len();
+    let mut a = DMatrix::from_fn(m, m, |i, j| p[(live[i], live[j])] * s[i] * s[j]);
+    // Diagonally pivoted Cholesky, in place on the permuted order `perm`.
+    let mut perm: Vec<usize> = (0..m).collect();
+    let mut rank = 0;
+    while rank < m {
+        let (mut best, mut bv) = (rank, f64::NEG_INFINITY);
+        for k in rank..m {
+            let v = a[(perm[k], perm[k])];
+            if v > bv {
+                (best, bv) = (k, v);
+            }
+        }
+        if !(bv > REL) {
+            break;
+        }
+        perm.swap(rank, best);
+        let piv = perm[rank];
+        let d = bv.sqrt();
+        // Column of L: l_k = a[k, piv] / d for the remaining k; Schur update.
+        let col: Vec<f64> = (rank + 1..m).map(|k| a[(perm[k], piv)] / d).collect();
+        a[(piv, piv)] = d;
+        for (x, k) in (rank + 1..m).enumerate() {
+            a[(perm[k], piv)] = col[x];
+        }
+        for (x, k) in (rank + 1..m).enumerate() {
+            for (y, l) in (rank + 1..m).enumerate() {
+                let (pk, pl) = (perm[k], perm[l]);
+                a[(pk, pl)] -= col[x] * col[y];
+            }
+        }
+        rank += 1;
+    }
+    let pivots: Vec<usize> = perm[..rank].iter().map(|&k| live[k]).collect();
+    // Null vectors: for each non-pivot live coordinate j, x_piv = −L₁⁻ᵀ l₂(j), x_j = 1, then
+    // unscaled by S; for each dead coordinate, its unit vector.
+    let mut cols: Vec<Vec<f64>> = Vec::new();
+    for &kj in &perm[rank..] {
+        // l₂(j): the row of L for j over the pivot columns.
+        let l2: Vec<f64> = (0..rank).map(|c| a[(kj, perm[c])]).collect();
+        // Solve L₁ᵀ y = l₂ (L₁ lower triangular: L₁[r][c] = a[perm[r], perm[c]] for r ≥ c).
+        let mut y = vec![0.0; rank];
+        for r in (0..rank).rev() {
+            let mut acc = l2[r];
+            for q in r + 1..rank {
+                acc -= a[(perm[q], perm[r])] * y[q];
+            }
+            y[r] = acc / a[(perm[r], perm[r])];
+        }
+        let mut v = vec![0.0; n];
+        for r in 0..rank {
+            let k = perm[r];
+            v[live[k]] = -y[r] * s[k];
+        }
+        v[live[kj]] = s[kj];
+        cols.push(v);
+    }
+    for i in 0..n {
+        if !live.contains(&i) {
+            let mut v = vec![0.0; n];
+            v[i] = 1.0;
+            cols.push(v);
+        }
+    }
+    let mut null = DMatrix::zeros(n, cols.len());
+    for (j, c) in cols.iter().enumerate() {
+        let norm = c.iter().map(|x| x * x).sum::<f64>().sqrt();
+        for i in 0..n {
+            null[(i, j)] = c[i] / norm;
+        }
+    }
+    PsdSplit { pivots, null }
+}
+
+/// Unit columns `e_p` (n × pivots.len()).
+pub(crate) fn unit_columns(n: usize, pivots: &[usize]) -> DMatrix<f64> {
+    let mut e = DMatrix::zeros(n, pivots.len());
+    for (j, &p) in pivots.iter().enumerate() {
+        e[(p, j)] = 1.0;
+    }
+    e
+}
+
+/// Inverse of a symmetric positive-definite matrix by Jacobi-scaled Cholesky; `None` if it is
+/// not positive definite to working precision (scaled condition beyond 1e13).
+pub(crate) fn spd_inverse(p: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let n = p.nrows();
+    if n == 0 {
+        return Some(p.clone());
+    }
+    if (0..n).any(|i| !(p[(i, i)].is_finite() && p[(i, i)] > 0.0)) {
+        return None;
+    }
+    let s: Vec<f64> = (0..n).map(|i| 1.0 / p[(i, i)].sqrt()).collect();
+    let a = DMatrix::from_fn(n, n, |i, j| p[(i, j)] * s[i] * s[j]);
+    let a = (&a + a.transpose()) * 0.5;
+    let eig = a.clone().symmetric_eigen();
+    let (lo, hi) = eig
+        .eigenvalues
+        .iter()
+        .fold((f64::INFINITY, 0.0_f64), |(l, h), &v| (l.min(v), h.max(v)));
+    if !(lo > 0.0 && hi / lo < 1e13) {
+        return None;
+    }
+    let inv = a.cholesky()?.inverse();
+    let out = DMatrix::from_fn(n, n, |i, j| inv[(i, j)] * s[i] * s[j]);
+    out.iter().all(|x| x.is_finite()).then_some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// diag(1e6, 0, 1e-6): the 1e-6 entry is 1e-12 of the largest, yet a value, not noise.
+    #[test]
+    fn widely_scaled_diagonal_keeps_its_small_entry() {
+        let p = DMatrix::from_diagonal(&nalgebra::dvector![1e6, 0.0, 1e-6]);
+        let s = psd_split(&p);
+        let mut piv = s.pivots.clone();
+        piv.sort();
+        assert_eq!(piv, vec![0, 2]);
+        assert_eq!(s.null.ncols(), 1);
+        assert_eq!(s.null[(1, 0)].abs(), 1.0);
+    }
+
+    /// m·[1 1; 1 1] (an inertia on z1 + z2): rank 1, null vector (1, −1)/√2.
+    #[test]
+    fn rank_one_combination() {
+        let p = DMatrix::from_row_slice(2, 2, &[3.0, 3.0, 3.0, 3.0]);
+        let s = psd_split(&p);
+        assert_eq!(s.pivots.len(), 1);
+        let v = s.null.column(0);
+        assert!((v[0] + v[1]).abs() < 1e-15 && (v[0].abs() - 0.5f64.sqrt()).abs() < 1e-15);
+        assert!((&p * v).norm() < 1e-14);
+    }
+
+    /// A rounding-level diagonal (1e-30 beside 1e3) is structurally zero even though scaling
+    /// would blow it up to 1.
+    #[test]
+    fn rounding_noise_is_zero() {
+        let p = DMatrix::from_row_slice(2, 2, &[1e3, 1e-14, 1e-14, 1e-30]);
+        let s = psd_split(&p);
+        assert_eq!(s.pivots, vec![0]);
+        assert_eq!(s.null.ncols(), 1);
+    }
+
+    #[test]
+    fn spd_inverse_of_widely_scaled_diagonal_is_exact() {
+        let p = DMatrix::from_diagonal(&nalgebra::dvector![1e9, 1e-9]);
+        let inv = spd_inverse(&p).unwrap();
+        assert!((inv[(0, 0)] * 1e9 - 1.0).abs() < 1e-15);
+        assert!((inv[(1, 1)] * 1e-9 - 1.0).abs() < 1e-15);
+        assert!(spd_inverse(&DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0])).is_none());
+    }
+}
