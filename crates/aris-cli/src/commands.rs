@@ -295,10 +295,12 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
                         "model_undamped": t.model_undamped_hz(),
                         "exact": t.closed_form.exact_hz.first(),
                         "simplified": t.closed_form.simplified_hz,
+                        "simplified_variant": t.closed_form.variant.map(|v| v.1),
                     },
                     "equations": {
                         "exact": t.closed_form.exact_equation,
                         "simplified": t.closed_form.simplified_equation,
+                        "simplified_variant": t.closed_form.variant.map(|v| v.0),
                     },
                     "all_antiresonances_hz": {
                         "model": t.model.antiresonances.iter().map(|z| z.frequency_hz).collect::<Vec<_>>(),
@@ -310,6 +312,7 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
                     "pendulum_mass_kg": t.pendulum_mass.map(|p| json!({
                         "exact": p.exact_kg,
                         "simplified": p.simplified_kg,
+                        "simplified_variant": p.variant.map(|v| v.1),
                     })),
                 })
             })
@@ -347,6 +350,13 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
             t.closed_form.simplified_equation.to_string(),
             fmt(Some(t.closed_form.simplified_hz)),
         ]);
+        if let Some((label, hz)) = t.closed_form.variant {
+            tab.add_row(vec![
+                "variant".into(),
+                format!("{label} (not the paper's)"),
+                fmt(Some(hz)),
+            ]);
+        }
         if t.model.antiresonances.len() > 1 {
             let more: Vec<String> = t.model.antiresonances[1..]
                 .iter()
@@ -377,6 +387,13 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
                 t.closed_form.simplified_equation.to_string(),
                 format!("{:.5}", p.simplified_kg),
             ]);
+            if let Some((label, kg)) = p.variant {
+                tab.add_row(vec![
+                    "variant".into(),
+                    format!("{label} (not the paper's)"),
+                    format!("{kg:.5}"),
+                ]);
+            }
             right(&mut tab, 2);
             crate::outln!("{tab}");
         }
@@ -885,17 +902,17 @@ pub fn time_channels(
                         .collect(),
                 ),
                 Source::Output(o) => (
-                    th.outputs[o].iter().map(|v| v * c.scale).collect(),
+                    th.output(o)?.iter().map(|v| v * c.scale).collect(),
                     ys[o].iter().map(|y| y * c.scale).collect(),
                 ),
             };
-            ChannelData {
+            Ok(ChannelData {
                 channel: c,
                 samples,
                 steady,
-            }
+            })
         })
-        .collect();
+        .collect::<Result<_>>()?;
     Ok((th, data))
 }
 

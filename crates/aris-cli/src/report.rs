@@ -307,13 +307,17 @@ fn tuning_table(t: &IsolatorTuning) -> String {
          <tr><td>full model with all damping removed</td><td class=\"num\">{}</td></tr>\
          <tr><td>exact tuning equation, {}</td><td class=\"num\">{}</td></tr>\
          <tr><td>simplified tuning equation, {}</td><td class=\"num\">{}</td></tr>\
-         </tbody></table>",
+         {}</tbody></table>",
         f(t.model_hz()),
         f(t.model_undamped_hz()),
         t.closed_form.exact_equation,
         f(t.closed_form.exact_hz.first().copied()),
         t.closed_form.simplified_equation,
         f(Some(t.closed_form.simplified_hz)),
+        t.closed_form.variant.map_or(String::new(), |(label, hz)| format!(
+            "<tr><td>{label} (a variant, not the paper's)</td><td class=\"num\">{}</td></tr>",
+            f(Some(hz))
+        )),
     )
 }
 

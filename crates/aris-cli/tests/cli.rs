@@ -74,11 +74,14 @@ fn tune_with_target_gives_pendulum_mass_by_both_equations() {
     let expect = m.isolators()[0].pendulum_mass_for(25.5).unwrap();
     assert!((p["exact"].as_f64().unwrap() - expect.exact_kg).abs() < 1e-12);
     assert!((p["simplified"].as_f64().unwrap() - expect.simplified_kg).abs() < 1e-12);
-    // Eq. (3) by hand: M_D = k_tot / (ω² Q (Q − 1)), k_tot = 6.3e6 N/m (to the example's
-    // rounding of k_d), Q = 9.6.
+    // Eq. (3) as the paper prints it, by hand: M_D = k_D / (ω² Q (Q − 1)) with the example's
+    // isolator spring k_D = 6.1336e6 N/m and Q = 9.6; the variant with k_tot = 6.3e6 N/m
+    // (k_D plus the bearings' torsion, to the example's rounding) is reported beside it.
     let w = 2.0 * std::f64::consts::PI * 25.5;
-    let hand = 6.3e6 / (w * w * 9.6 * 8.6);
-    assert!((p["simplified"].as_f64().unwrap() / hand - 1.0).abs() < 1e-4);
+    let hand = 6.1336e6 / (w * w * 9.6 * 8.6);
+    assert!((p["simplified"].as_f64().unwrap() / hand - 1.0).abs() < 1e-12);
+    let hand_ktot = 6.3e6 / (w * w * 9.6 * 8.6);
+    assert!((p["simplified_variant"].as_f64().unwrap() / hand_ktot - 1.0).abs() < 1e-4);
     // Table output on the terminal (not JSON) by default.
     let out = aris()
         .args(["tune", &ex("braun1980-mechanical.toml")])

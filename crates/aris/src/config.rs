@@ -64,8 +64,8 @@ impl<'de> Deserialize<'de> for Number {
 pub enum OneOrMany<T> {
     /// `[name]`
     One(T),
-    /// `[[name]]`
-    Many(Vec<T>),
+    /// `[[name]]`, each with its own span (so that an error names the right table)
+    Many(Vec<Spanned<T>>),
 }
 
 impl<'de, T: Deserialize<'de>> Deserialize<'de> for OneOrMany<T> {
@@ -86,7 +86,7 @@ impl<'de, T: Deserialize<'de>> Deserialize<'de> for OneOrMany<T> {
                 self,
                 seq: A,
             ) -> std::result::Result<Self::Value, A::Error> {
-                Vec::<T>::deserialize(de::value::SeqAccessDeserializer::new(seq))
+                Vec::<Spanned<T>>::deserialize(de::value::SeqAccessDeserializer::new(seq))
                     .map(OneOrMany::Many)
             }
         }
@@ -436,18 +436,23 @@ fn rotor(raw: &Spanned<RawRotor>, linear: &LinearModel) -> Result<Rotor> {
         });
     }
     let rpm = *r.rpm.get_ref();
-    if !(rpm.is_finite() && rpm > 0.0) {
+    if !(rpm.is_finite() && (1.0..=1e5).contains(&rpm)) {
         return Err(Error::InvalidParameter {
             key: "rotor.rpm".into(),
             value: rpm,
-            expected: "the rotor speed must be a finite number above 0 rpm".into(),
+            expected: "the rotor speed must be a finite number from 1 to 1e5 rpm".into(),
             span: Some(r.rpm.span()),
         });
     }
     let amplitudes = r.amplitudes.get_ref().clone();
-    if amplitudes.is_empty() || amplitudes.iter().any(|a| !a.is_finite() || *a < 0.0) {
+    let amax = crate::time::MAX_AMPLITUDE;
+    if amplitudes.is_empty()
+        || amplitudes
+            .iter()
+            .any(|a| !a.is_finite() || *a < 0.0 || *a > amax)
+    {
         return Err(Error::InvalidModel {
-            message: "`rotor.amplitudes` must list at least one finite amplitude >= 0 (N), one per harmonic n·Ω, 2n·Ω, …".into(),
+            message: format!("`rotor.amplitudes` must list at least one amplitude from 0 to {amax:e} (N), one per harmonic n·Ω, 2n·Ω, …"),
             span: Some(r.amplitudes.span()),
         });
     }
@@ -617,6 +622,99 @@ pub(crate) enum Range_ {
     PositiveOrInf,
 }
 
+/// The documented physical range of a parameter, by its SI unit. Values outside it are
+/// rejected before any numerics see them (a 1e300 kg pendulum or a 1e-308 kg one is a typing
+/// error, and the arithmetic of M, C, K would overflow or underflow on it). `0` stays allowed
+/// where a parameter may be absent, and `"inf"` where a stiffness may be rigid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhysicalRange {
+    /// The unit, as written in messages.
+    pub unit: &'static str,
+    /// Smallest nonzero value.
+    pub min: f64,
+    /// Largest finite value.
+    pub max: f64,
+}
+
+impl PhysicalRange {
+    /// Every range, by unit (the README's table).
+    pub const ALL: [PhysicalRange; 9] = [
+        PhysicalRange {
+            unit: "kg",
+            min: 1e-9,
+            max: 1e9,
+        },
+        PhysicalRange {
+            unit: "kg m²",
+            min: 1e-12,
+            max: 1e9,
+        },
+        PhysicalRange {
+            unit: "N/m",
+            min: 1e-6,
+            max: 1e15,
+        },
+        PhysicalRange {
+            unit: "N m/rad",
+            min: 1e-6,
+            max: 1e15,
+        },
+        PhysicalRange {
+            unit: "N s/m",
+            min: 1e-9,
+            max: 1e12,
+        },
+        PhysicalRange {
+            unit: "N m s/rad",
+            min: 1e-9,
+            max: 1e12,
+        },
+        PhysicalRange {
+            unit: "m",
+            min: 1e-6,
+            max: 1e3,
+        },
+        PhysicalRange {
+            unit: "m²",
+            min: 1e-12,
+            max: 1e2,
+        },
+        PhysicalRange {
+            unit: "Hz",
+            min: 1e-6,
+            max: 1e6,
+        },
+    ];
+
+    /// The range of a quantity described as `"… (unit)"`.
+    pub fn of(what: &str) -> Option<PhysicalRange> {
+        let unit = what.rsplit_once('(')?.1.strip_suffix(')')?;
+        Self::ALL.iter().copied().find(|r| r.unit == unit)
+    }
+
+    /// Checks a nonzero finite value.
+    pub fn check(&self, key: &str, x: f64, what: &str, span: Option<Range<usize>>) -> Result<()> {
+        if (self.min..=self.max).contains(&x.abs()) {
+            return Ok(());
+        }
+        Err(Error::InvalidParameter {
+            key: key.to_string(),
+            value: x,
+            expected: format!(
+                "{what} must lie between {:e} and {:e} {} (the physical range aris accepts{})",
+                self.min,
+                self.max,
+                self.unit,
+                match self.unit {
+                    "N/m" | "N m/rad" => "; 0 for none and \"inf\" for rigid where the key allows",
+                    _ => "",
+                }
+            ),
+            span,
+        })
+    }
+}
+
 pub(crate) struct Table<'a> {
     pub(crate) name: &'a str,
     pub(crate) span: Range<usize>,
@@ -645,6 +743,11 @@ impl Table<'_> {
             Range_::NonNegative => x.is_finite() && x >= 0.0,
             Range_::PositiveOrInf => !x.is_nan() && x > 0.0,
         };
+        if ok && x.is_finite() && x != 0.0 {
+            if let Some(pr) = PhysicalRange::of(what) {
+                pr.check(&full, x, what, Some(v.span()))?;
+            }
+        }
         if !ok {
             let expected = match range {
                 Range_::Positive => format!("{what} must be a finite number above 0"),
@@ -681,7 +784,7 @@ fn rig_model(raw: RawFile) -> Result<RigModel> {
                     span: Some(iso_span),
                 });
             }
-            Spanned::new(iso_span.clone(), v.remove(0))
+            v.remove(0)
         }
     };
     let t = Table {
@@ -750,7 +853,7 @@ fn rig_model(raw: RawFile) -> Result<RigModel> {
             });
         }
     }
-    let (isolator, zeta) = isolator(&iso, rig.m_r)?;
+    let (isolator, zeta) = isolator(&iso, rig.m_r, "isolator")?;
     Ok(RigModel {
         rig,
         isolator,
@@ -788,14 +891,20 @@ pub(crate) fn system_key_span(i: &RawIsolator, k: &str) -> Option<Range<usize>> 
     }
 }
 
-pub(crate) fn isolator(raw: &Spanned<RawIsolator>, m_r: f64) -> Result<(Isolator, Option<f64>)> {
+/// Validates one isolator table; `table` is its name in messages (`isolator` in a rig file,
+/// `isolator.front_left` in a system file).
+pub(crate) fn isolator(
+    raw: &Spanned<RawIsolator>,
+    m_r: f64,
+    table: &str,
+) -> Result<(Isolator, Option<f64>)> {
     let t = Table {
-        name: "isolator",
+        name: table,
         span: raw.span(),
     };
     let i = raw.get_ref();
     let kind = i.kind.as_ref().ok_or_else(|| Error::MissingParameter {
-        key: "isolator.type".into(),
+        key: format!("{table}.type"),
         expected: "\"mechanical\" or \"hydraulic\"".into(),
         span: Some(raw.span()),
     })?;
@@ -826,7 +935,7 @@ pub(crate) fn isolator(raw: &Spanned<RawIsolator>, m_r: f64) -> Result<(Isolator
         for k in keys {
             if let Some(span) = present(k) {
                 return Err(Error::InvalidModel {
-                    message: format!("`isolator.{k}` is not a parameter of a {ty} isolator"),
+                    message: format!("`{table}.{k}` is not a parameter of a {ty} isolator"),
                     span: Some(span),
                 });
             }
@@ -860,7 +969,7 @@ pub(crate) fn isolator(raw: &Spanned<RawIsolator>, m_r: f64) -> Result<(Isolator
             let v = z.get_ref().0;
             if !(v.is_finite() && (0.0..1.0).contains(&v)) {
                 return Err(invalid(
-                    "isolator.zeta_tot",
+                    &format!("{table}.zeta_tot"),
                     z,
                     "the damping ratio ζ_tot must be in [0, 1)",
                 ));
@@ -937,7 +1046,7 @@ pub(crate) fn isolator(raw: &Spanned<RawIsolator>, m_r: f64) -> Result<(Isolator
             let q = m.lever_ratio();
             if q <= 1.0 {
                 return Err(Error::CannotTune {
-                    key: "isolator.r_d / isolator.e".into(),
+                    key: format!("{table}.r_d / {table}.e"),
                     ratio: q,
                     span: i.r_d.as_ref().map(|v| v.span()),
                 });
@@ -1017,7 +1126,7 @@ pub(crate) fn isolator(raw: &Spanned<RawIsolator>, m_r: f64) -> Result<(Isolator
             let q = h.area_ratio();
             if q <= 1.0 {
                 return Err(Error::CannotTune {
-                    key: "isolator.a_p / isolator.a_s".into(),
+                    key: format!("{table}.a_p / {table}.a_s"),
                     ratio: q,
                     span: i.a_p.as_ref().map(|v| v.span()),
                 });
@@ -1043,6 +1152,11 @@ pub(crate) fn isolator(raw: &Spanned<RawIsolator>, m_r: f64) -> Result<(Isolator
     Ok((iso, zeta))
 }
 
+/// Smallest nonzero magnitude of a combination coefficient in a generic file.
+pub const MIN_COEFFICIENT: f64 = 1e-9;
+/// Largest magnitude of a combination coefficient in a generic file.
+pub const MAX_COEFFICIENT: f64 = 1e9;
+
 fn combination(
     coords: &BTreeMap<String, usize>,
     on: &Spanned<BTreeMap<String, Spanned<f64>>>,
@@ -1060,11 +1174,15 @@ fn combination(
             });
         };
         let c = *coef.get_ref();
-        if !c.is_finite() {
+        if !(c.is_finite() && (c == 0.0 || (MIN_COEFFICIENT..=MAX_COEFFICIENT).contains(&c.abs())))
+        {
             return Err(Error::InvalidParameter {
                 key: format!("{what}.on.{name}"),
                 value: c,
-                expected: "a coefficient must be finite".into(),
+                expected: format!(
+                    "a coefficient must be 0 or between {MIN_COEFFICIENT:e} and {MAX_COEFFICIENT:e} \
+                     in magnitude (lever ratios, lengths and area ratios of real mechanisms)"
+                ),
                 span: Some(coef.span()),
             });
         }
@@ -1133,6 +1251,28 @@ fn generic_model(raw: RawFile) -> Result<LinearModel> {
         let name = e.name.clone().unwrap_or_else(|| format!("element[{n}]"));
         let on = combination(&coords, &e.on, &name)?;
         let v = e.value.get_ref().0;
+        let unit = match e.kind.get_ref().as_str() {
+            "mass" | "inertia" => Some("kg m²"),
+            "spring" => Some("N/m"),
+            "damper" => Some("N s/m"),
+            _ => None,
+        };
+        if let Some(unit) = unit {
+            // A generic coordinate may be a length or an angle: the widest of the two ranges.
+            let pr = PhysicalRange::ALL
+                .iter()
+                .find(|r| r.unit == unit)
+                .copied()
+                .expect("listed unit");
+            if v.is_finite() && v > 0.0 {
+                pr.check(
+                    &format!("{name}.value"),
+                    v,
+                    &format!("a {} value", e.kind.get_ref()),
+                    Some(e.value.span()),
+                )?;
+            }
+        }
         let kind = match e.kind.get_ref().as_str() {
             "mass" | "inertia" => ElementKind::Inertia(v),
             "spring" if v.is_infinite() && v > 0.0 => ElementKind::Rigid,

@@ -21,7 +21,7 @@ pub enum Error {
     },
 
     /// A parameter has a value outside its physical range.
-    #[error("`{key}` = {value}: {expected}")]
+    #[error("`{key}` = {}: {expected}", show(*value))]
     InvalidParameter {
         /// The TOML key (dotted path) or element name.
         key: String,
@@ -160,6 +160,16 @@ impl Error {
             | Error::CannotTune { span, .. } => span.clone(),
             _ => None,
         }
+    }
+}
+
+/// A value as a user would write it: plain for ordinary magnitudes, scientific otherwise
+/// (`1e300`, not three hundred digits).
+fn show(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e7).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
 }
 

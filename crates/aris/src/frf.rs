@@ -114,6 +114,10 @@ pub fn unwrap_phase_deg(values: &[C64]) -> Vec<f64> {
 }
 
 /// Dynamic-stiffness solve `Q = (K − ω²M + iωC)⁻¹ B` on the reduced coordinates.
+///
+/// The dynamic stiffness Z is equilibrated first, `Z̃ = D Z D` with `D = diag(1/√|Z_ii|)`, so
+/// that the LU's pivots and its singularity test do not depend on units or on how widely the
+/// masses and stiffnesses are spread (a 1e-9 kg coordinate beside a 1e9 kg one).
 pub fn solve_at(r: &Reduced, omega: f64) -> Result<DMatrix<C64>> {
     let n = r.m.nrows();
     let z = DMatrix::from_fn(n, n, |i, j| {
@@ -122,11 +126,22 @@ pub fn solve_at(r: &Reduced, omega: f64) -> Result<DMatrix<C64>> {
             omega * r.c[(i, j)],
         )
     });
-    let b = r.b.map(|x| C64::new(x, 0.0));
+    let d: Vec<f64> = (0..n)
+        .map(|i| {
+            let a = z[(i, i)].norm();
+            if a > 0.0 && a.is_finite() {
+                1.0 / a.sqrt()
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let zs = DMatrix::from_fn(n, n, |i, j| z[(i, j)] * (d[i] * d[j]));
+    let b = DMatrix::from_fn(n, r.b.ncols(), |i, j| C64::new(r.b[(i, j)] * d[i], 0.0));
     let singular = || Error::SingularSystem {
         frequency_hz: omega / (2.0 * std::f64::consts::PI),
     };
-    let lu = z.lu();
+    let lu = zs.lu();
     // A pivot 1e-14 times the largest is singular to working precision (a rigid-body mode
     // at 0 Hz, an undamped resonance hit exactly): report it rather than return noise.
     let u = lu.u();
@@ -135,7 +150,10 @@ pub fn solve_at(r: &Reduced, omega: f64) -> Result<DMatrix<C64>> {
     if piv.iter().any(|&p| p <= 1e-14 * pmax) {
         return Err(singular());
     }
-    let q = lu.solve(&b).ok_or_else(singular)?;
+    let mut q = lu.solve(&b).ok_or_else(singular)?;
+    for i in 0..n {
+        q.row_mut(i).scale_mut(d[i]);
+    }
     if q.iter().any(|x| !x.re.is_finite() || !x.im.is_finite()) {
         return Err(singular());
     }
@@ -174,7 +192,14 @@ pub fn frequency_response(
         let w = 2.0 * std::f64::consts::PI * f;
         let q = solve_at(&r, w)?;
         for (ch, &(o, i)) in channels.iter_mut().zip(pairs) {
-            ch.values.push(observe(&r.outputs[o], &q, i, w));
+            let h = observe(&r.outputs[o], &q, i, w);
+            if !(h.re.is_finite() && h.im.is_finite()) {
+                return Err(Error::Untrusted {
+                    what: format!("the frequency response {} → {}", ch.input, ch.output),
+                    condition: format!("it overflowed at {f} Hz ({h})"),
+                });
+            }
+            ch.values.push(h);
         }
     }
     Ok(FrequencyResponse {
@@ -198,7 +223,14 @@ pub fn peak(
     let mag = |f: f64| -> Result<f64> {
         let w = 2.0 * std::f64::consts::PI * f;
         let q = solve_at(&r, w)?;
-        Ok(observe(out, &q, input, w).norm())
+        let h = observe(out, &q, input, w).norm();
+        if !h.is_finite() {
+            return Err(Error::Untrusted {
+                what: "the peak search".into(),
+                condition: format!("|H| overflowed at {f} Hz"),
+            });
+        }
+        Ok(h)
     };
     let grid = sweep(lo_hz, hi_hz, 400, lo_hz > 0.0)?;
     let mut best = 0;
@@ -217,7 +249,11 @@ pub fn peak(
     let g = (5f64.sqrt() - 1.0) / 2.0;
     let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
     let (mut fc, mut fd) = (mag(c)?, mag(d)?);
-    while (b - a) > 1e-9 * b {
+    // Golden section shrinks the bracket by 0.618 per step: 200 steps reach 1e-9 from any
+    // bracket a double can hold; the bound guards against a NaN or infinite end.
+    let mut steps = 0;
+    while (b - a) > 1e-9 * b && steps < 200 {
+        steps += 1;
         if fc > fd {
             b = d;
             d = c;

@@ -156,16 +156,29 @@ impl Mechanical {
         Ok(roots)
     }
 
-    /// Eq. (3), the classical tuning equation `M_D = k / (ω_a² Q(Q−1))`, evaluated with
-    /// k = k_tot (equal to k_D in the limit it was derived for: rigid bearings, k_T → 0,
-    /// I_D = 0). Returns ω_a in rad/s.
+    /// Eq. (3) as the paper prints it, `M_D = k_D / (ω_a² Q_R(Q_R − 1))`, with the isolator
+    /// spring k_D (exact for rigid bearings, k_T = 0, I_D = 0). Returns ω_a in rad/s.
     pub fn eq3_antiresonance(&self) -> f64 {
         let q = self.lever_ratio();
-        (self.k_tot() / (self.m_d * q * (q - 1.0))).sqrt()
+        (self.k_d / (self.m_d * q * (q - 1.0))).sqrt()
     }
 
     /// Eq. (3) solved for M_D (kg) at ω_a (rad/s).
     pub fn eq3_pendulum_mass(&self, omega: f64) -> f64 {
+        let q = self.lever_ratio();
+        self.k_d / (omega * omega * q * (q - 1.0))
+    }
+
+    /// A variant of Eq. (3), not the paper's: k_tot (the bearings' torsion stiffness added,
+    /// as in Eq. 2's numerator) in place of k_D. It is closer to the full model when k_T is
+    /// not small; shown beside Eq. (3) under its own name. Returns ω_a in rad/s.
+    pub fn eq3_ktot_antiresonance(&self) -> f64 {
+        let q = self.lever_ratio();
+        (self.k_tot() / (self.m_d * q * (q - 1.0))).sqrt()
+    }
+
+    /// The k_tot variant of Eq. (3) solved for M_D (kg) at ω_a (rad/s).
+    pub fn eq3_ktot_pendulum_mass(&self, omega: f64) -> f64 {
         let q = self.lever_ratio();
         self.k_tot() / (omega * omega * q * (q - 1.0))
     }
@@ -360,7 +373,13 @@ pub struct ClosedFormTuning {
     pub exact_equation: &'static str,
     /// Which equation is "simplified", e.g. "Eq. (3)".
     pub simplified_equation: &'static str,
+    /// A named variant of the simplified equation beside it (mechanical: Eq. (3) with k_tot
+    /// in place of k_D), `(label, Hz)`.
+    pub variant: Option<(&'static str, f64)>,
 }
+
+/// The label of the mechanical isolator's Eq. (3) variant.
+pub const EQ3_KTOT: &str = "Eq. (3) with k_tot for k_D";
 
 /// The pendulum mass for a target frequency by the paper's equations.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -369,6 +388,8 @@ pub struct PendulumMass {
     pub exact_kg: f64,
     /// By the simplified equation (3 or 6), kg.
     pub simplified_kg: f64,
+    /// By the variant of [`ClosedFormTuning::variant`], `(label, kg)`.
+    pub variant: Option<(&'static str, f64)>,
 }
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
@@ -410,12 +431,14 @@ impl Isolator {
                 simplified_hz: m.eq3_antiresonance() / TWO_PI,
                 exact_equation: "Eq. (2)",
                 simplified_equation: "Eq. (3)",
+                variant: Some((EQ3_KTOT, m.eq3_ktot_antiresonance() / TWO_PI)),
             },
             Isolator::Hydraulic(h) => ClosedFormTuning {
                 exact_hz: vec![h.eq5_antiresonance() / TWO_PI],
                 simplified_hz: h.eq6_antiresonance() / TWO_PI,
                 exact_equation: "Eq. (5)",
                 simplified_equation: "Eq. (6)",
+                variant: None,
             },
         })
     }
@@ -429,9 +452,13 @@ impl Isolator {
             });
         }
         let w = TWO_PI * target_hz;
-        let (exact, simplified) = match self {
-            Isolator::Mechanical(m) => (m.eq2_pendulum_mass(w), m.eq3_pendulum_mass(w)),
-            Isolator::Hydraulic(h) => (h.eq5_pendulum_mass(w), h.eq6_pendulum_mass(w)),
+        let (exact, simplified, variant) = match self {
+            Isolator::Mechanical(m) => (
+                m.eq2_pendulum_mass(w),
+                m.eq3_pendulum_mass(w),
+                Some((EQ3_KTOT, m.eq3_ktot_pendulum_mass(w))),
+            ),
+            Isolator::Hydraulic(h) => (h.eq5_pendulum_mass(w), h.eq6_pendulum_mass(w), None),
         };
         if !(exact.is_finite() && exact > 0.0) {
             return Err(Error::NoTuning {
@@ -443,6 +470,7 @@ impl Isolator {
         Ok(PendulumMass {
             exact_kg: exact,
             simplified_kg: simplified,
+            variant,
         })
     }
 }

@@ -7,7 +7,7 @@ use std::ops::Range;
 use nalgebra::{Matrix3, Vector3};
 use toml::Spanned;
 
-use crate::config::{isolator, OneOrMany, Range_, RawFile, RawIsolator, Table};
+use crate::config::{isolator, OneOrMany, PhysicalRange, Range_, RawFile, RawIsolator, Table};
 use crate::error::{Error, Result};
 use crate::nodal::{
     ElasticMode, Fuselage, Gearbox, Link, NodalSystem, PlacedIsolator, Point, RigidBody,
@@ -48,6 +48,12 @@ fn vector(v: &Spanned<toml::Value>, key: &str) -> Result<Vector3<f64>> {
     if xs.iter().any(|x| !x.is_finite()) {
         return Err(err());
     }
+    if xs.iter().any(|x| x.abs() > 1e3) {
+        return Err(bad(
+            format!("`{key}`: coordinates must lie within ±1000 m (metres, an aircraft's size)"),
+            v.span(),
+        ));
+    }
     Ok(Vector3::new(xs[0], xs[1], xs[2]))
 }
 
@@ -85,6 +91,18 @@ fn inertia(v: &Spanned<toml::Value>, key: &str) -> Result<Matrix3<f64>> {
         return Err(bad(format!("`{key}` is not symmetric"), v.span()));
     }
     let eig = m.symmetric_eigen();
+    let pr = PhysicalRange::of("(kg m²)").expect("listed unit");
+    if eig.eigenvalues.max() > pr.max
+        || eig.eigenvalues.min() > 0.0 && eig.eigenvalues.min() < pr.min
+    {
+        return Err(bad(
+            format!(
+                "`{key}`: principal moments {:.4e}, {:.4e}, {:.4e} kg m² must lie between {:e} and {:e} kg m²",
+                eig.eigenvalues[0], eig.eigenvalues[1], eig.eigenvalues[2], pr.min, pr.max
+            ),
+            v.span(),
+        ));
+    }
     if eig.eigenvalues.min() <= 1e-12 * eig.eigenvalues.max().max(0.0) {
         return Err(bad(
             format!(
@@ -106,6 +124,9 @@ fn positive(v: &Spanned<f64>, key: &str, what: &str) -> Result<f64> {
             expected: format!("{what} must be a finite number above 0"),
             span: Some(v.span()),
         });
+    }
+    if let Some(pr) = PhysicalRange::of(what) {
+        pr.check(key, x, what, Some(v.span()))?;
     }
     Ok(x)
 }
@@ -232,7 +253,7 @@ pub(crate) fn system(raw: &RawFile) -> Result<NodalSystem> {
         None => vec![],
         Some(s) => match s.get_ref() {
             OneOrMany::One(i) => vec![(i.clone(), s.span())],
-            OneOrMany::Many(v) => v.iter().map(|i| (i.clone(), s.span())).collect(),
+            OneOrMany::Many(v) => v.iter().map(|i| (i.get_ref().clone(), i.span())).collect(),
         },
     };
     if list.is_empty() {
@@ -347,7 +368,11 @@ pub(crate) fn system(raw: &RawFile) -> Result<NodalSystem> {
                     return Err(bad(format!("isolator `{name}`: `{k}` is a strut's parameter; an isolator takes k_d, c_d, ..."), s));
                 }
             }
-            let (iso, _) = isolator(&Spanned::new(span.clone(), ri.clone()), gearbox.body.mass)?;
+            let (iso, _) = isolator(
+                &Spanned::new(span.clone(), ri.clone()),
+                gearbox.body.mass,
+                &format!("isolator.{name}"),
+            )?;
             Link::Isolator(iso)
         };
         isolators.push(PlacedIsolator {

@@ -27,6 +27,10 @@ use crate::system::LinearModel;
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 
+/// The largest excitation amplitude accepted (N or N·m): 1e12, beyond any helicopter's loads,
+/// keeps every response of a model within the documented parameter ranges finite.
+pub const MAX_AMPLITUDE: f64 = 1e12;
+
 /// One sinusoidal component `A sin(2π f t + φ)` of an excitation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Harmonic {
@@ -119,6 +123,12 @@ impl Excitation {
                     expected: "finite numbers".into(),
                 });
             }
+            if h.amplitude.abs() > MAX_AMPLITUDE {
+                return Err(Error::InvalidArgument {
+                    what: format!("excitation amplitude {:e}", h.amplitude),
+                    expected: format!("at most {MAX_AMPLITUDE:e} in magnitude"),
+                });
+            }
         }
         Ok(())
     }
@@ -163,11 +173,25 @@ pub struct TimeHistory {
     pub t: Vec<f64>,
     /// The excitation u(t).
     pub input: Vec<f64>,
-    /// One series per model output (NaN-free; improper outputs are all zero and flagged in
-    /// the state-space form).
+    /// One series per model output (finite); empty for an improper output (one that needs
+    /// a derivative of the input, see [`Error::ImproperOutput`]): read them with
+    /// [`TimeHistory::output`], which says so.
     pub outputs: Vec<Vec<f64>>,
+    /// Per output, the error to give for it instead of samples (improper outputs).
+    pub unavailable: Vec<Option<Error>>,
     /// The transient's state at the end (for a run from rest; settled for a steady start).
     pub settling: Settling,
+}
+
+impl TimeHistory {
+    /// The samples of output `o`, or the reason it has none (an improper output: the
+    /// acceleration of a massless point a force acts on directly needs u̇).
+    pub fn output(&self, o: usize) -> Result<&[f64]> {
+        match &self.unavailable[o] {
+            Some(e) => Err(e.clone()),
+            None => Ok(&self.outputs[o]),
+        }
+    }
 }
 
 /// Complex steady-state amplitude of every output for every harmonic: `Y[o][k] = H_o(ω_k)
@@ -267,7 +291,7 @@ pub fn simulate(model: &LinearModel, exc: &Excitation, opts: &TimeOptions) -> Re
         f[(s, c)] = w;
         f[(c, s)] = -w;
     }
-    let phi = (&f * opts.dt).exp();
+    let phi = bounded_exp(&(&f * opts.dt), "the harmonic time step")?;
     let mut z = DVector::zeros(na);
     for (k, h) in exc.harmonics.iter().enumerate() {
         let p = h.phase_deg.to_radians();
@@ -307,11 +331,33 @@ pub fn simulate(model: &LinearModel, exc: &Excitation, opts: &TimeOptions) -> Re
         input.push(u);
         let x = z.rows(0, n);
         for o in 0..ny {
-            outputs[o].push((ss.c.row(o) * x)[0] + di[o] * u);
+            if ss.proper[o] {
+                outputs[o].push((ss.c.row(o) * x)[0] + di[o] * u);
+            }
         }
         phi.mul_to(&z, &mut znext);
         std::mem::swap(&mut z, &mut znext);
     }
+    for (o, series) in outputs.iter().enumerate() {
+        if let Some(k) = series.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Untrusted {
+                what: format!("the time history of `{}`", model.outputs()[o].name),
+                condition: format!(
+                    "sample {k} (t = {:.6e} s) overflowed to {}",
+                    k as f64 * opts.dt,
+                    series[k]
+                ),
+            });
+        }
+    }
+    let unavailable = (0..ny)
+        .map(|o| {
+            (!ss.proper[o]).then(|| Error::ImproperOutput {
+                output: model.outputs()[o].name.clone(),
+                input: model.inputs()[exc.input].name.clone(),
+            })
+        })
+        .collect();
     let duration = steps as f64 * opts.dt;
     let settling = match opts.start {
         Start::SteadyState => Settling {
@@ -333,16 +379,50 @@ pub fn simulate(model: &LinearModel, exc: &Excitation, opts: &TimeOptions) -> Re
         t,
         input,
         outputs,
+        unavailable,
         settling,
     })
 }
 
+/// Largest `‖F‖₁` (of the step matrix `F = A·Δt`) whose exponential is formed: beyond it
+/// the scaling-and-squaring count grows without use (nalgebra's `exp` never returns past
+/// ~1e38) and a step that long resolves nothing of the dynamics.
+pub const MAX_STEP_NORM: f64 = 1e12;
+
+/// `e^F`, guarded: `F` must be finite with `‖F‖₁ ≤` [`MAX_STEP_NORM`], and the result finite.
+/// Otherwise [`Error::Untrusted`] names the condition (a far too long step for the model's
+/// fastest mode, or an overflow).
+pub fn bounded_exp(f: &DMatrix<f64>, what: &str) -> Result<DMatrix<f64>> {
+    let norm1 = (0..f.ncols())
+        .map(|j| f.column(j).iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0_f64, f64::max);
+    if !norm1.is_finite() || norm1 > MAX_STEP_NORM {
+        return Err(Error::Untrusted {
+            what: what.to_string(),
+            condition: format!(
+                "the step matrix A·Δt has norm {norm1:.3e} (limit {MAX_STEP_NORM:.0e}): the time \
+                 step is far longer than the model's fastest mode; shorten --dt or stiffen less"
+            ),
+        });
+    }
+    let e = f.exp();
+    if e.iter().any(|x| !x.is_finite()) {
+        return Err(Error::Untrusted {
+            what: what.to_string(),
+            condition: "the matrix exponential overflowed".into(),
+        });
+    }
+    Ok(e)
+}
+
 /// First-order-hold step matrices `(Φ, Γ₁, Γ₂)` for a time step `dt`.
+///
+/// Errors as [`bounded_exp`] does.
 pub fn foh_matrices(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     dt: f64,
-) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
     let (n, m) = (a.nrows(), b.ncols());
     let mut f = DMatrix::zeros(n + 2 * m, n + 2 * m);
     f.view_mut((0, 0), (n, n)).copy_from(&(a * dt));
@@ -350,12 +430,12 @@ pub fn foh_matrices(
     for j in 0..m {
         f[(n + j, n + m + j)] = 1.0;
     }
-    let e = f.exp();
-    (
+    let e = bounded_exp(&f, "the first-order-hold step")?;
+    Ok((
         e.view((0, 0), (n, n)).into_owned(),
         e.view((0, n), (n, m)).into_owned(),
         e.view((0, n + m), (n, m)).into_owned(),
-    )
+    ))
 }
 
 /// Simulates a sampled input (samples `u[k]` at `t = k dt`, linear between samples) from rest
@@ -375,7 +455,7 @@ pub fn simulate_sampled(
     let ss = StateSpace::new(model)?;
     let b = ss.b.column(input).into_owned();
     let bm = DMatrix::from_column_slice(b.len(), 1, b.as_slice());
-    let (phi, g1, g2) = foh_matrices(&ss.a, &bm, dt);
+    let (phi, g1, g2) = foh_matrices(&ss.a, &bm, dt)?;
     let n = ss.n_states();
     let ny = ss.c.nrows();
     let mut x = DVector::zeros(n);

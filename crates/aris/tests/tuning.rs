@@ -250,3 +250,39 @@ fn target_above_bar_inertia_limit_is_rejected() {
     let err = iso.pendulum_mass_for(1.1 * limit_hz).unwrap_err();
     assert!(matches!(err, aris::Error::NoTuning { .. }), "{err}");
 }
+
+/// Issue 7, item 9: Eq. (3) is evaluated as the paper prints it, with the isolator spring
+/// k_D, not k_tot. By hand for rigid bearings, I_D = 0, k_T = 300 N m/rad, e = 0.06 m:
+/// k_T* = 2 k_T / e² = 166 666.7 N/m, k_tot = k_D + k_T* (bearings rigid, Eq. 2's numerator);
+/// Eq. (3): ω² = k_D / (M_D Q(Q−1)); the named variant: ω² = k_tot / (M_D Q(Q−1)).
+#[test]
+fn eq3_uses_the_isolator_spring_as_printed() {
+    let m = Mechanical {
+        m_d: 2.7,
+        i_d: 0.0,
+        r_d: 0.576,
+        e: 0.06,
+        k_d: 6.1336e6,
+        c_d: 0.0,
+        k_f: f64::INFINITY,
+        c_f: 0.0,
+        k_r: f64::INFINITY,
+        c_r: 0.0,
+        k_t: 300.0,
+        c_t: 0.0,
+    };
+    let q: f64 = 9.6;
+    let kts = 2.0 * 300.0 / (0.06 * 0.06);
+    let w3 = (6.1336e6 / (2.7 * q * (q - 1.0))).sqrt();
+    let wv = ((6.1336e6 + kts) / (2.7 * q * (q - 1.0))).sqrt();
+    assert!((m.eq3_antiresonance() / w3 - 1.0).abs() < 1e-12);
+    assert!((m.eq3_ktot_antiresonance() / wv - 1.0).abs() < 1e-12);
+    let w = TWO_PI * 25.0;
+    assert!((m.eq3_pendulum_mass(w) / (6.1336e6 / (w * w * q * (q - 1.0))) - 1.0).abs() < 1e-12);
+    let cf = aris::isolator::Isolator::Mechanical(m)
+        .closed_form_tuning()
+        .unwrap();
+    assert_eq!(cf.simplified_equation, "Eq. (3)");
+    assert!((cf.simplified_hz * TWO_PI / w3 - 1.0).abs() < 1e-12);
+    assert!((cf.variant.unwrap().1 * TWO_PI / wv - 1.0).abs() < 1e-12);
+}
