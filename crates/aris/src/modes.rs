@@ -101,6 +101,15 @@ pub fn modes(model: &LinearModel) -> Result<Modes> {
             continue;
         }
         let lam = if is_real { C64::new(lam.re, 0.0) } else { lam };
+        // An undamped mode's real part is rounding noise of either sign: within the
+        // eigensolver's backward error (as in `check_eigenvalues`) it is zero, so that an
+        // undamped model shows ζ = 0, not −0.00000.
+        let noise = 1e3 * (n as f64) * f64::EPSILON * wmax;
+        let lam = if lam.re.abs() <= noise.min(1e-9 * r_abs) {
+            C64::new(0.0, lam.im)
+        } else {
+            lam
+        };
         let nz = ss.z_of_x.nrows();
         let mut shape: Vec<C64> = (0..nz)
             .map(|i| {
@@ -116,7 +125,8 @@ pub fn modes(model: &LinearModel) -> Result<Modes> {
             eigenvalue: lam,
             frequency_hz: r_abs / (2.0 * std::f64::consts::PI),
             damped_frequency_hz: lam.im.abs() / (2.0 * std::f64::consts::PI),
-            damping_ratio: -lam.re / r_abs,
+            // `+ 0.0` turns −0 into 0 (an undamped mode prints as 0, not −0).
+            damping_ratio: -lam.re / r_abs + 0.0,
             shape,
         });
     }

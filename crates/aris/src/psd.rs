@@ -76,7 +76,7 @@ pub(crate) fn psd_split_scaled(p: &DMatrix<f64>, scale: Option<f64>) -> PsdSplit
                 (best, bv) = (k, v);
             }
         }
-        if !(bv > REL) {
+        if bv.is_nan() || bv <= REL {
             break;
         }
         perm.swap(rank, best);

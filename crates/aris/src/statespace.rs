@@ -320,7 +320,8 @@ impl StateSpace {
                 .fold(0.0, f64::max);
             for i in 0..hd.ncols() {
                 let err = (hs[(o, i)] - hd[(o, i)]).norm();
-                if !(err <= 1e-6 * scale) && !(scale == 0.0 && err == 0.0) {
+                let agrees = err <= 1e-6 * scale || (scale == 0.0 && err == 0.0);
+                if !agrees {
                     return Err(Error::Untrusted {
                         what: "the state-space form".into(),
                         condition: format!(

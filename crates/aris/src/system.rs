@@ -481,8 +481,8 @@ fn symmetrize(a: DMatrix<f64>) -> DMatrix<f64> {
 ///
 /// Structure-preserving: a coordinate that no constraint touches keeps its own unit column,
 /// and coordinates are mixed only within a connected group of constraints (a union–find over
-/// the rows' nonzero columns). Within a group the basis is the eigenvectors of G_gᵀG_g whose
-/// eigenvalues are below `1e-10·max(1, λ_max)` (rows of G are unit vectors, so GᵀG is O(1)).
+/// the rows' nonzero columns). Within a group the basis is the right singular vectors of G_g
+/// whose singular values are below `1e-10·max(1, σ_max)` (rows of G are unit vectors).
 /// So a massless pendulum angle beside a hinge-constrained gearbox stays an exact massless
 /// reduced coordinate instead of a rounding-level mixture of massive ones.
 fn null_space(g: &DMatrix<f64>, n: usize) -> DMatrix<f64> {
@@ -534,15 +534,26 @@ fn null_space(g: &DMatrix<f64>, n: usize) -> DMatrix<f64> {
         let rows: Vec<usize> = (0..g.nrows())
             .filter(|&r| members.iter().any(|&i| g[(r, i)] != 0.0))
             .collect();
-        let gg = DMatrix::from_fn(rows.len(), members.len(), |a, b| g[(rows[a], members[b])]);
-        let eig = symmetrize(gg.transpose() * &gg).symmetric_eigen();
-        let lmax = eig.eigenvalues.iter().cloned().fold(0.0_f64, f64::max);
-        let tol = 1e-10 * lmax.max(1.0);
-        for k in 0..members.len() {
-            if eig.eigenvalues[k].abs() <= tol {
+        // SVD of the group's rows, padded with zero rows to be square so that V is complete;
+        // singular values are accurate to ε (not √ε as eigenvalues of GᵀG would be), so
+        // constraints independent to 1e-10 stay independent.
+        let m = members.len().max(rows.len());
+        let gg = DMatrix::from_fn(m, members.len(), |a, b| {
+            if a < rows.len() {
+                g[(rows[a], members[b])]
+            } else {
+                0.0
+            }
+        });
+        let svd = gg.svd(false, true);
+        let vt = svd.v_t.expect("requested");
+        let smax = svd.singular_values.iter().cloned().fold(0.0_f64, f64::max);
+        let tol = 1e-10 * smax.max(1.0);
+        for k in 0..svd.singular_values.len() {
+            if svd.singular_values[k] <= tol {
                 let mut v = DVector::zeros(n);
                 for (a, &i) in members.iter().enumerate() {
-                    v[i] = eig.eigenvectors[(a, k)];
+                    v[i] = vt[(k, a)];
                 }
                 cols.push(v);
             }
