@@ -136,6 +136,21 @@ pub enum Error {
         /// What was expected.
         expected: String,
     },
+
+    /// The grounding check failed: a rigid-body motion of the free-free assembly strains
+    /// elements or violates constraints. A correct assembly is strain-free under rigid
+    /// motion, so this is a bug of the model assembly, not of the input.
+    #[error("grounding check failed: the rigid-body {motion} of the free-free system strains {elements} (relative strain {strain:.2e} above {tolerance:.0e}); a rigid motion must strain nothing, so the model assembly is wrong")]
+    GroundingCheckFailed {
+        /// The rigid-body motion, e.g. "rotation about y (through the gearbox c.g.)".
+        motion: String,
+        /// The elements (and constraints) that strain, comma-separated.
+        elements: String,
+        /// The largest relative strain or residual.
+        strain: f64,
+        /// The tolerance it exceeded.
+        tolerance: f64,
+    },
 }
 
 impl Error {

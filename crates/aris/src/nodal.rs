@@ -14,8 +14,12 @@
 //! * Each isolator gets its own end coordinates `z_R` and `z_F`, tied exactly (rigid links,
 //!   eliminated by null-space reduction) to `n·u_gearbox(a)` and `n·u_fuselage(b)`: an ideal
 //!   quasi-hinge couples the isolator to the bodies only along its axis. Then the isolator of
-//!   [`crate::isolator`] (or a plain strut) sits between `z_R` and `z_F`. Finite hinge lateral
-//!   and bending stiffness add springs on the relative motion across the axis.
+//!   [`crate::isolator`] (or a plain strut) sits between `z_R` and `z_F`. The axis is the line
+//!   of the two hinges, `n = ±(a − b)/|a − b|` (validation requires the given axis to be that
+//!   line): a strut on two spherical hinges can only push along it, and only then is the
+//!   isolator unstretched by a rigid rotation of the whole assembly, `n·(θ × (a − b)) = 0`.
+//!   Finite hinge stiffness adds the two strain-free elements derived in
+//!   [the next section](#stiff-quasi-hinges).
 //! * Hub loads are inputs: a force `F` at the hub `h` is the generalised force `F` on `u` and
 //!   `(h − c) × F` on `θ`; a moment acts on `θ` directly.
 //! * Outputs: the fuselage c.g. force `M_F ü` and moment `I_F θ̈` (the resultant load the
@@ -25,8 +29,57 @@
 //! fuselage is `G_RF(ω) z_R + G_FF(ω) z_F`; at its tuning `G_RF = 0`, so if every isolator is
 //! tuned to the same ω_a the fuselage feels only forces of its own motion, and its response to
 //! any hub load vanishes, whatever its modes (tested over random fuselage modal models).
+//!
+//! # Stiff quasi-hinges
+//!
+//! The isolator is a strut of length `L = |a − b|` between the gearbox point `a` and the
+//! fuselage point `b`, on a quasi-hinge at each end. Across its axis it is rigid, so it
+//! swings: for a cross axis `t` (two per isolator, `t₁`, `t₂ ⊥ n`) its lateral end offset is
+//! `w = t·(u_g(a) − u_f(b))` and its swing angle `ψ = w/L` (about `n × t`). A real
+//! (elastomeric) quasi-hinge resists the strut's rotation *relative to the body it sits on*
+//! with a rotational stiffness `k_h`; with the bodies' rotations `θ_g`, `θ_f` about `n × t`,
+//!
+//! ```text
+//! V = ½ k_h (ψ − θ_g)² + ½ k_h (ψ − θ_f)²
+//!   = ½ (2 k_h / L²) s² + ½ (k_h / 2) (θ_g − θ_f)²,
+//! s = w − (L/2)(θ_g + θ_f) = t·(u_g(p) − u_f(p)),   p = (a + b)/2,
+//! ```
+//!
+//! (the second line is the first rearranged, with `θ̄ = (θ_g + θ_f)/2`: `(ψ − θ_g)² + (ψ −
+//! θ_f)² = 2 (ψ − θ̄)² + ½ (θ_g − θ_f)²` and `L (ψ − θ̄) = s`). So a strut on two equal
+//! hinges is exactly two elements, each strain-free under any common rigid motion of gearbox
+//! and fuselage, because each measures a difference of the two bodies' motions *at one
+//! material point or as one rotation*:
+//!
+//! * **lateral** (`hinge_lateral`, N/m): a spring on `s = t·(u_g(p) − u_f(p))`, both bodies'
+//!   motion across the axis evaluated at the strut's midpoint `p` — a bushing at `p`. `s` is
+//!   the lateral offset of the strut's ends less what the bodies' mean rotation makes of it, so
+//!   the stiffness is the strut's lateral stiffness: the force across the axis per metre of
+//!   relative lateral displacement of `a` and `b` with neither body rotating (it then acts at
+//!   both ends, with end moments F·L/2 that a force through `p` gives). Two hinges of
+//!   rotational stiffness `k_h` give `2 k_h / L²`.
+//! * **bending** (`hinge_bending`, N·m/rad): a spring on the relative rotation `t·(θ_g − θ_f)`
+//!   (fuselage rotation at `b` including its modes' rotations). Two hinges of `k_h` in series
+//!   give `k_h / 2`.
+//!
+//! The same split holds for any symmetric strut, e.g. an elastic beam clamped in both bodies:
+//! the two-node Euler–Bernoulli beam stiffness is exactly `12EI/L³` on `s` plus `EI/L` on
+//! `θ_g − θ_f`. Measuring the lateral motion instead at two different points, `t·(u_g(a) −
+//! u_f(b))`, is not strain-free: a rigid rotation θ of the whole aircraft stretches it by
+//! `t·(θ × (a − b))`, which grounds the free-free assembly (issue 7: it turned two of the six
+//! rigid-body modes into pitch and roll modes near 0.1 Hz). On an elastic fuselage the motion
+//! at `p` is `φ(b) + φ_r(b) × (p − b)` per modal coordinate, with the rotation `φ_r` taken as
+//! zero where a mode gives translations only.
+//!
+//! # Grounding check
+//!
+//! [`NodalSystem::model`] ends, for a free fuselage, with [`NodalSystem::grounding_check`]:
+//! the six rigid-body motions of the free-free assembly ([`NodalSystem::rigid_body_motions`])
+//! must leave every element unstrained, `K r = 0`, `C r = 0`, and satisfy every constraint,
+//! `G r = 0` — the check structural FE codes run on every model. A failure is a bug of the
+//! assembly, reported with the elements that strain.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use crate::error::{Error, Result};
 use crate::isolator::Isolator;
@@ -138,6 +191,78 @@ pub struct NodalSystem {
     pub isolators: Vec<PlacedIsolator>,
 }
 
+/// Relative tolerance of the grounding check ([`NodalSystem::grounding_check`]). The
+/// rigid-body motions are O(1) (unit translations and rotations, arms of metres) and every
+/// checked row is a unit vector, so a strain-free row evaluates to rounding, about
+/// `n ε ‖r‖ ≈ 1e-14` for n ≲ 100 coordinates, plus the least-squares solve's backward error
+/// of the same order times the geometry's conditioning (lever ratios ~10, arms ~10 m at
+/// most). 1e-10 leaves two to three decades above that, and lies far below the strains the
+/// check exists to catch: an assembly error is geometric (an offset of the points, a
+/// misdirected axis: strains of O(1) down to the 1e-6 rad accepted in an axis' direction,
+/// which the model does not use; see [`AXIS_LINE_TOLERANCE_RAD`]).
+pub const GROUNDING_TOLERANCE: f64 = 1e-10;
+
+/// The six rigid-body motions of [`NodalSystem::rigid_body_motions`], in order.
+pub const RIGID_MOTIONS: [&str; 6] = [
+    "translation along x",
+    "translation along y",
+    "translation along z",
+    "rotation about x (through the gearbox c.g.)",
+    "rotation about y (through the gearbox c.g.)",
+    "rotation about z (through the gearbox c.g.)",
+];
+
+/// One rigid-body motion's residuals in the grounding check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigidMotionResidual {
+    /// Which motion (one of [`RIGID_MOTIONS`]).
+    pub motion: String,
+    /// `‖K r‖ / (‖K‖ ‖r‖)`.
+    pub stiffness: f64,
+    /// `‖C r‖ / (‖C‖ ‖r‖)` (0 without dampers).
+    pub damping: f64,
+    /// `‖G r‖ / ‖r‖`.
+    pub constraints: f64,
+    /// The largest strain of one spring, damper or constraint, `|â·r| / ‖r‖`.
+    pub largest_strain: f64,
+    /// The element with that strain.
+    pub element: String,
+}
+
+/// What the grounding check found (all residuals within its tolerance).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grounding {
+    /// The six rigid-body motions on the model's coordinates, one column each (n × 6).
+    pub motions: DMatrix<f64>,
+    /// Their residuals, in the order of [`RIGID_MOTIONS`].
+    pub residuals: Vec<RigidMotionResidual>,
+    /// The tolerance they were checked against.
+    pub tolerance: f64,
+}
+
+/// Every constraint and every spring or damper of nonzero value, with its combination as a
+/// dense unit row.
+fn strain_rows(model: &LinearModel) -> Vec<(String, DVector<f64>)> {
+    let n = model.coordinates().len();
+    model
+        .elements()
+        .iter()
+        .filter(|e| match e.kind {
+            ElementKind::Spring(v) | ElementKind::Damper(v) => v > 0.0,
+            ElementKind::Rigid => true,
+            ElementKind::Inertia(_) => false,
+        })
+        .filter_map(|e| {
+            let mut a = DVector::<f64>::zeros(n);
+            for &(i, c) in &e.on {
+                a[i] += c;
+            }
+            let norm = a.norm();
+            (norm > 0.0).then(|| (e.name.clone(), a / norm))
+        })
+        .collect()
+}
+
 /// Names of the six hub-load inputs, in order.
 pub const HUB_INPUTS: [&str; 6] = ["hub_fx", "hub_fy", "hub_fz", "hub_mx", "hub_my", "hub_mz"];
 /// Names of the six fuselage c.g. load outputs, in order.
@@ -216,6 +341,44 @@ fn cross_axes(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     (t1, t2)
 }
 
+/// Largest angle (rad) between an isolator's given axis and the line of its two points that
+/// is accepted: the rounding of a direction written to about six significant digits. The
+/// model itself uses the line (see [`PlacedIsolator::line_axis`]), so this only rejects
+/// axes that say something else.
+pub const AXIS_LINE_TOLERANCE_RAD: f64 = 1e-6;
+
+/// The angle in degrees between an isolator's axis and the line of its points `a`, `b`
+/// (either sense), if above [`AXIS_LINE_TOLERANCE_RAD`].
+pub(crate) fn axis_off_line_deg(
+    axis: &Vector3<f64>,
+    a: &Vector3<f64>,
+    b: &Vector3<f64>,
+) -> Option<f64> {
+    let line = (a - b).normalize();
+    let n = axis.normalize();
+    let sin = n.cross(&line).norm();
+    let angle = sin.atan2(n.dot(&line).abs());
+    (angle > AXIS_LINE_TOLERANCE_RAD).then(|| angle.to_degrees())
+}
+
+impl PlacedIsolator {
+    /// The isolator's axis as the model uses it: the unit vector along the line of its two
+    /// points, `±(a − b)/|a − b|`, with the sign of [`PlacedIsolator::axis`].
+    pub fn line_axis(&self) -> Vector3<f64> {
+        let line = (self.gearbox_point - self.fuselage_point).normalize();
+        if line.dot(&self.axis) < 0.0 {
+            -line
+        } else {
+            line
+        }
+    }
+
+    /// The strut's midpoint `(a + b)/2`, where the lateral hinge element acts.
+    pub fn midpoint(&self) -> Vector3<f64> {
+        (self.gearbox_point + self.fuselage_point) / 2.0
+    }
+}
+
 fn negate(c: &Combination) -> Combination {
     c.iter().map(|&(i, a)| (i, -a)).collect()
 }
@@ -277,6 +440,12 @@ impl NodalSystem {
                     iso.name
                 )));
             }
+            if let Some(deg) = axis_off_line_deg(&iso.axis, &iso.gearbox_point, &iso.fuselage_point) {
+                return Err(geom(format!(
+                    "isolator `{}`: the axis is {deg:.3e}° off the line from its fuselage point to its gearbox point; a strut on two quasi-hinges acts along that line, so give axis = gearbox_point − fuselage_point",
+                    iso.name
+                )));
+            }
             for j in 0..self.fuselage.modes.len() {
                 match self.fuselage_mode_shape(&iso.fuselage_point_name, j) {
                     None => {
@@ -327,6 +496,30 @@ impl NodalSystem {
         for (j, &qj) in q.iter().enumerate() {
             if let Some((_, t, _)) = self.fuselage_mode_shape(name, j) {
                 c.push((qj, t.dot(n)));
+            }
+        }
+        c
+    }
+
+    /// Motion along `n` of the fuselage at a point `p` near its point `name` at `b`: rigid,
+    /// plus per mode `(φ(b) + φ_r(b) × (p − b))·n` (the rotation taken as zero where the mode
+    /// gives none).
+    fn fuselage_along_at(
+        &self,
+        f: &Option<BodyCoords>,
+        q: &[usize],
+        name: &str,
+        b: &Vector3<f64>,
+        p: &Vector3<f64>,
+        n: &Vector3<f64>,
+    ) -> Combination {
+        let Some(f) = f else { return vec![] };
+        let mut c = f.along(p, n);
+        let arm = (p - b).cross(n);
+        for (j, &qj) in q.iter().enumerate() {
+            if let Some((_, t, r)) = self.fuselage_mode_shape(name, j) {
+                let rot = r.map_or(0.0, |r| arm.dot(&r));
+                c.push((qj, t.dot(n) + rot));
             }
         }
         c
@@ -457,7 +650,7 @@ impl NodalSystem {
             let p = format!("{}.", iso.name);
             let zr = m.coordinate(&format!("{p}z_r"));
             let zf = m.coordinate(&format!("{p}z_f"));
-            let n = iso.axis;
+            let n = iso.line_axis();
             // Ideal quasi-hinges: z_R = n·u_g(a), z_F = n·u_f(b), exactly.
             m.add(Element::new(
                 format!("{p}hinge_r"),
@@ -498,16 +691,20 @@ impl NodalSystem {
                     ))?;
                 }
             }
+            // Stiff quasi-hinges (module docs): a bushing across the axis at the strut's
+            // midpoint, s = t·(u_g(p) − u_f(p)), and the relative rotation t·(θ_g − θ_f).
             let (t1, t2) = cross_axes(&n);
+            let mid = iso.midpoint();
             for t in [t1, t2] {
                 if iso.hinge_lateral > 0.0 {
                     let rel = join(
-                        &g.along(&iso.gearbox_point, &t),
-                        &negate(&self.fuselage_along(
+                        &g.along(&mid, &t),
+                        &negate(&self.fuselage_along_at(
                             &f,
                             &q,
                             &iso.fuselage_point_name,
                             &iso.fuselage_point,
+                            &mid,
                             &t,
                         )),
                     );
@@ -531,7 +728,151 @@ impl NodalSystem {
             }
         }
         self.hub_inputs_and_outputs(&mut m, &g, &f, &q)?;
+        if !self.fuselage.fixed {
+            self.grounding_check(&m)?;
+        }
         Ok(m)
+    }
+
+    /// The six rigid-body motions of the free-free assembly on every coordinate of `model`
+    /// (this system's [`NodalSystem::model`], possibly with elements added), one column each:
+    /// unit translations along x, y, z, then unit rotations about x, y, z through the gearbox
+    /// c.g. (m and rad). Gearbox and fuselage c.g. coordinates move as one rigid body, the
+    /// fuselage's modal coordinates are zero, and every other coordinate (the isolators' end
+    /// coordinates and their internal ones: pendulum `z_d`, `phi_d`, ...) follows by statics:
+    /// the least-squares solution of `â·r = 0` for every constraint and every spring and
+    /// damper of nonzero value, `â` its combination scaled to unit length. Unit weights make
+    /// the solve independent of the stiffness values (no `k_v/k_z ≈ 10⁷` in its condition),
+    /// so it asks whether the assembly's *geometry* admits a strain-free motion; where it
+    /// does, the solution has no strain at all and so also minimises the strain energy under
+    /// the constraints. A fixed fuselage has no rigid-body motion: zero columns.
+    pub fn rigid_body_motions(&self, model: &LinearModel) -> Result<DMatrix<f64>> {
+        let n = model.coordinates().len();
+        if self.fuselage.fixed {
+            return Ok(DMatrix::zeros(n, 0));
+        }
+        let index = |name: String| {
+            model.index_of(&name).ok_or_else(|| Error::InvalidModel {
+                message: format!(
+                    "the grounding check needs coordinate `{name}`: the model is not this system's"
+                ),
+                span: None,
+            })
+        };
+        let origin = self.gearbox.body.cg;
+        // Prescribed: the bodies' c.g. coordinates and the modal coordinates (zero).
+        let mut prescribed = DMatrix::zeros(n, 6);
+        let mut fixed_coord = vec![false; n];
+        for (body, cg) in [
+            ("gearbox", self.gearbox.body.cg),
+            ("fuselage", self.fuselage.body.cg),
+        ] {
+            for k in 0..3 {
+                let u = index(format!("{body}.{}", ["ux", "uy", "uz"][k]))?;
+                let r = index(format!("{body}.{}", ["rx", "ry", "rz"][k]))?;
+                fixed_coord[u] = true;
+                fixed_coord[r] = true;
+                // Translation along e_k: u = e_k. Rotation about e_j: θ = e_j, u = e_j × (c − o).
+                prescribed[(u, k)] = 1.0;
+                for j in 0..3 {
+                    prescribed[(u, 3 + j)] = AXES[j].cross(&(cg - origin))[k];
+                }
+                prescribed[(r, 3 + k)] = 1.0;
+            }
+        }
+        for j in 0..self.fuselage.modes.len() {
+            fixed_coord[index(format!("fuselage.q{}", j + 1))?] = true;
+        }
+        let free: Vec<usize> = (0..n).filter(|&i| !fixed_coord[i]).collect();
+        let rows = strain_rows(model);
+        let mut r = prescribed;
+        if !free.is_empty() && !rows.is_empty() {
+            let a_f = DMatrix::from_fn(rows.len(), free.len(), |e, j| rows[e].1[free[j]]);
+            let a_all = DMatrix::from_fn(rows.len(), n, |e, j| rows[e].1[j]);
+            let rhs = -(&a_all * &r);
+            let svd = a_f.svd(true, true);
+            let eps = (rows.len().max(free.len()) as f64) * f64::EPSILON * svd.singular_values.max();
+            let x = svd.solve(&rhs, eps).map_err(|e| Error::InvalidModel {
+                message: format!("grounding check: least-squares solve failed ({e})"),
+                span: None,
+            })?;
+            for (jj, &j) in free.iter().enumerate() {
+                for k in 0..6 {
+                    r[(j, k)] = x[(jj, k)];
+                }
+            }
+        }
+        Ok(r)
+    }
+
+    /// The grounding check (module docs): for each of the six rigid-body motions `r` of the
+    /// free-free assembly ([`NodalSystem::rigid_body_motions`]), with `model.assemble()`'s
+    /// M, C, K, G,
+    ///
+    /// ```text
+    /// ‖K r‖ ≤ tol ‖K‖ ‖r‖,   ‖C r‖ ≤ tol ‖C‖ ‖r‖,   ‖G r‖ ≤ tol ‖r‖,   |â·r| ≤ tol ‖r‖
+    /// ```
+    ///
+    /// the last for every spring, damper and constraint (`â` its unit combination, so that a
+    /// strained soft element is found beside stiff ones), `tol` = [`GROUNDING_TOLERANCE`].
+    /// Frobenius norms. An error names the motion and the elements that strain.
+    pub fn grounding_check(&self, model: &LinearModel) -> Result<Grounding> {
+        let motions = self.rigid_body_motions(model)?;
+        let asm = model.assemble();
+        let rows = strain_rows(model);
+        let tol = GROUNDING_TOLERANCE;
+        let rel = |mat: &DMatrix<f64>, r: &DVector<f64>, scale: f64| {
+            let x = (mat * r).norm();
+            if x == 0.0 {
+                0.0
+            } else {
+                x / (scale * r.norm())
+            }
+        };
+        let mut residuals = Vec::new();
+        for k in 0..motions.ncols() {
+            let r = motions.column(k).into_owned();
+            let strains: Vec<(f64, &str)> = rows
+                .iter()
+                .map(|(name, a)| (a.dot(&r).abs() / r.norm(), name.as_str()))
+                .collect();
+            let (largest, element) = strains
+                .iter()
+                .cloned()
+                .fold((0.0, ""), |m, s| if s.0 > m.0 { s } else { m });
+            let res = RigidMotionResidual {
+                motion: RIGID_MOTIONS[k].to_string(),
+                stiffness: rel(&asm.k, &r, asm.k.norm()),
+                damping: rel(&asm.c, &r, asm.c.norm()),
+                constraints: rel(&asm.g, &r, 1.0),
+                largest_strain: largest,
+                element: element.to_string(),
+            };
+            if res.stiffness > tol || res.damping > tol || res.constraints > tol || largest > tol
+            {
+                let mut names: Vec<&str> = Vec::new();
+                for &(s, name) in &strains {
+                    if s > tol && !names.contains(&name) {
+                        names.push(name);
+                    }
+                }
+                return Err(Error::GroundingCheckFailed {
+                    motion: res.motion,
+                    elements: names.join(", "),
+                    strain: largest
+                        .max(res.stiffness)
+                        .max(res.damping)
+                        .max(res.constraints),
+                    tolerance: tol,
+                });
+            }
+            residuals.push(res);
+        }
+        Ok(Grounding {
+            motions,
+            residuals,
+            tolerance: tol,
+        })
     }
 
     /// The reference for isolation: gearbox and fuselage joined rigidly at the gearbox c.g.
