@@ -440,7 +440,8 @@ impl NodalSystem {
                     iso.name
                 )));
             }
-            if let Some(deg) = axis_off_line_deg(&iso.axis, &iso.gearbox_point, &iso.fuselage_point) {
+            if let Some(deg) = axis_off_line_deg(&iso.axis, &iso.gearbox_point, &iso.fuselage_point)
+            {
                 return Err(geom(format!(
                     "isolator `{}`: the axis is {deg:.3e}° off the line from its fuselage point to its gearbox point; a strut on two quasi-hinges acts along that line, so give axis = gearbox_point − fuselage_point",
                     iso.name
@@ -791,7 +792,8 @@ impl NodalSystem {
             let a_all = DMatrix::from_fn(rows.len(), n, |e, j| rows[e].1[j]);
             let rhs = -(&a_all * &r);
             let svd = a_f.svd(true, true);
-            let eps = (rows.len().max(free.len()) as f64) * f64::EPSILON * svd.singular_values.max();
+            let eps =
+                (rows.len().max(free.len()) as f64) * f64::EPSILON * svd.singular_values.max();
             let x = svd.solve(&rhs, eps).map_err(|e| Error::InvalidModel {
                 message: format!("grounding check: least-squares solve failed ({e})"),
                 span: None,
@@ -836,10 +838,11 @@ impl NodalSystem {
                 .iter()
                 .map(|(name, a)| (a.dot(&r).abs() / r.norm(), name.as_str()))
                 .collect();
-            let (largest, element) = strains
-                .iter()
-                .cloned()
-                .fold((0.0, ""), |m, s| if s.0 > m.0 { s } else { m });
+            let (largest, element) =
+                strains
+                    .iter()
+                    .cloned()
+                    .fold((0.0, ""), |m, s| if s.0 > m.0 { s } else { m });
             let res = RigidMotionResidual {
                 motion: RIGID_MOTIONS[k].to_string(),
                 stiffness: rel(&asm.k, &r, asm.k.norm()),
@@ -848,8 +851,7 @@ impl NodalSystem {
                 largest_strain: largest,
                 element: element.to_string(),
             };
-            if res.stiffness > tol || res.damping > tol || res.constraints > tol || largest > tol
-            {
+            if res.stiffness > tol || res.damping > tol || res.constraints > tol || largest > tol {
                 let mut names: Vec<&str> = Vec::new();
                 for &(s, name) in &strains {
                     if s > tol && !names.contains(&name) {

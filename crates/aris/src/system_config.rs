@@ -300,9 +300,7 @@ pub(crate) fn system(raw: &RawFile) -> Result<NodalSystem> {
                 fp.span(),
             ));
         }
-        if let Some(deg) =
-            crate::nodal::axis_off_line_deg(&axis, &gearbox_point, &fuselage_point)
-        {
+        if let Some(deg) = crate::nodal::axis_off_line_deg(&axis, &gearbox_point, &fuselage_point) {
             return Err(bad(
                 format!(
                     "isolator `{name}`: `isolator.axis` is {deg:.3e}° off the line from fuselage_point to gearbox_point; a strut on two quasi-hinges acts along that line, so give axis = gearbox_point − fuselage_point"

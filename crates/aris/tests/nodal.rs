@@ -403,7 +403,11 @@ fn assert_strain_free(sys: &NodalSystem, lm: &LinearModel) -> Result<DMatrix<f64
         for j in 0..sys.fuselage.modes.len() {
             let qj = lm.index_of(&format!("fuselage.q{}", j + 1)).unwrap();
             if z[qj] != 0.0 {
-                return Err(format!("motion {k}: modal coordinate q{} = {}", j + 1, z[qj]));
+                return Err(format!(
+                    "motion {k}: modal coordinate q{} = {}",
+                    j + 1,
+                    z[qj]
+                ));
             }
         }
         let kr = (&asm.k * &z).norm() / (asm.k.norm() * z.norm());
@@ -414,7 +418,9 @@ fn assert_strain_free(sys: &NodalSystem, lm: &LinearModel) -> Result<DMatrix<f64
         };
         let gr = (&asm.g * &z).norm() / z.norm();
         if kr > 1e-10 || cr > 1e-10 || gr > 1e-10 {
-            return Err(format!("motion {k}: ‖Kr‖ {kr:.2e}, ‖Cr‖ {cr:.2e}, ‖Gr‖ {gr:.2e}"));
+            return Err(format!(
+                "motion {k}: ‖Kr‖ {kr:.2e}, ‖Cr‖ {cr:.2e}, ‖Gr‖ {gr:.2e}"
+            ));
         }
     }
     Ok(r)
@@ -472,19 +478,32 @@ fn five_axis_examples_with_stiff_hinges_keep_six_rigid_modes() {
         let Kind::System(sys) = &model.kind else {
             panic!("{name}: not a system")
         };
-        assert!(sys.isolators.iter().all(|i| i.hinge_lateral == 1e4 && i.hinge_bending == 1e3));
+        assert!(sys
+            .isolators
+            .iter()
+            .all(|i| i.hinge_lateral == 1e4 && i.hinge_bending == 1e3));
         if name.contains("elastic") {
             assert!(sys.fuselage.modes[0].shapes.iter().all(|s| s.2.is_some()));
         }
         let lm = &model.linear;
         let md = modes(lm).unwrap();
         let f: Vec<f64> = md.modes.iter().map(|m| m.frequency_hz).collect();
-        assert_eq!(md.rigid_body.len(), 6, "{name}: rigid-body modes; modes at {f:?}");
-        assert!(f.iter().all(|&x| x > 1.0), "{name}: a mode below 1 Hz: {f:?}");
+        assert_eq!(
+            md.rigid_body.len(),
+            6,
+            "{name}: rigid-body modes; modes at {f:?}"
+        );
+        assert!(
+            f.iter().all(|&x| x > 1.0),
+            "{name}: a mode below 1 Hz: {f:?}"
+        );
         assert_strain_free(sys, lm).unwrap_or_else(|e| panic!("{name}: {e}"));
         let (zero, gap) = reduced_null_space(lm);
         assert_eq!(zero, 6, "{name}");
-        assert!(gap > 1e-8, "{name}: softest elastic direction {gap:.2e} of λ_max");
+        assert!(
+            gap > 1e-8,
+            "{name}: softest elastic direction {gap:.2e} of λ_max"
+        );
     }
 }
 
@@ -511,7 +530,10 @@ fn grounding_check_rejects_a_lateral_spring_between_two_points() {
         let mut on = Vec::new();
         for (k, ax) in ["x", "y", "z"].iter().enumerate() {
             on.push((lm.index_of(&format!("{body}.u{ax}")).unwrap(), sign * t[k]));
-            on.push((lm.index_of(&format!("{body}.r{ax}")).unwrap(), sign * arm[k]));
+            on.push((
+                lm.index_of(&format!("{body}.r{ax}")).unwrap(),
+                sign * arm[k],
+            ));
         }
         on
     };
@@ -519,7 +541,10 @@ fn grounding_check_rejects_a_lateral_spring_between_two_points() {
     on.extend(along("fuselage", sys.fuselage.body.cg, b, -1.0));
     let theta = n.cross(&t);
     let stretch = t.dot(&theta.cross(&(a - b)));
-    assert!(stretch.abs() > 0.1, "the hand formula says it strains: {stretch}");
+    assert!(
+        stretch.abs() > 0.1,
+        "the hand formula says it strains: {stretch}"
+    );
     lm.add(Element::new(
         "fl.offset_lateral",
         ElementKind::Spring(1e4),
@@ -559,10 +584,7 @@ fn lateral_hinge_element_on_one_strut_by_hand() {
     let response = |hub: Vector3<f64>, k_lat: f64, k_bend: f64| {
         let mut iso = placed(
             "s",
-            Link::Strut {
-                k: k_axial,
-                c: 0.0,
-            },
+            Link::Strut { k: k_axial, c: 0.0 },
             [0.0, 0.0, big_l],
             [0.0; 3],
         );
@@ -583,8 +605,12 @@ fn lateral_hinge_element_on_one_strut_by_hand() {
         };
         let mut lm = sys.model().unwrap();
         let rz = lm.index_of("gearbox.rz").unwrap();
-        lm.add(Element::new("yaw", ElementKind::Spring(1e3), vec![(rz, 1.0)]))
-            .unwrap();
+        lm.add(Element::new(
+            "yaw",
+            ElementKind::Spring(1e3),
+            vec![(rz, 1.0)],
+        ))
+        .unwrap();
         let red = lm.reduce().unwrap();
         let j = lm.input_index("hub_fx").unwrap();
         let q = red.k.clone().lu().solve(&(red.b.column(j) * f)).unwrap();
@@ -594,7 +620,11 @@ fn lateral_hinge_element_on_one_strut_by_hand() {
         let theta_y = at("gearbox.ry");
         let x_a = at("gearbox.ux") + (a.z - 1.0) * theta_y;
         for other in ["gearbox.uy", "gearbox.uz", "gearbox.rx", "gearbox.rz"] {
-            assert!(at(other).abs() < 1e-12 * x_a.abs(), "{other} = {}", at(other));
+            assert!(
+                at(other).abs() < 1e-12 * x_a.abs(),
+                "{other} = {}",
+                at(other)
+            );
         }
         (x_a, theta_y)
     };
@@ -614,8 +644,16 @@ fn lateral_hinge_element_on_one_strut_by_hand() {
     // Two quasi-hinges of k_h each.
     let k_h = 500.0;
     let (x_a, th) = response(a, 2.0 * k_h / (big_l * big_l), k_h / 2.0);
-    assert!(close(x_a, f * big_l * big_l / k_h), "{x_a} vs {}", f * big_l * big_l / k_h);
-    assert!(close(th, f * big_l / k_h), "θ_g = {th} vs {}", f * big_l / k_h);
+    assert!(
+        close(x_a, f * big_l * big_l / k_h),
+        "{x_a} vs {}",
+        f * big_l * big_l / k_h
+    );
+    assert!(
+        close(th, f * big_l / k_h),
+        "θ_g = {th} vs {}",
+        f * big_l / k_h
+    );
 }
 
 /// An isolator's axis must be the line of its two hinges (a strut on two spherical hinges
@@ -629,7 +667,10 @@ fn axis_off_the_hinge_line_is_rejected() {
     assert_ne!(bad, src);
     let err = Model::from_toml(&bad).unwrap_err();
     let msg = err.to_string();
-    assert!(msg.contains("front_left") && msg.contains("isolator.axis"), "{msg}");
+    assert!(
+        msg.contains("front_left") && msg.contains("isolator.axis"),
+        "{msg}"
+    );
     let span = err.span().expect("a span");
     assert!(bad[span].contains("0.31"));
     // The reverse sense is the same line: accepted.
@@ -638,7 +679,10 @@ fn axis_off_the_hinge_line_is_rejected() {
     let mut sys = hexapod(25.5, [1.5e6; 6], vec![]);
     sys.isolators[2].axis = (sys.isolators[2].axis + Vector3::new(0.0, 1e-3, 0.0)).normalize();
     let msg = sys.model().unwrap_err().to_string();
-    assert!(msg.contains("`rl`") && msg.contains("off the line"), "{msg}");
+    assert!(
+        msg.contains("`rl`") && msg.contains("off the line"),
+        "{msg}"
+    );
 }
 
 fn mechanical(k_d: f64, k_f: f64, k_r: f64, c: f64) -> Mechanical {
