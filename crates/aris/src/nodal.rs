@@ -60,7 +60,9 @@
 //!   rotational stiffness `k_h` give `2 k_h / L²`.
 //! * **bending** (`hinge_bending`, N·m/rad): a spring on the relative rotation `t·(θ_g − θ_f)`
 //!   (fuselage rotation at `b` including its modes' rotations). Two hinges of `k_h` in series
-//!   give `k_h / 2`.
+//!   give `k_h / 2`. (Summed over both cross axes, the rotation about `t` or about `n × t` is
+//!   the same energy, so the element uses `t`.) A common rotation cancels and translations do
+//!   not enter: strain-free too.
 //!
 //! The same split holds for any symmetric strut, e.g. an elastic beam clamped in both bodies:
 //! the two-node Euler–Bernoulli beam stiffness is exactly `12EI/L³` on `s` plus `EI/L` on
