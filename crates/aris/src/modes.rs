@@ -89,7 +89,7 @@ pub fn modes(model: &LinearModel) -> Result<Modes> {
     for &i in by_size.iter().take(at_origin) {
         drop[i] = true;
     }
-    check_eigenvalues(&lams, &drop, wmax, n)?;
+    check_eigenvalues(&lams, &drop, wmax, ss.a.norm(), n)?;
     let mut out = Vec::new();
     for (j, &lam) in lams.iter().enumerate() {
         let r_abs = lam.norm();
@@ -158,12 +158,20 @@ fn normalize(shape: &mut [C64]) {
 }
 
 /// The guards on the eigenvalues of a passive model: all finite; the rigid-body roots that
-/// were removed by count really are near the origin (within `1e-6·max|λ|`); and no remaining
+/// were removed by count really are near the origin (below 1e-3 of the lowest kept root, or
+/// 1e-6 of the largest); and no remaining
 /// root grows, `Re λ ≤ tol`, with `tol` the eigensolver's backward error `n·ε·max|λ|` (a
 /// generous multiple of it) plus `1e-9·|λ|`. A failure is a numerical one (a passive model
 /// has no growing mode), reported as [`Error::Untrusted`] instead of printed.
-fn check_eigenvalues(lams: &[C64], drop: &[bool], wmax: f64, n: usize) -> Result<()> {
+fn check_eigenvalues(lams: &[C64], drop: &[bool], wmax: f64, anorm: f64, n: usize) -> Result<()> {
     let what = || format!("the damped modes of a {n}-state system");
+    let _ = anorm;
+    let min_kept = lams
+        .iter()
+        .zip(drop)
+        .filter(|(_, &d)| !d)
+        .map(|(l, _)| l.norm())
+        .fold(f64::INFINITY, f64::min);
     if let Some(l) = lams
         .iter()
         .find(|l| !(l.re.is_finite() && l.im.is_finite()))
@@ -174,12 +182,18 @@ fn check_eigenvalues(lams: &[C64], drop: &[bool], wmax: f64, n: usize) -> Result
         });
     }
     for (l, &d) in lams.iter().zip(drop) {
-        if d && l.norm() > 1e-6 * wmax {
+        // The roots removed by count must lie well below the lowest kept one (a rigid-body
+        // double root scatters to ~√ε of the spectrum's scale, far below any real mode);
+        // when every root is a rigid-body one there is nothing to compare with.
+        let near = (1e-3 * min_kept).max(1e-6 * wmax);
+        if d && min_kept.is_finite() && l.norm() > near {
             return Err(Error::Untrusted {
                 what: what(),
                 condition: format!(
-                    "a rigid-body root is at |λ| = {:.3e} rad/s, not near 0 (largest {:.3e})",
+                    "a rigid-body root is at |λ| = {:.3e} rad/s, not near 0 (lowest vibration \
+                     root {:.3e}, largest {:.3e})",
                     l.norm(),
+                    min_kept,
                     wmax
                 ),
             });

@@ -43,12 +43,12 @@ pub(crate) struct PsdSplit {
     pub null: DMatrix<f64>,
 }
 
-/// Splits the symmetric PSD matrix `p`.
-///
-/// Called on the unit-weight patterns of [`crate::system::Reduced`] (or their projections),
-/// whose entries are O(1) geometry, so the tolerances are plain relative numbers.
+/// Splits a unit-weight pattern of [`crate::system::Reduced`] (or a projection of one onto
+/// unit vectors): a sum of unit rows, so a diagonal is at most the number of elements on it
+/// and 1 is the scale against which rounding noise is judged — an element that the rigid
+/// links make inactive leaves ~1e-33 on the diagonal, not a value.
 pub(crate) fn psd_split(p: &DMatrix<f64>) -> PsdSplit {
-    psd_split_scaled(p, None)
+    psd_split_scaled(p, Some(1.0))
 }
 
 /// As [`psd_split`], deciding structural zeros against `scale` (the largest diagonal of the
@@ -180,7 +180,7 @@ mod tests {
     #[test]
     fn widely_scaled_diagonal_keeps_its_small_entry() {
         let p = DMatrix::from_diagonal(&nalgebra::dvector![1e6, 0.0, 1e-6]);
-        let s = psd_split(&p);
+        let s = psd_split_scaled(&p, None);
         let mut piv = s.pivots.clone();
         piv.sort();
         assert_eq!(piv, vec![0, 2]);
@@ -192,7 +192,7 @@ mod tests {
     #[test]
     fn rank_one_combination() {
         let p = DMatrix::from_row_slice(2, 2, &[3.0, 3.0, 3.0, 3.0]);
-        let s = psd_split(&p);
+        let s = psd_split_scaled(&p, None);
         assert_eq!(s.pivots.len(), 1);
         let v = s.null.column(0);
         assert!((v[0] + v[1]).abs() < 1e-15 && (v[0].abs() - 0.5f64.sqrt()).abs() < 1e-15);
@@ -204,7 +204,7 @@ mod tests {
     #[test]
     fn rounding_noise_is_zero() {
         let p = DMatrix::from_row_slice(2, 2, &[1e3, 1e-14, 1e-14, 1e-30]);
-        let s = psd_split(&p);
+        let s = psd_split_scaled(&p, None);
         assert_eq!(s.pivots, vec![0]);
         assert_eq!(s.null.ncols(), 1);
     }

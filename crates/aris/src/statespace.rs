@@ -37,7 +37,11 @@ fn sym(a: &DMatrix<f64>) -> DMatrix<f64> {
 
 /// `y(s) (M s² + C s + K)⁻¹ B` on the reduced coordinates, every output × input, with
 /// `y(s) = d + s v + s² a` (the reference the state-space form is checked against).
-fn direct_at_s(r: &Reduced, s: C64) -> Option<DMatrix<C64>> {
+///
+/// Also returns, per output and input, `‖y(s)‖·‖q‖`: the size of the terms the value is summed
+/// from, the scale of its rounding error when the path itself cancels (a transfer that is
+/// identically zero comes out as noise of that size from either path).
+fn direct_at_s(r: &Reduced, s: C64) -> Option<(DMatrix<C64>, DMatrix<f64>)> {
     let n = r.m.nrows();
     let z = DMatrix::from_fn(n, n, |i, j| {
         s * s * r.m[(i, j)] + s * r.c[(i, j)] + r.k[(i, j)]
@@ -45,19 +49,24 @@ fn direct_at_s(r: &Reduced, s: C64) -> Option<DMatrix<C64>> {
     let x = z.lu().solve(&r.b.map(|x| C64::new(x, 0.0)))?;
     let ny = r.outputs.len();
     let mut h = DMatrix::zeros(ny, r.b.ncols());
+    let mut terms = DMatrix::zeros(ny, r.b.ncols());
     for (o, out) in r.outputs.iter().enumerate() {
+        let y: Vec<C64> = (0..n)
+            .map(|k| out.displacement[k] + s * out.velocity[k] + s * s * out.acceleration[k])
+            .collect();
+        let ynorm = y.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
         for i in 0..r.b.ncols() {
             let mut acc = C64::new(0.0, 0.0);
             for k in 0..n {
-                let y = out.displacement[k] + s * out.velocity[k] + s * s * out.acceleration[k];
-                acc += y * x[(k, i)];
+                acc += y[k] * x[(k, i)];
             }
             h[(o, i)] = acc;
+            terms[(o, i)] = ynorm * x.column(i).norm();
         }
     }
-    h.iter()
-        .all(|z| z.re.is_finite() && z.im.is_finite())
-        .then_some(h)
+    let ok = h.iter().all(|z| z.re.is_finite() && z.im.is_finite())
+        && terms.iter().all(|t| t.is_finite());
+    ok.then_some((h, terms))
 }
 
 /// `ẋ = A x + B u`, `y = C x + D u`, plus the map from the state to the original coordinates.
@@ -122,7 +131,7 @@ impl StateSpace {
         // On N0: damped (pivots of N0ᵀ C N0) and algebraic (its null space) directions. Zero
         // is decided against the scale of the whole C, not of the projection.
         let c00 = sym(&(n0.transpose() * &r.c_pattern * &n0));
-        let cs = psd_split_scaled(&c00, Some(max_diag(&r.c_pattern)));
+        let cs = psd_split_scaled(&c00, Some(max_diag(&r.c_pattern).max(1.0)));
         let ud = &n0 * unit_columns(n0.ncols(), &cs.pivots);
         let ua = &n0 * &cs.null;
         let (nm, nd) = (um.ncols(), ud.ncols());
@@ -153,7 +162,7 @@ impl StateSpace {
         let kaa_inv = spd_inverse(&kaa).ok_or_else(|| {
             // Name the algebraic directions the stiffness does not hold.
             let kp = sym(&sub(&r.k_pattern, &ua, &ua));
-            let ks = psd_split_scaled(&kp, Some(max_diag(&r.k_pattern)));
+            let ks = psd_split_scaled(&kp, Some(max_diag(&r.k_pattern).max(1.0)));
             if ks.null.ncols() > 0 {
                 unrestrained(&(&ua * &ks.null))
             } else {
@@ -302,7 +311,8 @@ impl StateSpace {
             (logs.iter().sum::<f64>() / logs.len() as f64).exp()
         };
         let s = C64::from_polar(w0, std::f64::consts::FRAC_PI_3);
-        let (Some(hs), Some(hd)) = (self.transfer_matrix_at_s(s), direct_at_s(r, s)) else {
+        let (Some(hs), Some((hd, terms))) = (self.transfer_matrix_at_s(s), direct_at_s(r, s))
+        else {
             return Err(Error::Untrusted {
                 what: "the state-space form".into(),
                 condition: format!(
@@ -318,9 +328,12 @@ impl StateSpace {
             let scale = (0..hd.ncols())
                 .map(|i| hd[(o, i)].norm())
                 .fold(0.0, f64::max);
+            let floor = (0..hd.ncols()).map(|i| terms[(o, i)]).fold(0.0, f64::max);
             for i in 0..hd.ncols() {
                 let err = (hs[(o, i)] - hd[(o, i)]).norm();
-                let agrees = err <= 1e-6 * scale || (scale == 0.0 && err == 0.0);
+                // 1e-6 of the path's size, or 1e-9 of the terms it is summed from when the
+                // path cancels (then both sides are rounding noise of that size).
+                let agrees = err <= 1e-6 * scale + 1e-9 * floor || (scale == 0.0 && err == 0.0);
                 if !agrees {
                     return Err(Error::Untrusted {
                         what: "the state-space form".into(),

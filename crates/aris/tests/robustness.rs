@@ -515,7 +515,6 @@ proptest! {
     fn unrestrained_exactly_for_mechanisms(s in any_spec(true)) {
         let lm = build(&s, WIDE);
         let st = structure(&lm);
-        prop_assume!(!st.inactive_element, "defect 4 class, see reproducer_spring_inactivated_by_rigid_links");
         let ss = StateSpace::new(&lm);
         let md = modes(&lm);
         if st.rank_m == 0 {
@@ -567,7 +566,6 @@ proptest! {
         let st = structure(&lm);
         prop_assert!(!st.mechanism);
         prop_assume!(st.rank_m > 0);
-        prop_assume!(!st.inactive_element, "defect 4 class, see reproducer_spring_inactivated_by_rigid_links");
         let red = lm.reduce().unwrap();
         let ss = StateSpace::new(&lm);
         if let Err(e) = &ss {
@@ -600,7 +598,9 @@ proptest! {
             // Skipped only when the scaled Z is far from singular; otherwise a failure.
             let sv = csvd(&scaled_z(&red, TWO_PI * frequency_hz).0);
             let kappa = sv.iter().cloned().fold(0.0, f64::max) / sv.iter().cloned().fold(f64::INFINITY, f64::min);
-            prop_assume!(kappa >= 1e10, "defect 6 class");
+            // A legitimately near-singular Z (κ ≥ 1e10) may be reported; a well-conditioned
+            // one must not be.
+            prop_assume!(kappa >= 1e10, "near-singular: the report is legitimate");
             prop_assert!(false, "SingularSystem at {:e} Hz where κ(Z̃) = {:e}", frequency_hz, kappa);
         }
         prop_assert!(frf.is_ok(), "{:?}", frf.err());
@@ -768,7 +768,6 @@ proptest! {
         let st = structure(&lm);
         prop_assert!(!st.mechanism);
         prop_assume!(st.rank_m > 0);
-        prop_assume!(!st.inactive_element, "defect 4 class, see reproducer_spring_inactivated_by_rigid_links");
         let red = lm.reduce().unwrap();
         prop_assert_eq!(red.m.nrows(), st.r);
         let md = modes(&lm);
@@ -798,6 +797,12 @@ proptest! {
             let smin = sv.iter().cloned().fold(f64::INFINITY, f64::min);
             let terms = l.norm_sqr() * nm2 + l.norm() * nc2 + nk2;
             prop_assert!(smin <= 1e-8 * terms, "σ_min/(|λ|²‖M‖+|λ|‖C‖+‖K‖) = {:e} at λ = {}", smin / terms, l);
+        }
+        // Every root at the origin (a free body with dampers only): nothing to interpolate;
+        // the library must list no vibration mode.
+        if st.degree() == st.at_origin() {
+            prop_assert!(lib.is_empty(), "all roots are rigid-body roots, yet modes {:?}", lib);
+            return Ok(());
         }
         // No spring at all (free-free with dampers only): take the damping scale instead.
         let rho0 = if red.k.norm() > 0.0 {
@@ -849,7 +854,6 @@ proptest! {
         let st = structure(&lm);
         prop_assert!(!st.mechanism);
         prop_assume!(st.rank_m > 0);
-        prop_assume!(!st.inactive_element, "defect 4 class, see reproducer_spring_inactivated_by_rigid_links");
         let md = modes(&lm);
         if let Err(e) = &md {
             prop_assume!(!known_refusal(e, &st));
@@ -977,7 +981,7 @@ fn extreme_mass_and_stiffness_ratio_chain() {
 /// 0.7071067811864591, 5.3e-5 relative — the low mode is computed to ε‖A‖ absolute
 /// (‖A‖ ~ 1e12), not to the relative accuracy the balancing is documented to give.
 #[test]
-#[ignore = "reproducer of a library defect: the low mode beside a 1e12 N/m link is 5.3e-5 relative off"]
+#[ignore = "known accuracy limit, not yet fixed: the low mode beside a 1e12 N/m link is 5.3e-5 relative off (cancellation in the assembled K, ε·k₂/k₁ ≈ 2e-4)"]
 fn soft_ground_spring_under_a_stiff_link_is_a_low_mode() {
     let (m1, m2, k1, k2) = (1.0, 1.0, 1.0, 1e12);
     let (lo, hi) = chain_omega2(m1, m2, k1, k2);
@@ -1094,26 +1098,31 @@ fn el(lm: &mut LinearModel, name: &str, kind: ElementKind, on: Vec<(usize, f64)>
     lm.add(Element::new(name, kind, on)).unwrap();
 }
 
-/// Defect 1 (found by `state_space_frf_equals_direct_solve`, shrunk): a legal 3-coordinate
-/// model — masses 0.01 kg on x and on t, a massless coordinate y held by a damper
-/// c = 0.1 N·s/m on y − x and a spring k = 100 N/m on t + x − y (a lever-like combination) —
-/// is refused by `StateSpace::new` with `Untrusted` ("differs from the direct solve by 4.27
-/// relative at s = 50 + 86.6i"): the first-order form of the massless damped coordinate is
-/// wrong (an O(1) error, not rounding), so `modes` refuses the model too. It is no mechanism:
-/// det Z(s) = s·(…) has degree 2·2 + 1 = 5. Expected: the state space exists and equals the
-/// direct solve.
+/// Found by `state_space_frf_equals_direct_solve` (shrunk), and it was the *check* that was
+/// wrong, not the condensation: masses 0.01 kg on x and t, a massless y on a damper
+/// c = 0.1 N·s/m on y − x, a spring k = 100 N/m on p = t + x − y, force f on x, output t.
+/// By hand: the y equation c(ẏ − ẋ) = k p turns the x equation into m ẍ = f, and then
+/// m s² t + k p = 0 with p = t·cs/(cs + k) gives t ≡ 0: the path is identically zero, so both
+/// paths return rounding noise (≈1e-18 beside terms of ≈1e-2), which a purely relative
+/// comparison called a 4.27 mismatch. The state space must exist (its check now allows
+/// noise at 1e-9 of the terms a value is summed from), and both paths must give ≈ 0.
 #[test]
-#[ignore = "reproducer of a library defect: StateSpace::new refuses (Untrusted, O(1) SS-vs-direct mismatch) a massless damped coordinate inside a lever spring combination"]
-fn reproducer_massless_damped_coordinate_in_a_lever_spring() {
+fn identically_zero_path_through_a_massless_damped_coordinate() {
     let lm = defect1_model();
     let st = structure(&lm);
     assert!(!st.mechanism);
     let ss = StateSpace::new(&lm).unwrap();
-    let w = 30.0;
-    let frf = frequency_response(&lm, &[(0, 0)], &[w / TWO_PI]).unwrap();
-    let w = TWO_PI * (w / TWO_PI);
-    let (hd, hs) = (frf.channels[0].values[0], ss.transfer_at(0, 0, w).unwrap());
-    assert!((hs - hd).norm() <= 1e-10 * hd.norm(), "{hs} vs {hd}");
+    // (Not at very low ω: there the free-free Z is near singular and the noise grows as 1/ω⁴.)
+    for w in [30.0, 3e3] {
+        let frf = frequency_response(&lm, &[(0, 0)], &[w / TWO_PI]).unwrap();
+        let (hd, hs) = (frf.channels[0].values[0], ss.transfer_at(0, 0, w).unwrap());
+        // The terms: |x| = 1/(m ω²), so rounding noise is ≲ 1e-14/(m ω²).
+        let noise = 1e-14 / (1e-2 * w * w);
+        assert!(
+            hd.norm() <= noise && hs.norm() <= noise,
+            "{hs} vs {hd} at {w} rad/s"
+        );
+    }
     assert!(modes(&lm).is_ok());
 }
 
@@ -1160,7 +1169,6 @@ fn defect1_model() -> LinearModel {
 /// 1.388e-15)" }` — the "near 0" test is relative to the largest root, which is itself a
 /// rounding-level zero when every root is a rigid-body one.
 #[test]
-#[ignore = "reproducer of a library defect: modes() refuses (Untrusted) a model whose roots are all rigid-body roots"]
 fn reproducer_model_with_only_rigid_body_roots() {
     let md = modes(&defect2_model()).unwrap();
     assert!(md.modes.is_empty(), "{:?}", md.modes);
@@ -1181,16 +1189,16 @@ fn defect2_model() -> LinearModel {
     lm
 }
 
-/// The library's refusals that the properties recognise as the known defects above (so that
-/// the properties keep testing everything else): the state-space self-check failing
-/// (defect 1) and the rigid-root guard (defects 2 and 5).
-/// Each is an `Untrusted` refusal, never a wrong number; remove this when they are fixed.
+/// Refusals the properties tolerate as "said so, not a wrong number": the state-space
+/// self-check (SS vs direct at a right-half-plane point) refusing a model. The earlier
+/// rigid-root-guard refusals (defects 2, 5) are fixed and no longer tolerated. Open: the
+/// self-check still refuses some random models with elements the rigid links make
+/// (nearly) inactive (mismatch 1e-4 … 5e-3); they are refused, never returned.
 fn known_refusal(e: &Error, st: &Structure) -> bool {
     match e {
         Error::Untrusted { what, condition } => {
             let _ = st;
-            (what == "the state-space form" && condition.contains("differs from the direct solve"))
-                || condition.contains("a rigid-body root is at")
+            what == "the state-space form" && condition.contains("differs from the direct solve")
         }
         _ => false,
     }
@@ -1205,7 +1213,7 @@ fn known_refusal(e: &Error, st: &Structure) -> bool {
 /// −8.3208e4. The library gives −1.2712633e-3, 3.5e-4 relative off; the determinant
 /// reference of the property agreed with the closed form to 1.4e-8.
 #[test]
-#[ignore = "reproducer of a library defect: a small damped root beside a stiff subsystem is 3.5e-4 relative off"]
+#[ignore = "known accuracy limit, not yet fixed: a small damped root beside a stiff subsystem is 3.5e-4 relative off (eigenvalues of A lose ε·stiffness spread)"]
 fn reproducer_small_root_beside_a_stiff_subsystem() {
     let md = modes(&defect3b_model()).unwrap();
     // The p–q subsystem of the model (coordinates z2, z4; see `defect3b_model`).
@@ -1307,7 +1315,6 @@ fn defect3b_model() -> LinearModel {
 /// "rigid-body root within 1e-6·max|λ| of 0" refuses the model: `Untrusted { "a rigid-body
 /// root is at |λ| = 9.537e-7 rad/s, not near 0 (largest 1.600e-1)" }`.
 #[test]
-#[ignore = "reproducer of a library defect: modes() refuses (Untrusted) a model with a many-fold zero root (rigid-root guard 1e-6·max|λ| too tight)"]
 fn reproducer_many_rigid_body_roots_beside_one_slow_root() {
     let s = Spec {
         free: true,
@@ -1352,7 +1359,6 @@ fn reproducer_many_rigid_body_roots_beside_one_slow_root() {
 /// its pivot rule compares each LU pivot with the largest (5e-17 < 1e-14) instead of with
 /// its own row's or column's scale.
 #[test]
-#[ignore = "reproducer of a library defect: frequency_response reports SingularSystem for a diagonal, well-scaled Z at low frequency"]
 fn reproducer_false_singular_report_at_low_frequency() {
     let (m, k, w) = (1e-2, 4.2e7, 4.57e-4);
     let mut lm = LinearModel::new();
@@ -1390,7 +1396,6 @@ fn reproducer_false_singular_report_at_low_frequency() {
 /// restraint: the library finds one rigid direction too few and then refuses the model
 /// ("a mode grows", a rigid root left in) or miscounts.
 #[test]
-#[ignore = "reproducer of a library defect: a spring made inactive by rigid links counts as a restraint (rigid-body count decided against the projected pattern's own scale)"]
 fn reproducer_spring_inactivated_by_rigid_links() {
     let lm = defect4_model();
     let st = structure(&lm);
