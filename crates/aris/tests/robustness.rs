@@ -405,7 +405,7 @@ fn null_space(a: &DMatrix<f64>, n: usize, rel: f64) -> DMatrix<f64> {
     let vt = svd.v_t.unwrap();
     let max = svd.singular_values.max().max(1.0);
     let cols: Vec<DVector<f64>> = (0..n)
-        .filter(|&k| !(svd.singular_values[k] > rel * max))
+        .filter(|&k| svd.singular_values[k].is_nan() || svd.singular_values[k] <= rel * max)
         .map(|k| vt.row(k).transpose())
         .collect();
     if cols.is_empty() {
@@ -427,9 +427,6 @@ struct Structure {
     /// Rank of the damper rows on K's null space.
     damped_rigid: usize,
     mechanism: bool,
-    /// Some inertia, damper or spring acts on a combination that the rigid links make
-    /// identically zero (its projected unit row is rounding noise): the class of defect 4.
-    inactive_element: bool,
 }
 
 impl Structure {
@@ -471,7 +468,6 @@ fn structure(lm: &LinearModel) -> Structure {
     all.extend(rc.iter().cloned());
     all.extend(rk.iter().cloned());
     let mechanism = rank(&proj(&all), tol) < r;
-    let inactive_element = all.iter().any(|a| (a.transpose() * &nb).norm() <= tol);
     Structure {
         r,
         rank_m,
@@ -479,7 +475,6 @@ fn structure(lm: &LinearModel) -> Structure {
         nullity_k: nk.ncols(),
         damped_rigid,
         mechanism,
-        inactive_element,
     }
 }
 
@@ -615,7 +610,7 @@ proptest! {
             // The state-space path's own conditioning: iωI − A (A balanced, as solved).
             let nx = ss.a.nrows();
             let za = DMatrix::from_fn(nx, nx, |r, c| {
-                C64::new(if r == c { 0.0 } else { 0.0 }, if r == c { w } else { 0.0 }) - ss.a[(r, c)]
+                C64::new(0.0, if r == c { w } else { 0.0 }) - ss.a[(r, c)]
             });
             let sa = csvd(&za);
             let sa_max = sa.iter().cloned().fold(0.0, f64::max);
