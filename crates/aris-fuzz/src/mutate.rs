@@ -476,6 +476,38 @@ pub fn case(seed: u64) -> (String, String) {
     (name, mutate(&base, &mut rng, 3))
 }
 
+/// libFuzzer's custom mutator (`fuzz_mutator!`): mutates the text in `data[..size]` with
+/// [`mutate`] seeded by libFuzzer's `seed`, restarting from an example (one of the system
+/// examples if `systems_only`) one time in eight or when the input is not UTF-8. Returns the
+/// new size; a mutant longer than `max_size` is dropped (the input is left as it was).
+pub fn libfuzzer_mutate(
+    data: &mut [u8],
+    size: usize,
+    max_size: usize,
+    seed: u32,
+    systems_only: bool,
+) -> usize {
+    let mut rng = Rng::new(seed as u64);
+    let bases: Vec<&str> = crate::seeds::EXAMPLES
+        .iter()
+        .filter(|(n, _)| !systems_only || n.starts_with("five-axis"))
+        .map(|(_, t)| *t)
+        .collect();
+    let current = std::str::from_utf8(&data[..size.min(data.len())]).ok();
+    let base: String = match current {
+        Some(t) if !t.trim().is_empty() && !rng.chance(0.125) => t.to_string(),
+        _ if !systems_only && rng.chance(0.2) => generic_model(&mut rng),
+        _ => rng.pick(&bases).to_string(),
+    };
+    let out = mutate(&base, &mut rng, 3);
+    let bytes = out.as_bytes();
+    if bytes.len() > max_size.min(data.len()) {
+        return size;
+    }
+    data[..bytes.len()].copy_from_slice(bytes);
+    bytes.len()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -7,16 +7,17 @@
 //!
 //! | check | what must hold | against what |
 //! |---|---|---|
-//! | `validate.finite` | assembled M, C, K, G finite | — |
+//! | `validate.finite` | assembled M, C, K, G and the reduced M, C, K, B finite | — |
 //! | `modes.finite` | every eigenvalue, frequency, ζ and shape finite | — |
-//! | `modes.damping` | ζ ≥ −tol for a passive model (every element ≥ 0, which the validator enforces) | physics: a passive system does not gain energy |
-//! | `modes.residual` | ‖(λ²M + λC + K) q‖ ≤ 1e-6 (\|λ\|²‖M‖ + \|λ\|‖C‖ + ‖K‖) ‖q‖, q = Nᵀ·shape | the second-order equations, independent of the state-space path |
-//! | `modes.rigid_count` | number of rigid-body modes = n − rank[G; springs] | an exact, scale-free structural rank: rank(Σ kᵢ aᵢaᵢᵀ) = rank[aᵢ] for kᵢ > 0, so it needs no stiffness threshold; 6 for a free-free system file |
-//! | `modes.rigid_shape` | K_r·q ≈ 0 for each rigid-body shape | — |
-//! | `frf.finite`, `frf.statespace` | direct FRF finite; state-space `C (iωI − A)⁻¹ B + D` equals it to 1e-6 × the path's largest \|H\| | two independent paths |
-//! | `zeros.finite` | every zero finite | — |
-//! | `tuning.finite`, `tuning.closed_form` | each isolator's undamped model zeros contain the paper's exact closed form (Eq. 2 / 5) to 1e-6 relative | the paper's equations |
-//! | `time.finite`, `time.steady` | one exact time step from rest and from the steady state is finite; from the steady state it equals Σ Im{H A e^{iωt}} from the direct FRF to 1e-6 × the amplitude | the frequency response |
+//! | `modes.damping` | ζ ≥ −max(1e-6, min(1e-3, 10 ε max\|λ\|/\|λ\|)) for a passive model (every element ≥ 0, which the validator enforces) | physics: a passive system does not gain energy |
+//! | `modes.eigenvalue` | σ_min(λ²M + λC + K) ≤ 1e-6 (\|λ\|²‖M‖ + \|λ\|‖C‖ + ‖K‖) on the reduced coordinates | the second-order equations, independent of the state-space path |
+//! | `modes.residual` | ‖(λ²M + λC + K) q‖ ≤ 1e-6 (\|λ\|²‖M‖ + \|λ\|‖C‖ + ‖K‖) ‖q‖, q = Nᵀ·shape | the same, for the shape |
+//! | `modes.rigid_count` | number of rigid-body modes = n − rank[G; springs with k > 0] | an exact, scale-free structural rank (rank Σ kᵢ aᵢaᵢᵀ = rank [aᵢ] for kᵢ > 0), so no stiffness threshold; 6 (+ mechanisms) for a free-free system file; skipped if that rank is itself ambiguous (a singular value of the unit rows in 1e-10..1e-6) |
+//! | `modes.rigid_shape` | ‖K q‖ ≤ 1e-8 ‖K‖ ‖q‖ for each rigid-body shape | — |
+//! | `frf.finite`, `frf.statespace` | direct FRF finite at five frequencies 0.73–311 Hz, every output × input; the state-space `C (iωI − A)⁻¹ B + D` equals it to max(1e-6, 100 ε κ) × max(the path's largest \|H\|, the size of the terms this H is summed from), κ the larger condition number of the two solves | two independent paths |
+//! | `zeros.finite` | every zero of every output ← first input finite | — |
+//! | `tuning.finite`, `tuning.closed_form` | each isolator's undamped model zeros contain each root of the paper's exact closed form (Eq. 2 / 5) to 1e-6 relative | the paper's equations |
+//! | `time.finite`, `time.steady` | one exact step (Δt = 1/(64 f_max), as the CLI) from rest and from the steady state is finite; from the steady state it equals Σ Im{H A e^{iωt}} of the direct FRF to 1e-6 × the amplitude + 1e-9 × Σ\|C x\| | the frequency response |
 //!
 //! The time step is skipped when ‖A‖ > 1e30 (nalgebra's `exp()` does not return beyond about
 //! 1e38) unless `ARIS_FUZZ_TIME_ALL=1` or [`Options::time_all`] is set.
@@ -87,7 +88,8 @@ impl Default for Options {
 pub const FRF_HZ: [f64; 5] = [0.73, 4.3, 19.1, 77.7, 311.0];
 /// Relative tolerance of every "two paths agree" check.
 pub const REL_TOL: f64 = 1e-6;
-/// How negative a passive model's damping ratio may come out (rounding).
+/// How negative a passive model's damping ratio may come out (rounding); more for a mode far
+/// below the largest (10 ε max|λ| / |λ|), but never more than 1e-3.
 pub const ZETA_TOL: f64 = 1e-6;
 /// ‖A‖ beyond which the time step is skipped unless asked for.
 pub const TIME_NORM_LIMIT: f64 = 1e30;
@@ -294,11 +296,15 @@ fn check_modes(model: &Model, r: &Reduced, rep: &mut Report) -> Result<(), Oracl
     }
     if passive(lm) {
         for (j, m) in md.modes.iter().enumerate() {
-            if m.damping_ratio < -ZETA_TOL {
+            // Rounding moves Re λ by about ε·max|λ|: allowed up to 1e-3 in ζ, never more,
+            // so a mode with ζ = −1 (a positive real root) is always reported.
+            let rounding = 10.0 * f64::EPSILON * wmax / m.eigenvalue.norm().max(f64::MIN_POSITIVE);
+            let tol = ZETA_TOL.max(rounding.min(1e-3));
+            if m.damping_ratio < -tol {
                 return fail(
                     "modes.damping",
                     format!(
-                        "passive model, mode {} of {}: ζ = {:e} < −{ZETA_TOL:e} (λ = {:e}, f = {:e} Hz; largest |λ| {:e}, {} states)",
+                        "passive model, mode {} of {}: ζ = {:e} < −{tol:e} (λ = {:e}, f = {:e} Hz; largest |λ| {:e}, {} states)",
                         j + 1,
                         md.modes.len(),
                         m.damping_ratio,
@@ -393,9 +399,15 @@ fn check_modes(model: &Model, r: &Reduced, rep: &mut Report) -> Result<(), Oracl
     match structural_rigid_count(lm) {
         Ok(expected) => {
             if free_free_system && expected < 6 {
+                // A free-free assembly moves rigidly in 6 ways whatever its stiffnesses; a
+                // spring that strains under one of them is not rotation-invariant.
                 return fail(
-                    "oracle.internal",
-                    format!("structural rigid-body count {expected} < 6 for a free-free system"),
+                    "modes.rigid_count",
+                    format!(
+                        "free-free system: the assembled springs leave only {expected} strain-free motions (structural rank), not 6; the library reports {} rigid-body modes (SVD of the reduced K with threshold 1e-10 gives {})",
+                        md.rigid_body.len(),
+                        svd_rigid_count(&r.k)
+                    ),
                 );
             }
             if md.rigid_body.len() != expected {
