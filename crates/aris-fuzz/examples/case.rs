@@ -26,7 +26,12 @@ fn main() {
         let verdict = check_with_timeout(
             &text,
             Options::default(),
-            std::time::Duration::from_secs(30),
+            std::time::Duration::from_secs(
+                std::env::var("ARIS_FUZZ_CASE_TIMEOUT")
+                    .ok()
+                    .and_then(|s| s.parse().ok())
+                    .unwrap_or(30),
+            ),
         );
         println!("=== {what}\n{text}--- {verdict:?}\n");
     }

@@ -459,12 +459,23 @@ pub fn generic_model(rng: &mut Rng) -> String {
 }
 
 /// The stable harness's case `seed`: its base (an example's file name, or `generated`) and
-/// the mutated text. One case in six starts from a generated generic model, and a fifth of
-/// those are left unmutated.
+/// the mutated text. Bases are drawn with weights: 2 for each rig and generic example and for
+/// a generated generic model (a fifth of those left unmutated), 1 for each system example,
+/// which costs about 300 times as much to check.
 pub fn case(seed: u64) -> (String, String) {
     let examples = crate::seeds::EXAMPLES;
     let mut rng = Rng::new(seed);
-    let which = rng.below(examples.len() + 1);
+    let weights: Vec<usize> = examples
+        .iter()
+        .map(|(n, _)| if n.starts_with("five-axis") { 1 } else { 2 })
+        .chain([2])
+        .collect();
+    let mut pick = rng.below(weights.iter().sum());
+    let mut which = 0;
+    while pick >= weights[which] {
+        pick -= weights[which];
+        which += 1;
+    }
     let (name, base) = if which == examples.len() {
         ("generated".to_string(), generic_model(&mut rng))
     } else {

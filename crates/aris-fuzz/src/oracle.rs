@@ -14,13 +14,13 @@
 //! | `modes.residual` | ‖(λ²M + λC + K) q‖ ≤ 1e-6 (\|λ\|²‖M‖ + \|λ\|‖C‖ + ‖K‖) ‖q‖, q = Nᵀ·shape | the same, for the shape |
 //! | `modes.rigid_count` | number of rigid-body modes = n − rank[G; springs with k > 0] | an exact, scale-free structural rank (rank Σ kᵢ aᵢaᵢᵀ = rank [aᵢ] for kᵢ > 0), so no stiffness threshold; 6 (+ mechanisms) for a free-free system file; skipped if that rank is itself ambiguous (a singular value of the unit rows in 1e-10..1e-6) |
 //! | `modes.rigid_shape` | ‖K q‖ ≤ 1e-8 ‖K‖ ‖q‖ for each rigid-body shape | — |
-//! | `frf.finite`, `frf.statespace` | direct FRF finite at five frequencies 0.73–311 Hz, every output × input; the state-space `C (iωI − A)⁻¹ B + D` equals it to max(1e-6, 100 ε κ) × max(the path's largest \|H\|, the size of the terms this H is summed from), κ the larger condition number of the two solves | two independent paths |
-//! | `zeros.finite` | every zero of every output ← first input finite | — |
+//! | `frf.finite`, `frf.statespace` | direct FRF finite at five frequencies 0.73–311 Hz, every output × the first and last input; the state-space `C (iωI − A)⁻¹ B + D` equals it to max(1e-6, 100 ε κ) × max(the path's largest \|H\|, the size of the terms this H is summed from), κ the larger condition number of the two solves | two independent paths |
+//! | `zeros.finite` | every zero of up to four outputs (the first three and the last) ← first input finite | — |
 //! | `tuning.finite`, `tuning.closed_form` | each isolator's undamped model zeros contain each root of the paper's exact closed form (Eq. 2 / 5) to 1e-6 relative | the paper's equations |
 //! | `time.finite`, `time.steady` | one exact step (Δt = 1/(64 f_max), as the CLI) from rest and from the steady state is finite; from the steady state it equals Σ Im{H A e^{iωt}} of the direct FRF to 1e-6 × the amplitude + 1e-9 × Σ\|C x\| | the frequency response |
 //!
-//! The time step is skipped when ‖A‖ > 1e30 (nalgebra's `exp()` does not return beyond about
-//! 1e38) unless `ARIS_FUZZ_TIME_ALL=1` or [`Options::time_all`] is set.
+//! The time step is skipped when ‖A‖ + ‖b‖·max amplitude + max ω > 1e30 (the matrix whose
+//! exponential the simulation takes; nalgebra's `exp()` does not return beyond about 1e38) unless `ARIS_FUZZ_TIME_ALL=1` or [`Options::time_all`] is set.
 
 use std::fmt;
 
@@ -64,14 +64,15 @@ pub struct Report {
     pub rejected: Option<String>,
     /// Analyses that returned an `Err` (allowed): `(analysis, error)`.
     pub analysis_errors: Vec<(&'static str, String)>,
-    /// The time step was skipped because ‖A‖ exceeded 1e30.
+    /// The time step was skipped because ‖A‖ + ‖b‖·max amplitude + max ω exceeded 1e30.
     pub time_skipped: bool,
 }
 
 /// Tunables of the oracle.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {
-    /// Run the time step even when ‖A‖ > 1e30 (nalgebra's `exp()` may then never return).
+    /// Run the time step even when the exponentiated matrix's norm exceeds 1e30 (nalgebra's
+    /// `exp()` may then never return).
     pub time_all: bool,
 }
 
@@ -91,7 +92,7 @@ pub const REL_TOL: f64 = 1e-6;
 /// How negative a passive model's damping ratio may come out (rounding); more for a mode far
 /// below the largest (10 ε max|λ| / |λ|), but never more than 1e-3.
 pub const ZETA_TOL: f64 = 1e-6;
-/// ‖A‖ beyond which the time step is skipped unless asked for.
+/// ‖A‖ + ‖b‖·max amplitude + max ω beyond which the time step is skipped unless asked for.
 pub const TIME_NORM_LIMIT: f64 = 1e30;
 
 /// Parses, validates and, if accepted, runs every check. `Ok(())` if the file is rejected or
@@ -456,8 +457,12 @@ fn check_frf(lm: &LinearModel, r: &Reduced, rep: &mut Report) -> Result<(), Orac
     if lm.inputs().is_empty() || lm.outputs().is_empty() {
         return Ok(());
     }
+    // Every output from the first and the last input (a system file's hub_fx and hub_mz:
+    // all six hub loads would triple the cost for little more coverage).
+    let ni = lm.inputs().len();
+    let inputs: Vec<usize> = if ni > 1 { vec![0, ni - 1] } else { vec![0] };
     let pairs: Vec<(usize, usize)> = (0..lm.outputs().len())
-        .flat_map(|o| (0..lm.inputs().len()).map(move |i| (o, i)))
+        .flat_map(|o| inputs.iter().map(move |&i| (o, i)))
         .collect();
     // Direct path, one frequency at a time (a singular frequency is an allowed Err).
     let mut direct: Vec<DirectPoint> = Vec::new();
@@ -570,11 +575,22 @@ fn check_frf(lm: &LinearModel, r: &Reduced, rep: &mut Report) -> Result<(), Orac
     Ok(())
 }
 
+/// The outputs whose zeros are computed: all of them for up to four, else the first three
+/// and the last (a system file's zeros cost about 0.1 s per path in the test profile).
+fn zero_outputs(lm: &LinearModel) -> Vec<usize> {
+    let n = lm.outputs().len();
+    if n <= 4 {
+        (0..n).collect()
+    } else {
+        vec![0, 1, 2, n - 1]
+    }
+}
+
 fn check_zeros(lm: &LinearModel, rep: &mut Report) -> Result<(), OracleFailure> {
     if lm.inputs().is_empty() {
         return Ok(());
     }
-    for o in 0..lm.outputs().len() {
+    for o in zero_outputs(lm) {
         match aris::zeros::path_zeros(lm, o, 0) {
             Ok(pz) => {
                 let bad = pz.antiresonances.iter().find(|z| {
@@ -671,15 +687,28 @@ fn check_time(model: &Model, opts: &Options, rep: &mut Report) -> Result<(), Ora
             return Ok(());
         }
     };
-    let a_norm = ss.a.norm();
-    if !within(a_norm, TIME_NORM_LIMIT) && !opts.time_all {
-        rep.time_skipped = true;
-        return Ok(());
-    }
     let exc = match &model.rotor {
         Some(r) => r.excitation(),
         None => Excitation::single(0, 10.0, 1.0),
     };
+    // The simulation takes exp() of [[A, B·amplitudes], [0, S(ω)]]: bound that, not only A
+    // (a rotor amplitude of 1e308 hangs it as surely as a stiffness of 1e100 does).
+    let a_norm = ss.a.norm();
+    let amp_max = exc
+        .harmonics
+        .iter()
+        .map(|h| h.amplitude.abs())
+        .fold(0.0, f64::max);
+    let w_max = exc
+        .harmonics
+        .iter()
+        .map(|h| 2.0 * std::f64::consts::PI * h.frequency_hz.abs())
+        .fold(0.0, f64::max);
+    let exo_norm = a_norm + ss.b.column(exc.input).norm() * amp_max + w_max;
+    if !within(exo_norm, TIME_NORM_LIMIT) && !opts.time_all {
+        rep.time_skipped = true;
+        return Ok(());
+    }
     // The CLI's default step: 64 samples per period of the highest harmonic.
     let fmax = exc
         .harmonics

@@ -37,8 +37,13 @@ fn env_u64(name: &str, default: u64) -> u64 {
 #[test]
 fn examples_pass_the_oracle_without_errors() {
     for (name, text) in EXAMPLES {
+        let t0 = Instant::now();
         let rep = check_model_text_with(text, &Options { time_all: false })
             .unwrap_or_else(|f| panic!("{name}: {f}"));
+        println!(
+            "{name}: oracle passed in {:.0} ms",
+            t0.elapsed().as_secs_f64() * 1e3
+        );
         assert!(rep.accepted, "{name} rejected: {:?}", rep.rejected);
         assert!(!rep.time_skipped, "{name}: time step skipped");
         let allowed = |(what, e): &&(&str, String)| {
@@ -123,7 +128,7 @@ fn stable_fuzz() {
     let secs = start.elapsed().as_secs_f64();
     println!(
         "stable_fuzz: {n} executions in {secs:.1} s ({:.0}/s), {accepted} accepted by the validator, \
-         {skipped} time steps skipped (‖A‖ > 1e30), seeds {seed0}..{}",
+         {skipped} time steps skipped (norm > 1e30), seeds {seed0}..{}",
         n as f64 / secs,
         seed0.wrapping_add(n)
     );
