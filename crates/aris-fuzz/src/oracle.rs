@@ -17,7 +17,7 @@
 //! | `frf.finite`, `frf.statespace` | direct FRF finite at five frequencies 0.73–311 Hz, every output × the first and last input; the state-space `C (iωI − A)⁻¹ B + D` equals it to max(1e-6, 100 ε κ) × max(the path's largest \|H\|, the size of the terms this H is summed from), κ the larger condition number of the two solves | two independent paths |
 //! | `zeros.finite` | every zero of up to four outputs (the first three and the last) ← first input finite | — |
 //! | `tuning.finite`, `tuning.closed_form` | each isolator's undamped model zeros contain each root of the paper's exact closed form (Eq. 2 / 5) to 1e-6 relative | the paper's equations |
-//! | `time.finite`, `time.steady` | one exact step (Δt = 1/(64 f_max), as the CLI) from rest and from the steady state is finite; from the steady state it equals Σ Im{H A e^{iωt}} of the direct FRF to 1e-6 × the amplitude + 1e-9 × Σ\|C x\| | the frequency response |
+//! | `time.finite`, `time.steady` | one exact step (Δt = 1/(64 f_max), as the CLI) from rest and from the steady state is finite; from the steady state it equals Σ Im{H A e^{iωt}} of the direct FRF to max(1e-6, 100 ε κ) × max(the amplitude, the terms both paths sum) | the frequency response |
 //!
 //! The time step is skipped when ‖A‖ + ‖b‖·max amplitude + max ω > 1e30 (the matrix whose
 //! exponential the simulation takes; nalgebra's `exp()` does not return beyond about 1e38) unless `ARIS_FUZZ_TIME_ALL=1` or [`Options::time_all`] is set.
@@ -184,7 +184,7 @@ pub fn check_model(model: &Model, opts: &Options, rep: &mut Report) -> Result<()
     check_frf(lm, &r, rep)?;
     check_zeros(lm, rep)?;
     check_tuning(model, rep)?;
-    check_time(model, opts, rep)?;
+    check_time(model, &r, opts, rep)?;
     Ok(())
 }
 
@@ -675,7 +675,12 @@ fn check_tuning(model: &Model, rep: &mut Report) -> Result<(), OracleFailure> {
     Ok(())
 }
 
-fn check_time(model: &Model, opts: &Options, rep: &mut Report) -> Result<(), OracleFailure> {
+fn check_time(
+    model: &Model,
+    r: &Reduced,
+    opts: &Options,
+    rep: &mut Report,
+) -> Result<(), OracleFailure> {
     let lm = &model.linear;
     if lm.inputs().is_empty() {
         return Ok(());
@@ -720,6 +725,7 @@ fn check_time(model: &Model, opts: &Options, rep: &mut Report) -> Result<(), Ora
     // below 1e-9 of it is rounding.
     let nx = ss.n_states();
     let mut terms = vec![0.0; ss.c.nrows()];
+    let mut kappa: f64 = 0.0;
     for h in &exc.harmonics {
         let w = 2.0 * std::f64::consts::PI * h.frequency_hz;
         let m = DMatrix::from_fn(nx, nx, |a, b| {
@@ -734,7 +740,30 @@ fn check_time(model: &Model, opts: &Options, rep: &mut Report) -> Result<(), Ora
                     + ss.d[(o, exc.input)].abs() * h.amplitude;
             }
         }
+        // The direct path's terms and conditioning too: the reference is only as good as
+        // the dynamic-stiffness solve behind it.
+        let n = r.m.nrows();
+        let z = DMatrix::from_fn(n, n, |a, b| {
+            C64::new(r.k[(a, b)] - w * w * r.m[(a, b)], w * r.c[(a, b)])
+        });
+        kappa = kappa.max(cond(z));
+        if let Ok(q) = aris::frf::solve_at(r, w) {
+            for (o, t) in terms.iter_mut().enumerate() {
+                let out = &r.outputs[o];
+                *t += h.amplitude
+                    * (0..q.nrows())
+                        .map(|k| {
+                            (C64::new(
+                                out.displacement[k] - w * w * out.acceleration[k],
+                                w * out.velocity[k],
+                            ) * q[(k, exc.input)])
+                                .norm()
+                        })
+                        .sum::<f64>();
+            }
+        }
     }
+    let rel = REL_TOL.max(100.0 * f64::EPSILON * kappa);
     for start in [Start::FromRest, Start::SteadyState] {
         let th = match simulate(
             lm,
@@ -785,11 +814,11 @@ fn check_time(model: &Model, opts: &Options, rep: &mut Report) -> Result<(), Ora
                 for (k, &t) in th.t.iter().enumerate() {
                     let expect = evaluate_steady(yo, &exc, t);
                     let got = th.outputs[o][k];
-                    if !within((got - expect).abs(), REL_TOL * amp + 1e-9 * terms[o]) {
+                    if !within((got - expect).abs(), rel * amp.max(terms[o])) {
                         return fail(
                             "time.steady",
                             format!(
-                                "output `{}` at t = {t} s from the steady state: simulated {got:e}, frequency response gives {expect:e}; |difference| {:e} > {REL_TOL:e} × amplitude {amp:e} + 1e-9 × terms {:e} (‖A‖ = {a_norm:e}, Δt = {dt:e} s)",
+                                "output `{}` at t = {t} s from the steady state: simulated {got:e}, frequency response gives {expect:e}; |difference| {:e} > {rel:e} × max(amplitude {amp:e}, terms {:e}) (κ {kappa:e}, ‖A‖ = {a_norm:e}, Δt = {dt:e} s)",
                                 lm.outputs()[o].name,
                                 (got - expect).abs(),
                                 terms[o]
