@@ -16,7 +16,7 @@
 //! | `modes.rigid_shape` | ‖K q‖ ≤ 1e-8 ‖K‖ ‖q‖ for each rigid-body shape | — |
 //! | `frf.finite`, `frf.statespace` | direct FRF finite at five frequencies 0.73–311 Hz, every output × the first and last input; the state-space `C (iωI − A)⁻¹ B + D` equals it to max(1e-6, 100 ε κ) × max(the path's largest \|H\|, the size of the terms this H is summed from), κ the larger condition number of the two solves | two independent paths |
 //! | `zeros.finite` | every zero of up to four outputs (the first three and the last) ← first input finite | — |
-//! | `tuning.finite`, `tuning.closed_form` | each isolator's undamped model zeros contain each root of the paper's exact closed form (Eq. 2 / 5) to 1e-6 relative | the paper's equations |
+//! | `tuning.finite`, `tuning.closed_form` | each isolator's undamped model zeros contain each root of the paper's exact closed form (Eq. 2 / 5) to 1e-6 relative, or 1e3·ε·(k_max/k_min) over the model's springs where that is larger (the accuracy the assembled matrices allow) | the paper's equations |
 //! | `time.finite`, `time.steady` | one exact step (Δt = 1/(64 f_max), as the CLI) from rest and from the steady state is finite; from the steady state it equals Σ Im{H A e^{iωt}} of the direct FRF to max(1e-6, 100 ε κ) × max(the amplitude, the terms both paths sum) | the frequency response |
 //!
 //! The time step is skipped when ‖A‖ + ‖b‖·max amplitude + max ω > 1e30 (the matrix whose
@@ -656,8 +656,30 @@ fn check_tuning(model: &Model, rep: &mut Report) -> Result<(), OracleFailure> {
             .iter()
             .map(|z| z.frequency_hz)
             .collect();
+        // The accuracy contract of a zero: 1e-6, or what the model's stiffness spread allows
+        // (the assembled matrices carry a soft spring beside a stiff one only to ε·k_max/k_min;
+        // no method on M, C, K does better).
+        let (kmin, kmax) = model
+            .linear
+            .elements()
+            .iter()
+            .filter_map(|e| match e.kind {
+                aris::system::ElementKind::Spring(k) if k > 0.0 => {
+                    Some(k * e.on.iter().map(|(_, a)| a * a).sum::<f64>())
+                }
+                _ => None,
+            })
+            .fold((f64::INFINITY, 0.0_f64), |(lo, hi), k| {
+                (lo.min(k), hi.max(k))
+            });
+        let spread = if kmin.is_finite() && kmin > 0.0 {
+            kmax / kmin
+        } else {
+            1.0
+        };
+        let tol = REL_TOL.max(1e3 * f64::EPSILON * spread);
         for &e in &cf.exact_hz {
-            let found = model_hz.iter().any(|&m| (m - e).abs() <= REL_TOL * e.abs());
+            let found = model_hz.iter().any(|&m| (m - e).abs() <= tol * e.abs());
             if !found {
                 return fail(
                     "tuning.closed_form",

@@ -1271,6 +1271,19 @@ fn generic_model(raw: RawFile) -> Result<LinearModel> {
                     &format!("a {} value", e.kind.get_ref()),
                     Some(e.value.span()),
                 )?;
+                // What the element adds to M, C or K is value·|a|²: that must be in range too
+                // (a 2e4 N/m spring on 1e-9·z1 is a 2e-14 N/m spring).
+                let a2: f64 = on.iter().map(|(_, c)| c * c).sum();
+                pr.check(
+                    &format!("{name}.value"),
+                    v * a2,
+                    &format!(
+                        "the effective {} value·|on|² = {:e}",
+                        e.kind.get_ref(),
+                        v * a2
+                    ),
+                    Some(e.value.span()),
+                )?;
             }
         }
         let kind = match e.kind.get_ref().as_str() {

@@ -199,6 +199,22 @@ fn check_eigenvalues(lams: &[C64], drop: &[bool], wmax: f64, anorm: f64, n: usiz
             });
         }
         let tol = 1e3 * (n as f64) * f64::EPSILON * wmax + 1e-9 * l.norm();
+        // A kept root smaller than the eigensolver's resolution (its backward error, as
+        // `tol`) cannot be told from 0: a near-zero mode (a spring or damper so soft beside
+        // the rest that only its existence is known) — say so rather than list noise.
+        if !d && l.norm() <= 1e3 * (n as f64) * f64::EPSILON * wmax {
+            return Err(Error::Untrusted {
+                what: what(),
+                condition: format!(
+                    "a root at |λ| = {:.3e} rad/s lies below the eigensolver's resolution \
+                     ({:.3e} rad/s beside a largest root of {:.3e}): the model's values span \
+                     too many decades for this near-zero mode to be resolved",
+                    l.norm(),
+                    1e3 * (n as f64) * f64::EPSILON * wmax,
+                    wmax
+                ),
+            });
+        }
         if !d && l.re > tol {
             return Err(Error::Untrusted {
                 what: what(),

@@ -18,7 +18,7 @@
 //! 2. scales the rest symmetrically to unit diagonal (Jacobi equilibration: the decision is
 //!    independent of the units and size of each coordinate);
 //! 3. runs a diagonally pivoted Cholesky factorisation `P̂ = L Lᵀ` of the scaled matrix and
-//!    stops when the largest remaining Schur-complement diagonal is below `REL = 1e-11`
+//!    stops when the largest remaining Schur-complement diagonal is below `REL = 1e-13`
 //!    (the scaled matrix has unit diagonal, so this is a relative decision per direction).
 //!
 //! The range is represented by the pivot coordinates (unit vectors — sparsity and exactly
@@ -32,7 +32,7 @@ use nalgebra::DMatrix;
 /// structurally zero.
 pub(crate) const ABS_REL: f64 = 1e-14;
 /// Pivoted Cholesky stops when the largest scaled Schur diagonal is below this.
-pub(crate) const REL: f64 = 1e-11;
+pub(crate) const REL: f64 = 1e-13;
 
 /// The split of a PSD matrix `P` (p × p) into range and null directions.
 #[derive(Debug, Clone)]

@@ -108,8 +108,8 @@ impl StateSpace {
     /// depend neither on units, nor on the values' spread, nor on how the constraint reduction
     /// mixed the coordinates. The result is checked before it is returned: every
     /// entry finite, and the state-space transfer matrix equal to the direct solve of
-    /// `(M s² + C s + K) q = B u` at a test point in the right half-plane (where a passive
-    /// model has no poles) to 1e-6 relative; otherwise [`Error::Untrusted`].
+    /// `(M s² + C s + K) q = B u` at three test points in the right half-plane (where a
+    /// passive model has no poles) to 1e-7 relative; otherwise [`Error::Untrusted`].
     pub fn from_reduced(model: &LinearModel, r: &Reduced) -> Result<Self> {
         let n = r.m.nrows();
         let nu = r.b.ncols();
@@ -291,9 +291,9 @@ impl StateSpace {
         Ok(ss)
     }
 
-    /// Compares `C (sI − A)⁻¹ B + D` with the direct second-order solve at one point of the
-    /// right half-plane, `s = ω₀ e^{iπ/3}`, ω₀ the geometric mean of the massive directions'
-    /// `√(K̃_ii / M_ii)` (a frequency inside the model's band).
+    /// Compares `C (sI − A)⁻¹ B + D` with the direct second-order solve at three points of
+    /// the right half-plane, `s = ω₀ e^{iπ/3}·{1, 1/30, 30}`, ω₀ the geometric mean of the
+    /// massive directions' `√(K̃_ii / M_ii)` (a frequency inside the model's band).
     fn check_against_direct(
         &self,
         r: &Reduced,
@@ -310,7 +310,18 @@ impl StateSpace {
         } else {
             (logs.iter().sum::<f64>() / logs.len() as f64).exp()
         };
-        let s = C64::from_polar(w0, std::f64::consts::FRAC_PI_3);
+        // Three points on the 60° ray of the right half-plane, a decade and a half either
+        // side of ω₀: the condensation's errors show at the model's own frequencies, the
+        // cancellation of a badly scaled form below them.
+        for factor in [1.0, 1.0 / 30.0, 30.0] {
+            let s = C64::from_polar(w0 * factor, std::f64::consts::FRAC_PI_3);
+            self.check_at(r, s)?;
+        }
+        Ok(())
+    }
+
+    /// One point of [`StateSpace::check_against_direct`].
+    fn check_at(&self, r: &Reduced, s: C64) -> Result<()> {
         let (Some(hs), Some((hd, terms))) = (self.transfer_matrix_at_s(s), direct_at_s(r, s))
         else {
             return Err(Error::Untrusted {
@@ -331,16 +342,18 @@ impl StateSpace {
             let floor = (0..hd.ncols()).map(|i| terms[(o, i)]).fold(0.0, f64::max);
             for i in 0..hd.ncols() {
                 let err = (hs[(o, i)] - hd[(o, i)]).norm();
-                // 1e-6 of the path's size, or 1e-9 of the terms it is summed from when the
+                // 1e-7 of the path's size (a margin for the frequencies between the test
+                // points, where the results are promised to 1e-6), or 1e-9 of the terms it is
+                // summed from when the
                 // path cancels (then both sides are rounding noise of that size).
-                let agrees = err <= 1e-6 * scale + 1e-9 * floor || (scale == 0.0 && err == 0.0);
+                let agrees = err <= 1e-7 * scale + 1e-9 * floor || (scale == 0.0 && err == 0.0);
                 if !agrees {
                     return Err(Error::Untrusted {
                         what: "the state-space form".into(),
                         condition: format!(
                             "output #{o} from input #{i} differs from the direct solve by \
-                             {:.2e} relative at s = {:.4e}{:+.4e}i rad/s (the condensation of \
-                             massless coordinates lost accuracy)",
+                             {:.2e} relative at s = {:.4e}{:+.4e}i rad/s (the first-order form \
+                             loses accuracy: the model's values span too many decades)",
                             err / scale.max(f64::MIN_POSITIVE),
                             s.re,
                             s.im
