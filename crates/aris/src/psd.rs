@@ -12,9 +12,11 @@
 //!
 //! 1. treats a direction whose diagonal is below `ABS_REL · scale` as structurally zero,
 //!    where `scale` is the largest diagonal of the *whole* matrix the decision is about (not of
-//!    a projection of it). The projected diagonal of an exact null direction is rounding noise,
-//!    `O(ε²)` to `O(ε)` of that scale; a genuine element within the documented parameter
-//!    ranges is far above `ABS_REL = 1e-14`;
+//!    a projection of it). On the unit-weight patterns a diagonal is a sum of squared projected
+//!    unit rows: an exact zero comes out as rounding noise, and `ABS_REL = 1e-14` leaves room
+//!    for the projection noise of a constraint group (1e-20 and 1e-24 were tried and made
+//!    rigid-body directions of the five-axis system live). The price: a coefficient below
+//!    ~1e-7 of the others in one element's row counts as absent (an open finding);
 //! 2. scales the rest symmetrically to unit diagonal (Jacobi equilibration: the decision is
 //!    independent of the units and size of each coordinate);
 //! 3. runs a diagonally pivoted Cholesky factorisation `P̂ = L Lᵀ` of the scaled matrix and

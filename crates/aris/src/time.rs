@@ -384,10 +384,11 @@ pub fn simulate(model: &LinearModel, exc: &Excitation, opts: &TimeOptions) -> Re
     })
 }
 
-/// Largest `‖F‖₁` (of the step matrix `F = A·Δt`) whose exponential is formed: beyond it
-/// the scaling-and-squaring count grows without use (nalgebra's `exp` never returns past
-/// ~1e38) and a step that long resolves nothing of the dynamics.
-pub const MAX_STEP_NORM: f64 = 1e12;
+/// Largest `‖F‖₁` (of the step matrix `F = A·Δt`) whose exponential is formed. Scaling and
+/// squaring takes log₂‖F‖ squarings, and its rounding grows with them: measured 4e-6 relative
+/// at ‖F‖ = 2e11 (a first-order pole of 1e14 rad/s), ~1e-9 at 1e9. Beyond the bound the step
+/// cannot be trusted (and nalgebra's `exp` never returns past ~1e38).
+pub const MAX_STEP_NORM: f64 = 1e9;
 
 /// `e^F`, guarded: `F` must be finite with `‖F‖₁ ≤` [`MAX_STEP_NORM`], and the result finite.
 /// Otherwise [`Error::Untrusted`] names the condition (a far too long step for the model's
@@ -400,8 +401,10 @@ pub fn bounded_exp(f: &DMatrix<f64>, what: &str) -> Result<DMatrix<f64>> {
         return Err(Error::Untrusted {
             what: what.to_string(),
             condition: format!(
-                "the step matrix A·Δt has norm {norm1:.3e} (limit {MAX_STEP_NORM:.0e}): the time \
-                 step is far longer than the model's fastest mode; shorten --dt or stiffen less"
+                "the step matrix A·Δt has norm {norm1:.3e} (limit {MAX_STEP_NORM:.0e}, beyond which \
+                 its exponential loses accuracy): the time step is far longer than the model's \
+                 fastest mode (a very stiff or nearly massless part); shorten --dt, or soften or \
+                 remove that part"
             ),
         });
     }
