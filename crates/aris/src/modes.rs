@@ -78,7 +78,7 @@ pub fn modes(model: &LinearModel) -> Result<Modes> {
         0
     } else {
         let p = &rigid_dirs.transpose() * &r.c_pattern * &rigid_dirs;
-        crate::psd::psd_split_scaled(&((&p + p.transpose()) * 0.5), Some(1.0))
+        crate::psd::psd_split(&crate::system::symmetrize(p))
             .pivots
             .len()
     };
@@ -89,7 +89,7 @@ pub fn modes(model: &LinearModel) -> Result<Modes> {
     for &i in by_size.iter().take(at_origin) {
         drop[i] = true;
     }
-    check_eigenvalues(&lams, &drop, wmax, ss.a.norm(), n)?;
+    check_eigenvalues(&lams, &drop, wmax, n)?;
     let mut out = Vec::new();
     for (j, &lam) in lams.iter().enumerate() {
         let r_abs = lam.norm();
@@ -163,9 +163,8 @@ fn normalize(shape: &mut [C64]) {
 /// root grows, `Re λ ≤ tol`, with `tol` the eigensolver's backward error `n·ε·max|λ|` (a
 /// generous multiple of it) plus `1e-9·|λ|`. A failure is a numerical one (a passive model
 /// has no growing mode), reported as [`Error::Untrusted`] instead of printed.
-fn check_eigenvalues(lams: &[C64], drop: &[bool], wmax: f64, anorm: f64, n: usize) -> Result<()> {
+fn check_eigenvalues(lams: &[C64], drop: &[bool], wmax: f64, n: usize) -> Result<()> {
     let what = || format!("the damped modes of a {n}-state system");
-    let _ = anorm;
     let min_kept = lams
         .iter()
         .zip(drop)

@@ -25,14 +25,10 @@ use nalgebra::{DMatrix, RowDVector};
 use crate::error::{Error, Result};
 use crate::frf::C64;
 use crate::psd::{psd_split, psd_split_scaled, spd_inverse, unit_columns};
-use crate::system::{LinearModel, Reduced};
+use crate::system::{symmetrize, LinearModel, Reduced};
 
 fn sub(a: &DMatrix<f64>, l: &DMatrix<f64>, r: &DMatrix<f64>) -> DMatrix<f64> {
     l.transpose() * a * r
-}
-
-fn sym(a: &DMatrix<f64>) -> DMatrix<f64> {
-    (a + a.transpose()) * 0.5
 }
 
 /// `y(s) (M s² + C s + K)⁻¹ B` on the reduced coordinates, every output × input, with
@@ -130,7 +126,7 @@ impl StateSpace {
         let n0 = ms.null;
         // On N0: damped (pivots of N0ᵀ C N0) and algebraic (its null space) directions. Zero
         // is decided against the scale of the whole C, not of the projection.
-        let c00 = sym(&(n0.transpose() * &r.c_pattern * &n0));
+        let c00 = symmetrize(n0.transpose() * &r.c_pattern * &n0);
         let cs = psd_split_scaled(&c00, Some(max_diag(&r.c_pattern).max(1.0)));
         let ud = &n0 * unit_columns(n0.ncols(), &cs.pivots);
         let ua = &n0 * &cs.null;
@@ -158,10 +154,10 @@ impl StateSpace {
         uw.columns_mut(nm, nd).copy_from(&ud);
         let nw = nm + nd;
         // Static condensation of y_a: K_aa y_a = B_a u − K_aw w, so y_a = −G w + H u.
-        let kaa = sym(&sub(&r.k, &ua, &ua));
+        let kaa = symmetrize(sub(&r.k, &ua, &ua));
         let kaa_inv = spd_inverse(&kaa).ok_or_else(|| {
             // Name the algebraic directions the stiffness does not hold.
-            let kp = sym(&sub(&r.k_pattern, &ua, &ua));
+            let kp = symmetrize(sub(&r.k_pattern, &ua, &ua));
             let ks = psd_split_scaled(&kp, Some(max_diag(&r.k_pattern).max(1.0)));
             if ks.null.ncols() > 0 {
                 unrestrained(&(&ua * &ks.null))
@@ -182,8 +178,8 @@ impl StateSpace {
         let kwa = kaw.transpose();
         let kt = &kww - &kwa * &g; // condensed stiffness
         let bt = uw.transpose() * &r.b - &kwa * &h; // condensed input
-        let mmm = sym(&sub(&r.m, &um, &um));
-        let cww = sym(&sub(&r.c, &uw, &uw));
+        let mmm = symmetrize(sub(&r.m, &um, &um));
+        let cww = symmetrize(sub(&r.c, &uw, &uw));
         let mmm_inv = spd_inverse(&mmm).ok_or_else(|| Error::Untrusted {
             what: "the mass matrix".into(),
             condition: "its massive part is singular to working precision after scaling \

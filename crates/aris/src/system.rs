@@ -473,7 +473,8 @@ impl Reduced {
     }
 }
 
-fn symmetrize(a: DMatrix<f64>) -> DMatrix<f64> {
+/// `(A + Aᵀ)/2`: removes the rounding asymmetry of a congruence `Wᵀ A W`.
+pub(crate) fn symmetrize(a: DMatrix<f64>) -> DMatrix<f64> {
     (&a + a.transpose()) * 0.5
 }
 
