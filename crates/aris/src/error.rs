@@ -162,6 +162,37 @@ pub enum Error {
         /// The tolerance it exceeded.
         tolerance: f64,
     },
+
+    /// A Universal File Format (UFF) file cannot be read: a truncated dataset, a record of the
+    /// wrong length, a field that is not a number, a missing `-1` end marker, a non-finite
+    /// value. Names the dataset (its number, when the identifier record was read), the file's
+    /// line (1-based) and the field.
+    #[error("UFF{}, line {line}: {field}: expected {expected}, found {found}", uff_dataset(*dataset))]
+    UffRead {
+        /// The dataset number (58, 55, ...), if its identifier record was read.
+        dataset: Option<u32>,
+        /// The line of the file (1-based) where the problem is.
+        line: usize,
+        /// The record and field, e.g. "record 7 field 2 (number of values)".
+        field: String,
+        /// What the format requires there.
+        expected: String,
+        /// What the file has (truncated to 40 characters).
+        found: String,
+    },
+
+    /// A dataset cannot be written to a UFF file as given (a label longer than its field or
+    /// not ASCII, a node number or direction outside its field, a non-finite value, an
+    /// abscissa that does not match the ordinate).
+    #[error("cannot write UFF dataset {dataset}: {field}: {expected}")]
+    UffWrite {
+        /// The dataset number.
+        dataset: u32,
+        /// The field.
+        field: String,
+        /// What the format allows.
+        expected: String,
+    },
 }
 
 impl Error {
@@ -176,6 +207,12 @@ impl Error {
             _ => None,
         }
     }
+}
+
+/// The dataset part of an [`Error::UffRead`] message: " dataset 58", or nothing when the
+/// number was not read.
+fn uff_dataset(d: Option<u32>) -> String {
+    d.map(|d| format!(" dataset {d}")).unwrap_or_default()
 }
 
 /// A value as a user would write it: plain for ordinary magnitudes, scientific otherwise

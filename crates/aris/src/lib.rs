@@ -64,6 +64,7 @@ pub mod system;
 mod system_config;
 pub mod time;
 pub mod tuning;
+pub mod uff;
 pub mod zeros;
 
 pub use error::{Error, Result};
