@@ -129,7 +129,12 @@ pub fn csv_io(e: csv::Error) -> anyhow::Error {
 pub fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
         Command::Tune { file, target_hz } => cmd_tune(file, *target_hz, cli.json),
-        Command::Modes { file } => cmd_modes(file, cli.json),
+        Command::Modes { file, uff } => {
+            if let Some(u) = uff {
+                crate::uff_out::modes(file, u, cli.json)?;
+            }
+            cmd_modes(file, cli.json)
+        }
         Command::Frf {
             file,
             from,
@@ -140,6 +145,7 @@ pub fn run(cli: &Cli) -> Result<()> {
             input,
             csv,
             plot,
+            uff,
         } => {
             check_plot_path(plot.as_deref())?;
             let model = crate::load::load(file)?;
@@ -148,6 +154,12 @@ pub fn run(cli: &Cli) -> Result<()> {
             crate::limits::check_sweep(*points, outs.len(), plot.is_some())?;
             check_outputs(csv.as_deref(), plot.as_deref())?;
             let freqs = sweep(*from, *to, *points, *log)?;
+            if let Some(u) = uff {
+                let others = [csv.as_deref(), plot.as_deref()];
+                crate::uff_out::frf(
+                    file, &model, &freqs, input, &outs, *log, u, &others, cli.json,
+                )?;
+            }
             cmd_frf(
                 file,
                 &model,

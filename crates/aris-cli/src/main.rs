@@ -14,6 +14,7 @@ mod out;
 mod plot;
 mod report;
 mod report_system;
+mod uff_out;
 mod write;
 
 use std::io::Write as _;
@@ -49,6 +50,9 @@ pub enum Command {
     Modes {
         /// The model file (TOML).
         file: PathBuf,
+        /// Write the damped modes as UFF 55 datasets to this file.
+        #[arg(long)]
+        uff: Option<PathBuf>,
     },
     /// Complex frequency response (amplitude and phase) of one or more channels.
     Frf {
@@ -80,6 +84,9 @@ pub enum Command {
         /// Write a plot to this file (.svg or .png).
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Write the channels as UFF 58 datasets (double precision ASCII) to this file.
+        #[arg(long)]
+        uff: Option<PathBuf>,
     },
     /// Time history under sinusoidal or rotor-harmonic excitation; by default the isolation
     /// case (a sinusoid at the model's antiresonance), started on the steady state.
@@ -154,7 +161,7 @@ impl Command {
     pub fn file(&self) -> &Path {
         match self {
             Command::Tune { file, .. }
-            | Command::Modes { file }
+            | Command::Modes { file, .. }
             | Command::Frf { file, .. }
             | Command::Time { file, .. }
             | Command::Report { file, .. }

@@ -1212,3 +1212,201 @@ fn report_twice_into_one_directory_keeps_only_the_second() {
         leftovers(dir.path())
     );
 }
+
+// ---- UFF output (`--uff`): read back with the library's reader, compared with `--json` ----
+
+fn f64s(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// `|a − b| ≤ rel·|b|` element by element.
+fn assert_rel(a: &[f64], b: &[f64], rel: f64, what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}");
+    for (k, (x, y)) in a.iter().zip(b).enumerate() {
+        assert!(
+            (x - y).abs() <= rel * y.abs(),
+            "{what}[{k}]: {x:e} vs {y:e}"
+        );
+    }
+}
+
+#[test]
+fn frf_uff_matches_json() {
+    let dir = tempfile::tempdir().unwrap();
+    for (model, log, extra) in [
+        ("two-dof-absorber.toml", false, vec![]),
+        (
+            "braun1980-mechanical.toml",
+            true,
+            vec!["--channel", "transmissibility"],
+        ),
+        (
+            "five-axis-system.toml",
+            false,
+            vec![
+                "--input",
+                "hub_fz",
+                "--channel",
+                "fuselage_fz",
+                "--channel",
+                "fuselage_mx",
+            ],
+        ),
+    ] {
+        let out = dir.path().join(format!("{model}.uff"));
+        let m = ex(model);
+        let mut args = vec![
+            "frf",
+            m.as_str(),
+            "--from",
+            "5",
+            "--to",
+            "60",
+            "--points",
+            "41",
+        ];
+        if log {
+            args.push("--log");
+        }
+        args.extend(&extra);
+        let o = out.display().to_string();
+        let mut with_uff = args.clone();
+        with_uff.extend(["--uff", o.as_str()]);
+        let j = json(&with_uff);
+        let file = aris::uff::read(&std::fs::read(&out).unwrap()).unwrap();
+        assert!(file.notes.is_empty());
+        let sets: Vec<&aris::uff::Uff58> = file.functions().collect();
+        let chans = j["channels"].as_array().unwrap();
+        assert_eq!(sets.len(), chans.len(), "{model}");
+        let freqs = f64s(&j["frequencies_hz"]);
+        for (s, c) in sets.iter().zip(chans) {
+            let name = c["name"].as_str().unwrap();
+            // Ordinates: E20.12 fields, 13 significant digits.
+            let v = s.ordinate.to_complex();
+            let re: Vec<f64> = v.iter().map(|z| z.re).collect();
+            let im: Vec<f64> = v.iter().map(|z| z.im).collect();
+            assert_rel(&re, &f64s(&c["re"]), 5e-13, name);
+            assert_rel(&im, &f64s(&c["im"]), 5e-13, name);
+            // Abscissa: E13.5 fields (record 7's start and step, or each value): 7 digits;
+            // x_k = start + k·step accumulates the step's rounding over the sweep.
+            let x = s.x();
+            for (a, b) in x.iter().zip(&freqs) {
+                assert!((a - b).abs() <= 1e-6 * 60.0, "{model} {name}: {a} vs {b}");
+            }
+            assert_eq!(matches!(s.abscissa, aris::uff::Abscissa::Uneven(_)), log);
+            assert_eq!(s.function_type, aris::uff::function_type::FRF);
+            assert_eq!(s.precision, aris::uff::Precision::Double);
+            assert!(s.id[0].starts_with(&format!("{name} / ")), "{}", s.id[0]);
+            assert_eq!(s.ordinate_axis.label, name);
+            assert_eq!(s.abscissa_axis.units, "Hz");
+        }
+        if model.starts_with("five") {
+            // fuselage_fz → +Z translation, fuselage_mx → X rotation; hub_fz → +Z.
+            assert_eq!(sets[0].response.direction, 3);
+            assert_eq!(sets[1].response.direction, 4);
+            assert_eq!(sets[0].reference.direction, 3);
+            assert_eq!(sets[0].ordinate_axis.units, "N/load");
+        }
+        if model.starts_with("two") {
+            assert_eq!(
+                sets[1].ordinate_axis.units, "m/s^2/N",
+                "non-ASCII spelled out"
+            );
+            assert_eq!(sets[1].ordinate_axis.data_type, 12, "acceleration");
+            assert_eq!(sets[0].response.node, 1);
+            assert_eq!(sets[1].response.node, 2);
+        }
+    }
+    // The UFF path is checked with the other outputs: the same file as --csv is refused.
+    let m = ex("two-dof-absorber.toml");
+    let p = dir.path().join("same.out").display().to_string();
+    aris()
+        .args([
+            "frf", &m, "--from", "1", "--to", "2", "--points", "3", "--csv", &p, "--uff", &p,
+        ])
+        .assert()
+        .code(2);
+}
+
+#[test]
+fn modes_uff_matches_json() {
+    let dir = tempfile::tempdir().unwrap();
+    for model in ["braun1980-mechanical.toml", "five-axis-system.toml"] {
+        let out = dir.path().join(format!("{model}.uff"));
+        let m = ex(model);
+        let o = out.display().to_string();
+        let j = json(&["modes", &m, "--uff", &o]);
+        let file = aris::uff::read(&std::fs::read(&out).unwrap()).unwrap();
+        let sets: Vec<&aris::uff::Uff55> = file.modal().collect();
+        let modes = j["modes"].as_array().unwrap();
+        assert_eq!(sets.len(), modes.len(), "{model}");
+        let coords: Vec<String> = j["coordinates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_str().unwrap().to_string())
+            .collect();
+        // The documented mapping, rebuilt here: `prefix.ux` → node prefix, DOF 1, …; any other
+        // coordinate its own node, Z.
+        let mut nodes: Vec<String> = Vec::new();
+        let mut dof = Vec::new();
+        for c in &coords {
+            let (node, d) = match c.rsplit_once('.') {
+                Some((p, s)) if ["ux", "uy", "uz", "rx", "ry", "rz"].contains(&s) => {
+                    let d = ["ux", "uy", "uz", "rx", "ry", "rz"]
+                        .iter()
+                        .position(|x| *x == s);
+                    (p.to_string(), d.unwrap())
+                }
+                _ => (c.clone(), 2),
+            };
+            let k = nodes.iter().position(|n| *n == node).unwrap_or_else(|| {
+                nodes.push(node);
+                nodes.len() - 1
+            });
+            dof.push((k, d));
+        }
+        for (s, md) in sets.iter().zip(modes) {
+            assert_eq!(s.nodes.len(), nodes.len());
+            let aris::uff::Analysis55::ComplexMode {
+                eigenvalue, mode, ..
+            } = s.analysis
+            else {
+                panic!("{:?}", s.analysis)
+            };
+            assert_eq!(mode, md["index"].as_i64().unwrap());
+            // E13.5 fields: 6 significant digits at worst.
+            let rel = 5e-6;
+            assert!(
+                (eigenvalue.re - md["eigenvalue"]["re"].as_f64().unwrap()).abs()
+                    <= rel * eigenvalue.norm()
+            );
+            assert!(
+                (eigenvalue.im - md["eigenvalue"]["im"].as_f64().unwrap()).abs()
+                    <= rel * eigenvalue.norm()
+            );
+            for (k, sh) in md["shape"].as_array().unwrap().iter().enumerate() {
+                let (node, d) = dof[k];
+                let v = s.value(node, d).unwrap();
+                let (re, im) = (sh["re"].as_f64().unwrap(), sh["im"].as_f64().unwrap());
+                // Relative to the shape's scale (largest entry 1) as well as the entry's own.
+                assert!(
+                    (v.re - re).abs() <= rel * re.abs() + 1e-12,
+                    "{model} {k}: {v} vs {re}"
+                );
+                assert!(
+                    (v.im - im).abs() <= rel * im.abs() + 1e-12,
+                    "{model} {k}: {v} vs {im}"
+                );
+            }
+        }
+        assert_eq!(
+            sets[0].values_per_node,
+            if model.starts_with("five") { 6 } else { 3 }
+        );
+    }
+}
