@@ -56,6 +56,9 @@ pub enum Precision {
 }
 
 /// One dataset of a UFF file.
+// A file holds tens of datasets, each with vectors of values: the size of the inline
+// variants does not matter, and unboxed variants keep construction and matching plain.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq)]
 pub enum Dataset {
     /// Dataset 151: the header (model name, description, program, dates).
