@@ -657,7 +657,7 @@ fn binary_58b_errors() {
             little_endian: true,
         },
     );
-    let bytes = uff::write(&[Dataset::Function(f)]).unwrap();
+    let bytes = uff::write(&[Dataset::Function(f.clone())]).unwrap();
     // Truncated inside the binary data.
     let cut = &bytes[..bytes.len() - 100];
     match uff::read(cut) {
@@ -685,6 +685,22 @@ fn binary_58b_errors() {
     let mut crlf = bytes[..bytes.len() - 7].to_vec();
     crlf.extend_from_slice(b"\r\n    -1\n");
     assert!(uff::read(&crlf).is_ok());
+    // A byte count in the identifier record that disagrees with record 7 (pyuff 2.5.8 writes
+    // 8 bytes per point for complex sets): the data is read by record 7, with a note.
+    let text = String::from_utf8_lossy(&bytes[..200]).into_owned();
+    let declared = format!("{:>12}", 37 * 3 * 8);
+    assert!(text.contains(&declared), "{text}");
+    let mut wrong = bytes.clone();
+    let at = text.find(&declared).unwrap();
+    wrong[at..at + 12].copy_from_slice(format!("{:>12}", 37 * 8).as_bytes());
+    let file = uff::read(&wrong).unwrap();
+    assert_eq!(file.notes.len(), 1, "{:?}", file.notes);
+    assert!(
+        file.notes[0].message.contains("record 7 implies 888"),
+        "{:?}",
+        file.notes
+    );
+    assert_eq!(file.functions().next().unwrap().ordinate, f.ordinate);
     // A NaN in the binary data is refused.
     let mut nan = bytes.clone();
     let at = bytes.len() - 7 - 8;

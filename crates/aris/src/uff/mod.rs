@@ -2,7 +2,7 @@
 //! functions (dataset 58, ASCII and binary 58b), modal data at nodes (55), nodes (15, 2411)
 //! and headers (151, 164).
 //!
-//! No I/O: [`read`] takes the file's bytes, [`write`] returns them. Datasets this module does
+//! No I/O: [`read()`] takes the file's bytes, [`write()`] returns them. Datasets this module does
 //! not know are skipped with a [`Note`]; a malformed dataset it knows is an
 //! [`Error::UffRead`](crate::Error::UffRead) naming the dataset number, the line and the field.
 //!
@@ -148,7 +148,7 @@ impl UffFile {
 ///
 /// Input: the whole file (ASCII, with binary 58b data where declared). Output: the known
 /// datasets in order with their line numbers, and a note per skipped dataset. Errors:
-/// [`Error::UffRead`] with the dataset, the 1-based line and the field.
+/// [`Error::UffRead`](crate::Error::UffRead) with the dataset, the 1-based line and the field.
 pub fn read(bytes: &[u8]) -> Result<UffFile> {
     let mut lines = Lines::new(bytes);
     let mut file = UffFile::default();
@@ -261,7 +261,7 @@ fn block<'a>(lines: &mut Lines<'a>, ctx: Ctx, start: usize) -> Result<Vec<(usize
 ///
 /// Input: the datasets in the order wanted (a 151 header and 164 units first, by custom).
 /// Output: the file's bytes (ASCII, with binary data for 58 sets whose encoding is binary).
-/// Errors: [`Error::UffWrite`] for a value the format cannot hold (a label longer than its
+/// Errors: [`Error::UffWrite`](crate::Error::UffWrite) for a value the format cannot hold (a label longer than its
 /// field or not ASCII, a node number wider than its field, a non-finite number, an abscissa
 /// whose length differs from the ordinate's); nothing is returned then.
 pub fn write(datasets: &[Dataset]) -> Result<Vec<u8>> {
