@@ -793,3 +793,17 @@ fn damaged_files_never_panic() {
 
 #[path = "uff/pyuff.rs"]
 mod pyuff;
+
+#[test]
+fn utf8_names_count_characters_as_pyuff_writes_them() {
+    // pyuff formats ` %10s` of a UTF-8 name in characters, so the following columns move by
+    // the extra bytes; columns are counted in characters for such lines.
+    let line = "    4         1    1         0 fuselage         101   3      rotor         1  -3";
+    assert!(SAMPLE.contains(line));
+    let utf8 = SAMPLE.replace(line, &line.replace("fuselage", "füselagë"));
+    let file = uff::read(utf8.as_bytes()).unwrap();
+    let f = file.functions().next().unwrap();
+    assert_eq!(f.response.entity, "füselagë");
+    assert_eq!((f.response.node, f.response.direction), (101, 3));
+    assert_eq!((f.reference.node, f.reference.direction), (1, -3));
+}

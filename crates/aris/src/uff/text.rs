@@ -133,14 +133,23 @@ pub(crate) fn text(b: &[u8]) -> String {
 }
 
 /// The fields of a line cut at the given widths (a field past the end of the line is empty).
+/// Columns count characters when the line is UTF-8 with non-ASCII text (pyuff writes
+/// `%-10s` of a UTF-8 name so), bytes otherwise.
 pub(crate) fn fixed<'a>(line: &'a [u8], widths: &[usize]) -> Vec<&'a [u8]> {
+    let chars: Option<Vec<usize>> = match std::str::from_utf8(line) {
+        Ok(s) if !s.is_ascii() => Some(s.char_indices().map(|(i, _)| i).collect()),
+        _ => None,
+    };
+    // Byte offset of column `c`.
+    let at = |c: usize| match &chars {
+        Some(b) => b.get(c).copied().unwrap_or(line.len()),
+        None => c.min(line.len()),
+    };
     let mut out = Vec::with_capacity(widths.len());
-    let mut at = 0usize;
+    let mut col = 0usize;
     for &w in widths {
-        let s = at.min(line.len());
-        let e = (at + w).min(line.len());
-        out.push(&line[s..e]);
-        at += w;
+        out.push(&line[at(col)..at(col + w)]);
+        col += w;
     }
     out
 }

@@ -405,7 +405,57 @@ sets = [
                      eig=-0.25 + 107.1j, modal_a=1.5 - 0.5j, modal_b=2j, node_nums=nodes),
 ]
 path = write("p_mixed.uff", sets)
-result.append({"path": path, "kind": 0, "sets": [conv(s) if not isinstance(s, dict) else {k: conv(v) for k, v in s.items()} for s in sets], "read": read(path)})
+result.append({"path": path, "kind": 0, "sets": [{k: conv(v) for k, v in s.items()} for s in sets], "read": read(path)})
+
+# The shapes of pyuff's own tests (tests/test_58.py), written the way they write them.
+# test_write_read_58: three complex FRFs on integer frequencies, ASCII, binary, ASCII, in one
+# file written set by set.
+np.random.seed(0)
+frequency = np.arange(10)
+path = out_dir + "/suite_write_read_58.uff"
+for i, b in enumerate([0, 1, 0]):
+    acc = np.random.normal(size=len(frequency)) + 1j * np.random.normal(size=len(frequency))
+    d = pyuff.prepare_58(binary=b, func_type=4, rsp_node=1, rsp_dir=1, ref_dir=1,
+                         ref_node=i + 1, data=acc, x=frequency, id1="id1",
+                         rsp_ent_name="TestCase", ref_ent_name="TestCase", abscissa_spacing=1,
+                         abscissa_spec_data_type=18, ordinate_spec_data_type=12,
+                         orddenom_spec_data_type=13)
+    pyuff.UFF(path)._write_set(d, "add")
+result.append({"path": path, "kind": "suite", "read": read(path)})
+# test_write_read_func_type_0: a real time signal, even spacing.
+path = out_dir + "/suite_func_type_0.uff"
+d = pyuff.prepare_58(binary=0, func_type=0, rsp_node=0, rsp_dir=0, ref_node=0, ref_dir=0,
+                     data=np.array([1.0, 2.0, 3.0, 4.0]), x=np.array([0.0, 1.0, 2.0, 3.0]),
+                     id1="TestFuncType0", rsp_ent_name="TestEntity", ref_ent_name="TestEntity",
+                     abscissa_spacing=1, abscissa_spec_data_type=17, ordinate_spec_data_type=2,
+                     orddenom_spec_data_type=0)
+pyuff.UFF(path).write_sets([d], mode="overwrite")
+result.append({"path": path, "kind": "suite", "read": read(path)})
+# test_double_uneven: a PSD on uneven frequencies, the full dictionary with None set to 0.
+for k, (y, x) in enumerate([([1.0, 2.0, 2.0, 4.0, 1.0], [20.0, 100, 300, 500, 2000]),
+                            ([1.0, 2.0, 2.0, 4.0], [20.0, 100, 300, 500])]):
+    path = out_dir + "/suite_double_uneven_%d.uff" % k
+    s = pyuff.prepare_58(binary=None, id1="my_test", func_type=9, ver_num=0, load_case_id=0,
+                         rsp_ent_name="CH1", rsp_node=0, rsp_dir=1, ord_data_type=4,
+                         num_pts=len(y), abscissa_spacing=0, abscissa_spec_data_type=18,
+                         ordinate_spec_data_type=12, data=y, x=x, return_full_dict=True)
+    for key, value in s.items():
+        if value is None:
+            s[key] = 0
+    pyuff.UFF(path)._write_set(s, "add")
+    result.append({"path": path, "kind": "suite", "read": read(path)})
+# test_write_read_58_utf8_headers: non-ASCII ID lines and entity names, ASCII and binary.
+for b in (0, 1):
+    path = out_dir + "/suite_utf8_%d.uff" % b
+    f = np.arange(10, dtype=float)
+    d = pyuff.prepare_58(binary=b, func_type=4, rsp_node=1, rsp_dir=1, ref_dir=1, ref_node=1,
+                         data=np.random.normal(size=10) + 1j * np.random.normal(size=10), x=f,
+                         id1="Time for 车速", id2="Ünit tëst àcc", id3="Données résultat",
+                         rsp_ent_name="Tëst", ref_ent_name="Rëf", abscissa_spacing=1,
+                         abscissa_spec_data_type=18, ordinate_spec_data_type=12,
+                         orddenom_spec_data_type=13)
+    pyuff.UFF(path)._write_set(d, "add")
+    result.append({"path": path, "kind": "suite", "read": read(path)})
 print(json.dumps(result))
 "#;
 
@@ -419,6 +469,7 @@ fn aris_reads_what_pyuff_writes() {
     let got = run_python(&py, &format!("{CONVERT}\n{PYUFF_WRITES}"), &[dir.path()]);
     let got = got.as_array().unwrap();
     let mut n58 = 0;
+    let mut n_suite = 0;
     for g in got {
         let path = PathBuf::from(g["path"].as_str().unwrap());
         let what = path.file_name().unwrap().to_string_lossy().to_string();
@@ -467,6 +518,47 @@ fn aris_reads_what_pyuff_writes() {
             assert_eq!(f.id[0], "pyuff set");
             assert_eq!(f.ordinate_axis.units, "m/s^2");
             assert_eq!(f.denominator_axis.data_type, 13);
+            continue;
+        }
+        if g["kind"] == "suite" {
+            // pyuff's own test shapes: every 58 set as pyuff reads it.
+            let sets: Vec<&Uff58> = file.functions().collect();
+            let read = g["read"].as_array().unwrap();
+            assert_eq!(sets.len(), read.len(), "{what}");
+            for (f, p) in sets.iter().zip(read) {
+                let (pr, pi) = re_im(&p["data"]);
+                let (ar, ai) = parts(&f.ordinate);
+                exact(&ar, &pr, &format!("{what} re"));
+                exact(&ai, &pi, &format!("{what} im"));
+                exact(&f.x(), &f64s(&p["x"]), &format!("{what} x"));
+                assert_eq!(i64::from(f.function_type), p["func_type"].as_i64().unwrap());
+                for (k, key) in ["id1", "id2", "id3"].iter().enumerate() {
+                    if let Some(t) = p[key].as_str() {
+                        assert_eq!(f.id[k], t, "{what} {key}");
+                    }
+                }
+                assert_eq!(
+                    f.response.entity,
+                    p["rsp_ent_name"].as_str().unwrap(),
+                    "{what}"
+                );
+                assert_eq!(
+                    f.reference.entity,
+                    p["ref_ent_name"].as_str().unwrap_or("NONE")
+                );
+                assert_eq!(f.response.node, p["rsp_node"].as_i64().unwrap(), "{what}");
+                assert_eq!(
+                    i64::from(f.response.direction),
+                    p["rsp_dir"].as_i64().unwrap()
+                );
+                assert_eq!(
+                    f.reference.node,
+                    p["ref_node"].as_i64().unwrap_or(0),
+                    "{what}"
+                );
+                assert_eq!(f.encoding != Encoding::Ascii, p["binary"] == 1, "{what}");
+            }
+            n_suite += 1;
             continue;
         }
         // The mixed file: 151, 164, 15, 2411, 55 ×3.
@@ -549,4 +641,5 @@ fn aris_reads_what_pyuff_writes() {
         assert_eq!(modal.len(), 3);
     }
     assert_eq!(n58, 12, "8 binary/ASCII double + 4 ASCII single 58 sets");
+    assert_eq!(n_suite, 6, "the files of pyuff's own test shapes");
 }
