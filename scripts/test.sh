@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# The project's one test command (the README's): every test, with what they need installed.
+#
+#   bash scripts/test.sh            # extra arguments go to `cargo test --workspace`
+#
+# 1. A Python environment for the cross-checks against independent Python implementations
+#    (pyuff for the UFF files), made or reused by scripts/pyenv.sh in target/pyenv (packages
+#    from scripts/requirements-dev.txt, through pip from the registry). Set ARIS_SKIP_PYTHON=1
+#    to run without it: the Python cross-checks then say SKIPPED instead of failing.
+# 2. `cargo test --workspace --locked`.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [ "${ARIS_SKIP_PYTHON:-0}" = 1 ]; then
+    echo "test: ARIS_SKIP_PYTHON=1: Python cross-checks will be skipped" >&2
+    unset ARIS_PYTHON
+else
+    ARIS_PYTHON="$(sh scripts/pyenv.sh)"
+    export ARIS_PYTHON
+    echo "test: Python cross-checks with $ARIS_PYTHON" >&2
+fi
+echo "== cargo test --workspace"
+cargo test --workspace --locked "$@"
