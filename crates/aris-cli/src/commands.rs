@@ -30,7 +30,7 @@ impl std::fmt::Display for UsageError {
 
 impl std::error::Error for UsageError {}
 
-fn check_plot_path(path: Option<&Path>) -> Result<()> {
+pub(crate) fn check_plot_path(path: Option<&Path>) -> Result<()> {
     if let Some(p) = path {
         let ext = p
             .extension()
@@ -75,7 +75,7 @@ fn check_range(from: f64, to: f64, log: bool) -> Result<()> {
 
 /// The output paths of a run, checked before any work: each may be written (see
 /// `write::resolve`) and they are not the same file.
-fn check_outputs(csv: Option<&Path>, plot: Option<&Path>) -> Result<()> {
+pub(crate) fn check_outputs(csv: Option<&Path>, plot: Option<&Path>) -> Result<()> {
     for p in [csv, plot].into_iter().flatten() {
         crate::write::resolve(p)?;
     }
@@ -191,6 +191,9 @@ pub fn run(cli: &Cli) -> Result<()> {
             };
             cmd_time(file, &model, &exc, &opts, cli.json)
         }
+        Command::Params { file } => crate::study_cmd::params(file, cli.json),
+        Command::Sweep(a) => crate::study_cmd::sweep(a, cli.json),
+        Command::Study { file, study, out } => crate::study_cmd::study(file, study, out, cli.json),
         Command::Report { file, output } => crate::report::run(file, output.as_deref(), cli.json),
         Command::Zeros {
             file,

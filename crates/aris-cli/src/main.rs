@@ -14,6 +14,8 @@ mod out;
 mod plot;
 mod report;
 mod report_system;
+mod study_cmd;
+mod study_plot;
 mod write;
 
 use std::io::Write as _;
@@ -147,6 +149,23 @@ pub enum Command {
         #[arg(long)]
         input: Option<String>,
     },
+    /// Design parameters (every finite value of the file, by its path) and the metrics a
+    /// study can compute for it.
+    Params {
+        /// The model file (TOML).
+        file: PathBuf,
+    },
+    /// Sweep one parameter (or two, full grid) and compute metrics per design.
+    Sweep(study_cmd::SweepArgs),
+    /// Run the study a study file describes (see examples/studies/).
+    Study {
+        /// The model file (TOML).
+        file: PathBuf,
+        /// The study file (TOML).
+        study: PathBuf,
+        #[command(flatten)]
+        out: study_cmd::OutArgs,
+    },
 }
 
 impl Command {
@@ -158,7 +177,10 @@ impl Command {
             | Command::Frf { file, .. }
             | Command::Time { file, .. }
             | Command::Report { file, .. }
-            | Command::Zeros { file, .. } => file,
+            | Command::Zeros { file, .. }
+            | Command::Params { file }
+            | Command::Study { file, .. } => file,
+            Command::Sweep(a) => &a.file,
         }
     }
 }

@@ -62,6 +62,8 @@ pub mod problems;
 mod psd;
 pub mod rig;
 pub mod statespace;
+pub mod study;
+pub mod study_file;
 pub mod system;
 mod system_config;
 pub mod time;

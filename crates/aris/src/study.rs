@@ -1,0 +1,266 @@
+//! Design studies over a model file's parameters ([`crate::params`]) and metrics
+//! ([`crate::metrics`]).
+//!
+//! * [`sweep`]: one or two parameters over linear, logarithmic or listed values, full grid;
+//!   one row per design with its values and its metrics, or the reason it could not be
+//!   evaluated (a singular design is a row, not a failed study and never a NaN).
+//!
+//! Designs run in parallel (rayon) in chunks; the caller's progress callback is told after
+//! each chunk, never per design (a per-item update inside rayon costs more than the work).
+//! Rows come back in design order whatever the thread count.
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::metrics::{evaluate, Metric, MetricOptions};
+use crate::params::ParameterSpace;
+
+/// How an axis' values are spaced.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Spacing {
+    /// `points` values from `from` to `to` inclusive, evenly spaced.
+    Linear {
+        /// First value.
+        from: f64,
+        /// Last value.
+        to: f64,
+        /// Count (≥ 2).
+        points: usize,
+    },
+    /// The same, evenly spaced in ln (both ends > 0).
+    Log {
+        /// First value.
+        from: f64,
+        /// Last value.
+        to: f64,
+        /// Count (≥ 2).
+        points: usize,
+    },
+    /// The values as given.
+    List(Vec<f64>),
+}
+
+/// Largest number of values on one axis and of designs in one study.
+pub const MAX_DESIGNS: usize = 10_000_000;
+
+impl Spacing {
+    /// The values.
+    pub fn values(&self) -> Result<Vec<f64>> {
+        let bad = |expected: &str| Error::InvalidArgument {
+            what: format!("{self:?}"),
+            expected: expected.into(),
+        };
+        let v: Vec<f64> = match *self {
+            Spacing::Linear { from, to, points } | Spacing::Log { from, to, points } => {
+                if !(2..=MAX_DESIGNS).contains(&points) {
+                    return Err(bad(&format!("from 2 to {MAX_DESIGNS} points")));
+                }
+                if !(from.is_finite() && to.is_finite()) || from == to {
+                    return Err(bad("two different finite ends"));
+                }
+                let log = matches!(self, Spacing::Log { .. });
+                if log && !(from > 0.0 && to > 0.0) {
+                    return Err(bad("ends above 0 for a logarithmic spacing"));
+                }
+                let (a, b) = if log {
+                    (from.ln(), to.ln())
+                } else {
+                    (from, to)
+                };
+                (0..points)
+                    .map(|k| {
+                        // The ends exactly as given.
+                        if k == 0 {
+                            return from;
+                        }
+                        if k == points - 1 {
+                            return to;
+                        }
+                        let x = a + (b - a) * k as f64 / (points - 1) as f64;
+                        if log {
+                            x.exp()
+                        } else {
+                            x
+                        }
+                    })
+                    .collect()
+            }
+            Spacing::List(ref v) => {
+                if v.is_empty() || v.len() > MAX_DESIGNS {
+                    return Err(bad(&format!("from 1 to {MAX_DESIGNS} values")));
+                }
+                if v.iter().any(|x| !x.is_finite()) {
+                    return Err(bad("finite values"));
+                }
+                v.clone()
+            }
+        };
+        Ok(v)
+    }
+}
+
+/// One swept parameter: its index in the [`ParameterSpace`] and its values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    /// Index of the parameter.
+    pub parameter: usize,
+    /// Its values.
+    pub values: Vec<f64>,
+}
+
+/// One design's outcome.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// The design's parameter values, one per axis.
+    pub parameters: Vec<f64>,
+    /// The metrics in order, or why this design could not be evaluated.
+    pub metrics: std::result::Result<Vec<f64>, String>,
+}
+
+/// The result of a sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepResult {
+    /// Parameter paths, one per axis.
+    pub parameters: Vec<String>,
+    /// Parameter units.
+    pub parameter_units: Vec<String>,
+    /// Metric names.
+    pub metrics: Vec<String>,
+    /// Metric units.
+    pub metric_units: Vec<String>,
+    /// Values per axis (a 2-D grid is row-major: the first axis outer).
+    pub axis_values: Vec<Vec<f64>>,
+    /// One per design.
+    pub rows: Vec<Row>,
+}
+
+/// Checks every value of each axis alone, from the base design, through the file's validation:
+/// a range that crosses a physical limit (a mass ≤ 0, a ratio ≤ 1) is bad input, named with the
+/// value, before any design runs.
+pub fn check_axes(space: &ParameterSpace, axes: &[Axis]) -> Result<()> {
+    for a in axes {
+        let path = &space.parameters()[a.parameter].path;
+        for (k, &v) in a.values.iter().enumerate() {
+            if let Err(e) = space.model_with(&[(a.parameter, v)]) {
+                return Err(Error::InvalidArgument {
+                    what: format!(
+                        "`{path}` = {v} (value {} of {} of the range)",
+                        k + 1,
+                        a.values.len()
+                    ),
+                    expected: format!("a model the file could describe: {e}"),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Designs per chunk of work (progress is reported per chunk).
+pub fn chunk_size(designs: usize) -> usize {
+    (designs / (8 * rayon::current_num_threads().max(1))).clamp(1, 256)
+}
+
+/// Evaluates designs `0..n` in parallel chunks; `design(i)` builds the changes of design i.
+pub(crate) fn run_designs(
+    space: &ParameterSpace,
+    n: usize,
+    design: &(dyn Fn(usize) -> Vec<(usize, f64)> + Sync),
+    metrics: &[Metric],
+    options: &MetricOptions,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Vec<std::result::Result<Vec<f64>, String>> {
+    let chunk = chunk_size(n);
+    let starts: Vec<usize> = (0..n).step_by(chunk).collect();
+    starts
+        .par_iter()
+        .map(|&s| {
+            let out: Vec<_> = (s..(s + chunk).min(n))
+                .map(|i| {
+                    space
+                        .model_with(&design(i))
+                        .and_then(|m| evaluate(&m, metrics, options))
+                        .map_err(|e| e.to_string())
+                })
+                .collect();
+            progress(out.len());
+            out
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+        .flatten()
+        .collect()
+}
+
+/// A full-grid sweep over one or two axes.
+pub fn sweep(
+    space: &ParameterSpace,
+    axes: &[Axis],
+    metrics: &[Metric],
+    options: &MetricOptions,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<SweepResult> {
+    if axes.is_empty() || axes.len() > 2 {
+        return Err(Error::InvalidArgument {
+            what: format!("a sweep over {} parameters", axes.len()),
+            expected: "one or two parameters".into(),
+        });
+    }
+    if axes.len() == 2 && axes[0].parameter == axes[1].parameter {
+        return Err(Error::InvalidArgument {
+            what: "a sweep of the same parameter twice".into(),
+            expected: "two different parameters".into(),
+        });
+    }
+    if metrics.is_empty() {
+        return Err(Error::InvalidArgument {
+            what: "a sweep with no metric".into(),
+            expected: "at least one metric".into(),
+        });
+    }
+    let n: usize = axes.iter().map(|a| a.values.len()).product();
+    if n == 0 || n > MAX_DESIGNS {
+        return Err(Error::InvalidArgument {
+            what: format!("{n} designs"),
+            expected: format!("from 1 to {MAX_DESIGNS} designs"),
+        });
+    }
+    check_axes(space, axes)?;
+    let inner = axes.get(1).map_or(1, |a| a.values.len());
+    let point = |i: usize| -> Vec<f64> {
+        let mut p = vec![axes[0].values[i / inner]];
+        if let Some(b) = axes.get(1) {
+            p.push(b.values[i % inner]);
+        }
+        p
+    };
+    let design = |i: usize| -> Vec<(usize, f64)> {
+        axes.iter()
+            .zip(point(i))
+            .map(|(a, v)| (a.parameter, v))
+            .collect()
+    };
+    let results = run_designs(space, n, &design, metrics, options, progress);
+    let base = space.base();
+    Ok(SweepResult {
+        parameters: axes
+            .iter()
+            .map(|a| space.parameters()[a.parameter].path.clone())
+            .collect(),
+        parameter_units: axes
+            .iter()
+            .map(|a| space.parameters()[a.parameter].unit.to_string())
+            .collect(),
+        metrics: metrics.iter().map(|m| m.name()).collect(),
+        metric_units: metrics.iter().map(|m| m.unit(base)).collect(),
+        axis_values: axes.iter().map(|a| a.values.clone()).collect(),
+        rows: results
+            .into_iter()
+            .enumerate()
+            .map(|(i, r)| Row {
+                parameters: point(i),
+                metrics: r,
+            })
+            .collect(),
+    })
+}
