@@ -7,9 +7,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use aris::error::line_col;
 use aris::metrics::{available, Metric, MetricOptions};
+use aris::montecarlo::MonteCarloResult;
 use aris::params::ParameterSpace;
+use aris::robustness::RpmRobustness;
 use aris::study::{Axis, Spacing, SweepResult};
-use aris::study_file::StudyFile;
+use aris::study_file::{Plan, StudyFile};
 use clap::Args;
 use comfy_table::{presets, CellAlignment, Table};
 use serde_json::json;
@@ -349,8 +351,267 @@ pub fn study(file: &Path, study: &Path, out: &OutArgs, json_out: bool) -> Result
     };
     let plan = sf.plan(&s).map_err(|e| file_error(study, &src, &e))?;
     match plan {
-        aris::study_file::Plan::Sweep { axes, metrics } => {
-            run_sweep(file, &s, &axes, &metrics, out, json_out)
+        Plan::Sweep { axes, metrics } => run_sweep(file, &s, &axes, &metrics, out, json_out),
+        Plan::MonteCarlo {
+            parameters,
+            metrics,
+            requirements,
+            samples,
+            seed,
+            sampling,
+        } => {
+            let pb = progress_bar(samples);
+            let r = pool(out.threads)?.install(|| {
+                aris::montecarlo::monte_carlo(
+                    &s,
+                    &parameters,
+                    &metrics,
+                    &requirements,
+                    samples,
+                    seed,
+                    sampling,
+                    &MetricOptions::default(),
+                    &|k| pb.inc(k as u64),
+                )
+            })?;
+            pb.finish_and_clear();
+            present_mc(file, &r, out, json_out)
+        }
+        Plan::Rpm {
+            axis,
+            from,
+            to,
+            points,
+            requirement,
+        } => {
+            let r =
+                aris::robustness::rpm_robustness(s.base(), axis, from, to, points, requirement)?;
+            present_rpm(file, &r, out, json_out)
         }
     }
+}
+
+fn present_mc(file: &Path, r: &MonteCarloResult, out: &OutArgs, json_out: bool) -> Result<()> {
+    if let Some(path) = &out.csv {
+        crate::write::stream(path, |o| {
+            let mut w = csv::Writer::from_writer(o);
+            let mut header = vec!["sample".to_string()];
+            header.extend(r.parameters.iter().cloned());
+            header.extend(r.metrics.iter().cloned());
+            header.push("error".into());
+            w.write_record(&header).map_err(csv_io)?;
+            for (i, (p, m)) in r.samples.iter().enumerate() {
+                let mut rec = vec![i.to_string()];
+                rec.extend(p.iter().map(|v| num(*v)));
+                match m {
+                    Ok(v) => {
+                        rec.extend(v.iter().map(|v| num(*v)));
+                        rec.push(String::new());
+                    }
+                    Err(e) => {
+                        rec.extend(r.metrics.iter().map(|_| String::new()));
+                        rec.push(e.clone());
+                    }
+                }
+                w.write_record(&rec).map_err(csv_io)?;
+            }
+            w.flush()?;
+            Ok(())
+        })?;
+    }
+    if let Some(path) = &out.plot {
+        let panels = r
+            .metrics
+            .iter()
+            .zip(&r.metric_units)
+            .zip(&r.summaries)
+            .map(|((m, u), s)| {
+                let pts = s
+                    .histogram
+                    .iter()
+                    .flat_map(|&(x, c)| [(x, c as f64), (x + s.bin_width, c as f64)])
+                    .collect();
+                (
+                    "samples per bin".to_string(),
+                    vec![(format!("{m} / {u}"), pts)],
+                )
+            })
+            .collect();
+        let plot = crate::study_plot::StackPlot {
+            title: format!("Monte Carlo of {}: histograms", file.display()),
+            x_label: "metric value (see legend)".into(),
+            panels,
+        };
+        crate::plot::write(&plot, path)?;
+    }
+    let failures: Vec<_> = r.failures.iter().take(10).collect();
+    let why = |f: &(usize, Option<usize>, f64)| match f.1 {
+        Some(k) => format!("{} (misses by {:.3e} relative)", r.requirements[k], f.2),
+        None => r.samples[f.0].1.as_ref().err().cloned().unwrap_or_default(),
+    };
+    if json_out {
+        return crate::out::json(&json!({
+            "file": file.display().to_string(),
+            "kind": "monte_carlo",
+            "parameters": r.parameters,
+            "samples": r.samples.len(),
+            "metrics": r.metrics.iter().zip(&r.metric_units).zip(&r.summaries).map(|((m, u), s)| json!({
+                "name": m, "unit": u, "count": s.count, "mean": s.mean, "std": s.std,
+                "percentiles": s.percentiles.iter().map(|(p, v)| json!({"percent": p, "value": v})).collect::<Vec<_>>(),
+                "histogram": s.histogram.iter().map(|(x, c)| json!({"from": x, "to": x + s.bin_width, "count": c})).collect::<Vec<_>>(),
+            })).collect::<Vec<_>>(),
+            "requirements": r.requirements,
+            "yield": r.yield_fraction,
+            "failures": r.failures.iter().map(|f| json!({
+                "sample": f.0,
+                "parameters": r.samples[f.0].0,
+                "requirement": f.1.map(|k| r.requirements[k].clone()),
+                "violation": if f.2.is_finite() { json!(f.2) } else { json!(null) },
+                "error": r.samples[f.0].1.as_ref().err(),
+            })).collect::<Vec<_>>(),
+        }));
+    }
+    let mut t = table();
+    t.set_header(vec![
+        "metric", "unit", "n", "mean", "std", "p1", "p5", "p50", "p95", "p99",
+    ]);
+    for ((m, u), s) in r.metrics.iter().zip(&r.metric_units).zip(&r.summaries) {
+        let mut row = vec![
+            m.clone(),
+            u.clone(),
+            s.count.to_string(),
+            format!("{:.6}", s.mean),
+            format!("{:.3e}", s.std),
+        ];
+        row.extend(s.percentiles.iter().map(|(_, v)| format!("{v:.6}")));
+        t.add_row(row);
+    }
+    for i in 2..t.column_count() {
+        if let Some(c) = t.column_mut(i) {
+            c.set_cell_alignment(CellAlignment::Right);
+        }
+    }
+    crate::outln!("{t}");
+    if !r.requirements.is_empty() {
+        crate::outln!(
+            "yield {:.2} % of {} samples against {}",
+            100.0 * r.yield_fraction,
+            r.samples.len(),
+            r.requirements.join(" and ")
+        );
+        if !failures.is_empty() {
+            crate::outln!(
+                "failing designs, worst first ({} in all):",
+                r.failures.len()
+            );
+            for f in failures {
+                let p: Vec<String> = r
+                    .parameters
+                    .iter()
+                    .zip(&r.samples[f.0].0)
+                    .map(|(n, v)| format!("{n} = {v:.6e}"))
+                    .collect();
+                crate::outln!("  sample {}: {}: {}", f.0, p.join(", "), why(f));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn present_rpm(file: &Path, r: &RpmRobustness, out: &OutArgs, json_out: bool) -> Result<()> {
+    if let Some(path) = &out.csv {
+        crate::write::stream(path, |o| {
+            let mut w = csv::Writer::from_writer(o);
+            let mut header = vec!["rpm".to_string()];
+            for h in &r.harmonics {
+                header.push(format!("transmissibility.{}P", h.multiple));
+                header.push(format!("isolation_efficiency.{}P", h.multiple));
+            }
+            w.write_record(&header).map_err(csv_io)?;
+            for (i, rpm) in r.rpm.iter().enumerate() {
+                let mut rec = vec![num(*rpm)];
+                for h in &r.harmonics {
+                    rec.push(num(h.transmissibility[i]));
+                    rec.push(num(h.isolation_efficiency[i]));
+                }
+                w.write_record(&rec).map_err(csv_io)?;
+            }
+            w.flush()?;
+            Ok(())
+        })?;
+    }
+    if let Some(path) = &out.plot {
+        let panels = r
+            .harmonics
+            .iter()
+            .map(|h| {
+                (
+                    format!("η at {}P", h.multiple),
+                    vec![(
+                        format!("{}·Ω", h.multiple),
+                        r.rpm
+                            .iter()
+                            .copied()
+                            .zip(h.isolation_efficiency.iter().copied())
+                            .collect(),
+                    )],
+                )
+            })
+            .collect();
+        let plot = crate::study_plot::StackPlot {
+            title: format!("isolation over rotor speed, {}", file.display()),
+            x_label: "rotor speed / rpm".into(),
+            panels,
+        };
+        crate::plot::write(&plot, path)?;
+    }
+    if json_out {
+        return crate::out::json(&json!({
+            "file": file.display().to_string(),
+            "kind": "rpm",
+            "nominal_rpm": r.nominal_rpm,
+            "requirement": r.requirement,
+            "rpm": r.rpm,
+            "harmonics": r.harmonics.iter().map(|h| json!({
+                "multiple": h.multiple,
+                "transmissibility": h.transmissibility,
+                "isolation_efficiency": h.isolation_efficiency,
+                "worst": {"rpm": h.worst.0, "isolation_efficiency": h.worst.1},
+                "bandwidth_rpm": h.bandwidth_rpm.map(|(a, b)| json!({"from": a, "to": b, "width": b - a})),
+            })).collect::<Vec<_>>(),
+        }));
+    }
+    let mut t = table();
+    t.set_header(vec![
+        "harmonic".to_string(),
+        "worst η".into(),
+        "at rpm".into(),
+        format!("band with η ≥ {} / rpm", r.requirement),
+        "width / rpm".into(),
+    ]);
+    for h in &r.harmonics {
+        let (band, width) = match h.bandwidth_rpm {
+            Some((a, b)) => (format!("{a:.3} .. {b:.3}"), format!("{:.3}", b - a)),
+            None => (
+                format!("none (η < {} at {} rpm)", r.requirement, r.nominal_rpm),
+                "0".into(),
+            ),
+        };
+        t.add_row(vec![
+            format!("{}P", h.multiple),
+            format!("{:.6}", h.worst.1),
+            format!("{:.3}", h.worst.0),
+            band,
+            width,
+        ]);
+    }
+    crate::outln!(
+        "rotor speed {} .. {} rpm ({} speeds), nominal {} rpm",
+        r.rpm[0],
+        r.rpm[r.rpm.len() - 1],
+        r.rpm.len(),
+        r.nominal_rpm
+    );
+    crate::outln!("{t}");
+    Ok(())
 }
