@@ -131,3 +131,83 @@ fn rows_are_in_design_order_at_any_thread_count() {
     assert_eq!(a.rows[1].parameters, vec![1.2, 1.5e6]);
     assert_eq!(a.rows[2].parameters, vec![1.3, 1.4e6]);
 }
+
+#[test]
+fn monte_carlo_is_bit_identical_at_1_and_2_threads_and_matches_first_order_propagation() {
+    use aris::montecarlo::{monte_carlo, Distribution, Sampling};
+    let space = ParameterSpace::from_toml(&example("braun1980-hydraulic.toml")).unwrap();
+    let m = [Metric::parse("antiresonance_undamped_hz", space.base()).unwrap()];
+    let p = space.index("isolator.m_d").unwrap();
+    let m_d = space.parameters()[p].value;
+    // σ = 0.1 % of M_D: first order is exact to O(σ²) = 1e-6 relative.
+    let sigma = 1e-3 * m_d;
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                monte_carlo(
+                    &space,
+                    &[(p, Distribution::Normal { mean: m_d, sigma })],
+                    &m,
+                    &[],
+                    2000,
+                    42,
+                    Sampling::LatinHypercube,
+                    &MetricOptions::default(),
+                    &|_| {},
+                )
+                .unwrap()
+            })
+    };
+    let (a, b) = (run(1), run(2));
+    // Bit-identical: every sample's parameters and metrics.
+    assert_eq!(a.samples, b.samples);
+    // f_a ∝ M_D^(−1/2) exactly by Eq. (5) (the undamped model equals it to 1e-9), so to first
+    // order mean f_a = f_a(M_D) and std f_a = f_a/2 · σ/M_D.
+    let f0 = aris::tuning::tune(space.base(), None).unwrap()[0]
+        .closed_form
+        .exact_hz[0];
+    let s = &a.summaries[0];
+    let std1 = 0.5 * f0 * sigma / m_d;
+    assert!(rel(s.mean, f0) < 1e-5, "{} vs {f0}", s.mean);
+    // The sample std of 2000 Latin-hypercube draws is within a few 0.1 % of σ.
+    assert!(rel(s.std, std1) < 1e-2, "{} vs {std1}", s.std);
+}
+
+#[test]
+fn rpm_robustness_equals_the_frequency_response_at_the_harmonics_of_each_rpm() {
+    let model = Model::from_toml(&example("five-axis-system.toml")).unwrap();
+    let r = aris::robustness::rpm_robustness(&model, Some(2), 360.0, 400.0, 9, 0.9).unwrap();
+    let lm = &model.linear;
+    let o = lm.output_index("fuselage_fz").unwrap();
+    let i = lm.input_index("hub_fz").unwrap();
+    let aris::config::Kind::System(sys) = &model.kind else {
+        panic!()
+    };
+    let rigid = sys.rigid_model().unwrap();
+    let (ro, ri) = (
+        rigid.output_index("fuselage_fz").unwrap(),
+        rigid.input_index("hub_fz").unwrap(),
+    );
+    for h in &r.harmonics {
+        let f: Vec<f64> = r.rpm.iter().map(|x| h.multiple as f64 * x / 60.0).collect();
+        let t = aris::frf::frequency_response(lm, &[(o, i)], &f).unwrap();
+        let tr = aris::frf::frequency_response(&rigid, &[(ro, ri)], &f).unwrap();
+        for k in 0..f.len() {
+            let (tv, rv) = (
+                t.channels[0].values[k].norm(),
+                tr.channels[0].values[k].norm(),
+            );
+            assert!(rel(h.transmissibility[k], tv) < 1e-12);
+            assert!((h.isolation_efficiency[k] - (1.0 - tv / rv)).abs() < 1e-12);
+        }
+        let worst = h
+            .isolation_efficiency
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(h.worst.1, worst);
+    }
+}
