@@ -10,6 +10,7 @@ use aris::metrics::{available, Metric, MetricOptions};
 use aris::montecarlo::MonteCarloResult;
 use aris::params::ParameterSpace;
 use aris::robustness::RpmRobustness;
+use aris::sensitivity::Sensitivities;
 use aris::study::{Axis, Spacing, SweepResult};
 use aris::study_file::{Plan, StudyFile};
 use clap::Args;
@@ -377,6 +378,16 @@ pub fn study(file: &Path, study: &Path, out: &OutArgs, json_out: bool) -> Result
             pb.finish_and_clear();
             present_mc(file, &r, out, json_out)
         }
+        Plan::Sensitivity {
+            metrics,
+            parameters,
+        } => {
+            let r = metrics
+                .iter()
+                .map(|m| aris::sensitivity::sensitivities(&s, m, &parameters))
+                .collect::<aris::Result<Vec<_>>>()?;
+            present_sensitivity(file, &r, out, json_out)
+        }
         Plan::Rpm {
             axis,
             from,
@@ -514,6 +525,72 @@ fn present_mc(file: &Path, r: &MonteCarloResult, out: &OutArgs, json_out: bool) 
                 crate::outln!("  sample {}: {}: {}", f.0, p.join(", "), why(f));
             }
         }
+    }
+    Ok(())
+}
+
+fn present_sensitivity(
+    file: &Path,
+    r: &[Sensitivities],
+    out: &OutArgs,
+    json_out: bool,
+) -> Result<()> {
+    if let Some(path) = &out.csv {
+        crate::write::stream(path, |o| {
+            let mut w = csv::Writer::from_writer(o);
+            w.write_record(["metric", "parameter", "sensitivity"])
+                .map_err(csv_io)?;
+            for s in r {
+                for (p, v) in &s.ranked {
+                    w.write_record([s.metric.as_str(), p, &num(*v)])
+                        .map_err(csv_io)?;
+                }
+            }
+            w.flush()?;
+            Ok(())
+        })?;
+    }
+    if let Some(path) = &out.plot {
+        let plot = crate::study_plot::TornadoPlot {
+            title: format!("sensitivities, {}", file.display()),
+            panels: r
+                .iter()
+                .map(|s| {
+                    (
+                        format!("∂ln {} / ∂ln p", s.metric),
+                        s.ranked.iter().take(15).cloned().collect(),
+                    )
+                })
+                .collect(),
+        };
+        crate::plot::write(&plot, path)?;
+    }
+    if json_out {
+        return crate::out::json(&json!({
+            "file": file.display().to_string(),
+            "kind": "sensitivity",
+            "metrics": r.iter().map(|s| json!({
+                "name": s.metric,
+                "value": s.value,
+                "sensitivities": s.ranked.iter().map(|(p, v)| json!({"parameter": p, "sensitivity": v})).collect::<Vec<_>>(),
+            })).collect::<Vec<_>>(),
+        }));
+    }
+    for s in r {
+        crate::outln!(
+            "{} = {:.6} at the file's design; S = ∂ln(metric)/∂ln(p), % per %, exact (Eq. 2 / 5 with dual numbers)",
+            s.metric,
+            s.value
+        );
+        let mut t = table();
+        t.set_header(vec!["rank", "parameter", "S"]);
+        for (k, (p, v)) in s.ranked.iter().enumerate() {
+            t.add_row(vec![(k + 1).to_string(), p.clone(), format!("{v:+.6}")]);
+        }
+        if let Some(c) = t.column_mut(2) {
+            c.set_cell_alignment(CellAlignment::Right);
+        }
+        crate::outln!("{t}");
     }
     Ok(())
 }

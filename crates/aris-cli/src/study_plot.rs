@@ -62,6 +62,9 @@ impl StackPlot {
 
 fn fmt(v: f64) -> String {
     let a = v.abs();
+    if a < 1e-12 {
+        return "0".into();
+    }
     if v == 0.0 || (1e-3..1e5).contains(&a) {
         let s = format!("{v:.4}");
         s.trim_end_matches('0').trim_end_matches('.').to_string()
@@ -140,6 +143,76 @@ impl Figure for StackPlot {
                 .position(SeriesLabelPosition::UpperRight)
                 .draw()
                 .map_err(err)?;
+        }
+        Ok(())
+    }
+}
+
+/// Horizontal bars, one panel per metric, largest |value| on top (a tornado plot).
+pub struct TornadoPlot {
+    pub title: String,
+    /// Per panel: its x label and its bars (label, value).
+    pub panels: Vec<(String, Vec<(String, f64)>)>,
+}
+
+impl Figure for TornadoPlot {
+    fn size(&self) -> (u32, u32) {
+        let bars: usize = self.panels.iter().map(|p| p.1.len().max(1)).sum();
+        (
+            1000,
+            80 + 90 * self.panels.len().max(1) as u32 + 28 * bars as u32,
+        )
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, plotters::coord::Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("cannot render the plot: {e:?}");
+        root.fill(&WHITE).map_err(err)?;
+        let root = root
+            .titled(
+                &self.title,
+                ("sans-serif", 20).into_font().style(FontStyle::Bold),
+            )
+            .map_err(err)?;
+        let areas = root.split_evenly((self.panels.len().max(1), 1));
+        for ((xlabel, bars), area) in self.panels.iter().zip(areas) {
+            let m = bars.iter().fold(1e-12_f64, |a, b| a.max(b.1.abs())) * 1.1;
+            let n = bars.len().max(1);
+            let mut ch = ChartBuilder::on(&area)
+                .margin(10)
+                .margin_right(40)
+                .x_label_area_size(45)
+                .y_label_area_size(260)
+                .build_cartesian_2d(-m..m, -0.5..(n as f64 - 0.5))
+                .map_err(err)?;
+            let labels: Vec<String> = bars.iter().map(|b| b.0.clone()).collect();
+            ch.configure_mesh()
+                .x_desc(xlabel.as_str())
+                .x_label_formatter(&|v| fmt(*v))
+                // Bar k sits at y = n − 1 − k; label only the integer ticks.
+                .y_label_formatter(&|v| {
+                    let i = v.round();
+                    if (v - i).abs() > 1e-9 || i < 0.0 || i as usize >= labels.len() {
+                        return String::new();
+                    }
+                    labels[labels.len() - 1 - i as usize].clone()
+                })
+                .y_labels(n + 1)
+                .label_style(("sans-serif", 14).into_font())
+                .axis_desc_style(("sans-serif", 15).into_font())
+                .light_line_style(RGBColor(240, 240, 240))
+                .bold_line_style(RGBColor(210, 210, 210))
+                .draw()
+                .map_err(err)?;
+            ch.draw_series(bars.iter().enumerate().map(|(k, (_, v))| {
+                let y = (n - 1 - k) as f64;
+                let c = if *v >= 0.0 { COLORS[0] } else { COLORS[1] };
+                let (a, b) = if *v >= 0.0 { (0.0, *v) } else { (*v, 0.0) };
+                Rectangle::new([(a, y - 0.35), (b, y + 0.35)], c.mix(0.8).filled())
+            }))
+            .map_err(err)?;
         }
         Ok(())
     }

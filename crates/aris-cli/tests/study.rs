@@ -285,7 +285,7 @@ fn bad_input_is_one_clear_error_and_writes_nothing() {
     let s = study_file(d, "kind = \"swep\"\nmetrics = [\"antiresonance_hz\"]\n");
     bad(
         &["study", &hyd, &s],
-        &["study.toml:1:", "sweep, monte_carlo, rpm"],
+        &["study.toml:1:", "sweep, sensitivity, monte_carlo, rpm"],
     );
     assert!(!csv.exists(), "nothing written");
 }
@@ -314,4 +314,50 @@ fn a_design_the_engine_cannot_evaluate_is_a_row_with_its_reason() {
     let x = rows[1]["metrics"][0].as_f64().unwrap();
     assert!((x * 2.0e4 - 1.0).abs() < 1e-12, "{x}");
     assert!(rows[1]["error"].is_null());
+}
+
+#[test]
+fn sensitivity_study_ranks_the_parameters_and_refuses_inexact_metrics() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = json(&[
+        "study",
+        &ex("braun1980-hydraulic.toml"),
+        &ex("studies/sensitivity.toml"),
+    ]);
+    let s = &v["metrics"][0]["sensitivities"];
+    // Eq. (5): S(M_D) = −1/2 exactly, whatever its rank.
+    let m_d = s
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|x| x["parameter"] == "isolator.m_d")
+        .unwrap();
+    assert!((m_d["sensitivity"].as_f64().unwrap() + 0.5).abs() < 1e-15);
+    let first = s[0]["sensitivity"].as_f64().unwrap().abs();
+    assert!(s
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|x| x["sensitivity"].as_f64().unwrap().abs() <= first));
+    let svg = dir.path().join("t.svg");
+    aris()
+        .args([
+            "study",
+            &ex("braun1980-mechanical.toml"),
+            &ex("studies/sensitivity.toml"),
+        ])
+        .args(["--plot", svg.to_str().unwrap()])
+        .assert()
+        .success();
+    assert!(std::fs::read_to_string(&svg)
+        .unwrap()
+        .contains("isolator.m_d"));
+    let st = study_file(
+        dir.path(),
+        "kind = \"sensitivity\"\nmetrics = [\"antiresonance_undamped_hz\", \"peak_transmissibility\"]\n",
+    );
+    bad(
+        &["study", &ex("braun1980-hydraulic.toml"), &st],
+        &["study.toml:2:", "metrics[2]", "no exact sensitivity"],
+    );
 }

@@ -63,6 +63,7 @@ pub mod problems;
 mod psd;
 pub mod rig;
 pub mod robustness;
+pub mod sensitivity;
 pub mod statespace;
 pub mod study;
 pub mod study_file;

@@ -205,6 +205,15 @@ impl ParameterSpace {
         })
     }
 
+    /// The same file with the parameters `changes` (index, value) set: a new base design.
+    pub fn with_values(&self, changes: &[(usize, f64)]) -> Result<Self> {
+        let mut raw = self.raw.clone();
+        for &(i, v) in changes {
+            set(&mut raw, &self.parameters[i].loc, v);
+        }
+        Self::from_raw(raw)
+    }
+
     /// The model with the parameters `changes` (index, value) set, validated as the file is.
     pub fn model_with(&self, changes: &[(usize, f64)]) -> Result<Model> {
         if changes.is_empty() {

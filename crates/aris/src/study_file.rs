@@ -94,10 +94,12 @@ pub struct StudyFile {
     pub requirements: Option<Spanned<Vec<Spanned<String>>>>,
     // Rotor speed:
     pub rpm: Option<Spanned<RawRpm>>,
+    // Sensitivity: the parameters by path (default: all).
+    pub parameters: Option<Spanned<Vec<Spanned<String>>>>,
 }
 
 /// The study kinds.
-pub const KINDS: &[&str] = &["sweep", "monte_carlo", "rpm"];
+pub const KINDS: &[&str] = &["sweep", "sensitivity", "monte_carlo", "rpm"];
 
 /// A validated study, ready to run.
 #[derive(Debug, Clone, PartialEq)]
@@ -123,6 +125,13 @@ pub enum Plan {
         seed: u64,
         /// Plain or Latin hypercube.
         sampling: Sampling,
+    },
+    /// Exact normalised sensitivities.
+    Sensitivity {
+        /// The metrics.
+        metrics: Vec<Metric>,
+        /// Parameter indices.
+        parameters: Vec<usize>,
     },
     /// Isolation over an rpm band.
     Rpm {
@@ -198,6 +207,9 @@ impl StudyFile {
         if kind != "rpm" {
             only(self.rpm.is_some(), "rpm", "rpm")?;
         }
+        if kind != "sensitivity" {
+            only(self.parameters.is_some(), "parameters", "sensitivity")?;
+        }
         if metrics.is_empty() && kind == "sweep" {
             return Err(at(
                 &self.kind,
@@ -206,6 +218,7 @@ impl StudyFile {
             ));
         }
         match kind {
+            "sensitivity" => self.sensitivity(space, metrics),
             "monte_carlo" => self.monte_carlo(space, metrics),
             "rpm" => self.rpm_plan(space),
             "sweep" => {
@@ -378,6 +391,42 @@ impl StudyFile {
         d.check()
             .map_err(|e| at(p, &format!("parameter[{}]", k + 1), e))?;
         Ok((index, d))
+    }
+
+    fn sensitivity(&self, space: &ParameterSpace, metrics: Vec<Metric>) -> Result<Plan> {
+        if self.parameter.is_some() {
+            return Err(at(&self.kind, "parameter", "a sensitivity study lists its parameters as `parameters = [\"isolator.m_d\", ...]` (default: all)"));
+        }
+        if metrics.is_empty() {
+            return Err(at(
+                &self.kind,
+                "metrics",
+                "name at least one metric, e.g. metrics = [\"antiresonance_undamped_hz\"]",
+            ));
+        }
+        for (k, m) in metrics.iter().enumerate() {
+            if !matches!(m, Metric::Antiresonance { damped: false, .. }) {
+                let raw = &self.metrics.as_ref().expect("non-empty").get_ref()[k];
+                return Err(at(raw, &format!("metrics[{}]", k + 1), format!("no exact sensitivity of `{}` yet; exact: antiresonance_undamped_hz (per isolator for a system)", m.name())));
+            }
+        }
+        let parameters = match &self.parameters {
+            None => (0..space.parameters().len()).collect(),
+            Some(list) => list
+                .get_ref()
+                .iter()
+                .enumerate()
+                .map(|(k, p)| {
+                    space
+                        .index(p.get_ref())
+                        .map_err(|e| at(p, &format!("parameters[{}]", k + 1), e))
+                })
+                .collect::<Result<Vec<_>>>()?,
+        };
+        Ok(Plan::Sensitivity {
+            metrics,
+            parameters,
+        })
     }
 
     fn rpm_plan(&self, space: &ParameterSpace) -> Result<Plan> {

@@ -211,3 +211,97 @@ fn rpm_robustness_equals_the_frequency_response_at_the_harmonics_of_each_rpm() {
         assert_eq!(h.worst.1, worst);
     }
 }
+
+/// S by central differences of the assembled model's undamped zero (the metric itself, not
+/// the closed form), step ±1e-4 in ln p: truncation O(h²) ≈ 1e-8, rounding of the zeros
+/// (≈ 1e-12 relative) over 2h ≈ 5e-9.
+fn central(space: &ParameterSpace, metric: &Metric, i: usize) -> f64 {
+    let h = 1e-4;
+    let p = space.parameters()[i].value;
+    let f = |x: f64| {
+        let m = space.model_with(&[(i, x)]).unwrap();
+        aris::metrics::evaluate(&m, std::slice::from_ref(metric), &MetricOptions::default())
+            .unwrap()[0]
+    };
+    (f(p * (1.0 + h)).ln() - f(p * (1.0 - h)).ln()) / ((1.0 + h).ln() - (1.0 - h).ln())
+}
+
+fn random_design(src: &str, prefix: &str, seed: u64) -> ParameterSpace {
+    use rand::{RngCore, SeedableRng};
+    let base = ParameterSpace::from_toml(src).unwrap();
+    let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(seed);
+    let changes: Vec<(usize, f64)> = base
+        .parameters()
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.path.starts_with(prefix) && !p.path.ends_with("zeta_tot"))
+        .map(|(i, p)| {
+            let u = (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+            (i, p.value * (0.6 * u - 0.3).exp())
+        })
+        .collect();
+    base.with_values(&changes).unwrap()
+}
+
+#[test]
+fn sensitivities_equal_central_differences_and_minus_one_half_for_the_pendulum_mass() {
+    use aris::sensitivity::sensitivities;
+    let cases = [
+        (
+            "braun1980-hydraulic.toml",
+            "isolator.",
+            "antiresonance_undamped_hz",
+        ),
+        (
+            "braun1980-mechanical.toml",
+            "isolator.",
+            "antiresonance_undamped_hz",
+        ),
+        (
+            "five-axis-system.toml",
+            "isolator.front_left.",
+            "antiresonance_undamped_hz.front_left",
+        ),
+    ];
+    for (file, prefix, metric) in cases {
+        for seed in 0..3u64 {
+            let src = example(file);
+            let space = random_design(&src, prefix, seed);
+            let m = Metric::parse(metric, space.base()).unwrap();
+            let all: Vec<usize> = (0..space.parameters().len()).collect();
+            let s = sensitivities(&space, &m, &all).unwrap();
+            for (path, exact) in &s.ranked {
+                let i = space.index(path).unwrap();
+                if space.parameters()[i].value == 0.0 {
+                    continue;
+                }
+                let cd = central(&space, &m, i);
+                assert!(
+                    (exact - cd).abs() <= 1e-6 * exact.abs() + 1e-8,
+                    "{file} seed {seed} {path}: exact {exact} vs central {cd}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_pendulum_mass_moves_the_tuning_as_its_inverse_square_root() {
+    use aris::sensitivity::sensitivities;
+    // Eq. (5): ω_a² = C / M_D with C free of M_D, so S = −1/2 for any k_v; Eq. (2) without bar
+    // inertia (I_D = 0: a = 0, b ∝ M_D) likewise. Dual numbers give it to rounding (4 ulp).
+    let hyd = ParameterSpace::from_toml(&example("braun1980-hydraulic.toml")).unwrap();
+    let mech = ParameterSpace::from_toml(&example("braun1980-mechanical.toml")).unwrap();
+    let i_d = mech.index("isolator.i_d").unwrap();
+    let mech = mech.with_values(&[(i_d, 0.0)]).unwrap();
+    for space in [hyd, mech] {
+        let m = Metric::parse("antiresonance_undamped_hz", space.base()).unwrap();
+        let p = space.index("isolator.m_d").unwrap();
+        let s = sensitivities(&space, &m, &[p]).unwrap();
+        assert!(
+            (s.ranked[0].1 + 0.5).abs() < 4.0 * f64::EPSILON,
+            "{}",
+            s.ranked[0].1
+        );
+    }
+}
