@@ -479,6 +479,27 @@ impl StudyFile {
         let parameter = space
             .index(r.path.get_ref())
             .map_err(|e| at(&r.path, &key("path"), e))?;
+        for (present, name) in [
+            (r.distribution.is_some(), "distribution"),
+            (r.mean.is_some(), "mean"),
+            (r.sigma.is_some(), "sigma"),
+            (r.sigma_rel.is_some(), "sigma_rel"),
+            (r.tolerance.is_some(), "tolerance"),
+            (r.tolerance_rel.is_some(), "tolerance_rel"),
+            (r.k.is_some(), "k"),
+            (r.lo.is_some(), "lo"),
+            (r.hi.is_some(), "hi"),
+            (r.median.is_some(), "median"),
+            (r.sigma_ln.is_some(), "sigma_ln"),
+        ] {
+            if present {
+                return Err(at(
+                    p,
+                    &key(name),
+                    "a sweep parameter takes a range (from, to, points, spacing) or values, not a distribution",
+                ));
+            }
+        }
         let spacing = match (&r.values, &r.from, &r.to) {
             (Some(v), None, None) => {
                 if r.points.is_some() || r.spacing.is_some() {
