@@ -32,7 +32,7 @@ impl fmt::Display for FileError {
 
 impl std::error::Error for FileError {}
 
-/// Reads and validates a model file.
+/// Reads and validates a model file (and the files it names, relative to it).
 pub fn load(path: &Path) -> Result<Model, FileError> {
     load_with_source(path).map(|(m, _)| m)
 }
@@ -45,7 +45,13 @@ pub fn load_with_source(path: &Path) -> Result<(Model, String), FileError> {
         at: None,
     })?;
     crate::write::protect(path);
-    let model = Model::from_toml(&source).map_err(|e| {
+    // Files the model names (`[fuselage] modes_from`) are relative to the model file.
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let resolve = |name: &str| -> Result<Vec<u8>, String> {
+        let p = dir.join(name);
+        std::fs::read(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))
+    };
+    let model = Model::from_toml_with(&source, &resolve).map_err(|e| {
         let at = e.span().map(|span| {
             let (line, col) = line_col(&source, span.start);
             let text = source.lines().nth(line - 1).unwrap_or("").to_string();

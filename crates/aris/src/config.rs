@@ -252,6 +252,12 @@ pub struct RawFuselage {
     pub point: Option<Vec<Spanned<RawPoint>>>,
     /// Elastic modes.
     pub mode: Option<Vec<Spanned<RawMode>>>,
+    /// A UFF file (dataset 55) to read the elastic modes from, relative to the model file.
+    pub modes_from: Option<Spanned<String>>,
+    /// The UFF mode numbers to take from `modes_from` (default: every mode in the file).
+    pub modes: Option<Spanned<Vec<Spanned<i64>>>>,
+    /// Point name (or isolator name) → UFF node number, for `modes_from`.
+    pub nodes: Option<Spanned<BTreeMap<String, Spanned<i64>>>>,
 }
 
 /// `[rotor]`: the rotor's blade-passage excitation.
@@ -352,6 +358,9 @@ pub enum Kind {
     System(crate::nodal::NodalSystem),
 }
 
+/// Returns the bytes of a file a model names (as written in the model), or why it cannot.
+pub type Resolver<'a> = dyn Fn(&str) -> std::result::Result<Vec<u8>, String> + 'a;
+
 /// A validated model: what the file describes, and its assembled linear model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
@@ -366,17 +375,37 @@ pub struct Model {
 }
 
 impl Model {
-    /// Parses and validates a model file's text.
+    /// Parses and validates a model file's text. A file that reads another file
+    /// (`[fuselage] modes_from`) needs [`Model::from_toml_with`].
     pub fn from_toml(source: &str) -> Result<Self> {
+        Self::from_toml_with_opt(source, None)
+    }
+
+    /// Parses and validates a model file's text; `resolve` returns the bytes of a file the
+    /// model names (`[fuselage] modes_from`), given the name as written, or a message why not.
+    pub fn from_toml_with(source: &str, resolve: &Resolver<'_>) -> Result<Self> {
+        Self::from_toml_with_opt(source, Some(resolve))
+    }
+
+    fn from_toml_with_opt(source: &str, resolve: Option<&Resolver<'_>>) -> Result<Self> {
         let raw: RawFile = toml::from_str(source).map_err(|e| Error::Parse {
             message: e.message().to_string(),
             span: e.span(),
         })?;
-        Self::from_raw(raw)
+        Self::from_raw_with_opt(raw, resolve)
     }
 
     /// Validates an already parsed file.
     pub fn from_raw(raw: RawFile) -> Result<Self> {
+        Self::from_raw_with_opt(raw, None)
+    }
+
+    /// Validates an already parsed file, reading the files it names through `resolve`.
+    pub fn from_raw_with(raw: RawFile, resolve: &Resolver<'_>) -> Result<Self> {
+        Self::from_raw_with_opt(raw, Some(resolve))
+    }
+
+    fn from_raw_with_opt(raw: RawFile, resolve: Option<&Resolver<'_>>) -> Result<Self> {
         let generic = raw.model.is_some()
             || raw.element.is_some()
             || raw.input.is_some()
@@ -399,7 +428,7 @@ impl Model {
         let title = raw.title.clone();
         let raw_rotor = raw.rotor.clone();
         let (kind, linear) = if system {
-            let sys = crate::system_config::system(&raw)?;
+            let sys = crate::system_config::system(&raw, resolve)?;
             let linear = sys.model()?;
             (Kind::System(sys), linear)
         } else if rigfile {

@@ -181,6 +181,26 @@ pub enum Error {
         found: String,
     },
 
+    /// Fuselage modes named by `[fuselage] modes_from` cannot be used: the UFF file cannot be
+    /// read, has no normal-mode dataset 55, lacks a node or a direction the model needs, or
+    /// holds complex modes. Names the model file's key (and its span), the UFF file, and the
+    /// dataset and line of the UFF file where the problem is.
+    #[error("`{key}`: {file}{}: {message}", uff_at(*dataset, *line))]
+    ModesFrom {
+        /// The model file's key, e.g. `fuselage.nodes.front_left`.
+        key: String,
+        /// The UFF file as the model names it.
+        file: String,
+        /// The dataset number (55), where one is at fault.
+        dataset: Option<u32>,
+        /// The line of the UFF file (1-based), where known.
+        line: Option<usize>,
+        /// What is wrong and what is needed.
+        message: String,
+        /// Byte range of the key's value in the model source.
+        span: Option<Range<usize>>,
+    },
+
     /// A dataset cannot be written to a UFF file as given (a label longer than its field or
     /// not ASCII, a node number or direction outside its field, a non-finite value, an
     /// abscissa that does not match the ordinate).
@@ -203,7 +223,8 @@ impl Error {
             | Error::InvalidParameter { span, .. }
             | Error::MissingParameter { span, .. }
             | Error::InvalidModel { span, .. }
-            | Error::CannotTune { span, .. } => span.clone(),
+            | Error::CannotTune { span, .. }
+            | Error::ModesFrom { span, .. } => span.clone(),
             _ => None,
         }
     }
@@ -213,6 +234,16 @@ impl Error {
 /// number was not read.
 fn uff_dataset(d: Option<u32>) -> String {
     d.map(|d| format!(" dataset {d}")).unwrap_or_default()
+}
+
+/// Where in a UFF file: " dataset 55, line 12", " line 3", or nothing.
+fn uff_at(dataset: Option<u32>, line: Option<usize>) -> String {
+    match (dataset, line) {
+        (Some(d), Some(l)) => format!(" dataset {d} (line {l})"),
+        (Some(d), None) => format!(" dataset {d}"),
+        (None, Some(l)) => format!(" line {l}"),
+        (None, None) => String::new(),
+    }
 }
 
 /// A value as a user would write it: plain for ordinary magnitudes, scientific otherwise

@@ -52,6 +52,7 @@
 pub mod config;
 pub mod error;
 pub mod frf;
+pub mod fuselage_modes;
 pub mod isolation;
 pub mod isolator;
 pub mod modes;

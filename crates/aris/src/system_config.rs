@@ -7,7 +7,9 @@ use std::ops::Range;
 use nalgebra::{Matrix3, Vector3};
 use toml::Spanned;
 
-use crate::config::{isolator, OneOrMany, PhysicalRange, Range_, RawFile, RawIsolator, Table};
+use crate::config::{
+    isolator, OneOrMany, PhysicalRange, Range_, RawFile, RawFuselage, RawIsolator, Resolver, Table,
+};
 use crate::error::{Error, Result};
 use crate::nodal::{
     ElasticMode, Fuselage, Gearbox, Link, NodalSystem, PlacedIsolator, Point, RigidBody,
@@ -131,8 +133,9 @@ fn positive(v: &Spanned<f64>, key: &str, what: &str) -> Result<f64> {
     Ok(x)
 }
 
-/// Builds and validates the system of a file that has `[gearbox]` or `[fuselage]`.
-pub(crate) fn system(raw: &RawFile) -> Result<NodalSystem> {
+/// Builds and validates the system of a file that has `[gearbox]` or `[fuselage]`; `resolve`
+/// gives the bytes of a `[fuselage] modes_from` file (without it, such a file is refused).
+pub(crate) fn system(raw: &RawFile, resolve: Option<&Resolver<'_>>) -> Result<NodalSystem> {
     let gb = raw
         .gearbox
         .as_ref()
@@ -394,6 +397,21 @@ pub(crate) fn system(raw: &RawFile) -> Result<NodalSystem> {
             hinge_bending,
         });
     }
+    if let Some(file) = &f.modes_from {
+        modes = modes_from(f, file, &points, &isolators, resolve)?;
+    } else {
+        for (key, span) in [
+            ("nodes", f.nodes.as_ref().map(|n| n.span())),
+            ("modes", f.modes.as_ref().map(|n| n.span())),
+        ] {
+            if let Some(span) = span {
+                return Err(bad(
+                    format!("`fuselage.{key}` belongs to modes read from a UFF file: give `fuselage.modes_from = \"FILE.uff\"` too"),
+                    span,
+                ));
+            }
+        }
+    }
     let sys = NodalSystem {
         gearbox,
         fuselage: Fuselage {
@@ -415,4 +433,145 @@ pub(crate) fn system(raw: &RawFile) -> Result<NodalSystem> {
         other => other,
     })?;
     Ok(sys)
+}
+
+/// The elastic modes of `[fuselage] modes_from`: checks the keys, reads the file through
+/// `resolve` and the modes at the nodes of `[fuselage.nodes]` (see [`crate::fuselage_modes`]).
+fn modes_from(
+    f: &RawFuselage,
+    file: &Spanned<String>,
+    points: &[Point],
+    isolators: &[PlacedIsolator],
+    resolve: Option<&Resolver<'_>>,
+) -> Result<Vec<ElasticMode>> {
+    use crate::fuselage_modes::{from_uff, KEY_FILE, KEY_MODES};
+    let name = file.get_ref();
+    if f.fixed == Some(true) {
+        return Err(bad(
+            "a fixed fuselage has no elastic modes: remove `fuselage.modes_from`".into(),
+            file.span(),
+        ));
+    }
+    if let Some(m) = f.mode.as_ref().and_then(|m| m.first()) {
+        return Err(bad(
+            "the elastic modes are read from `fuselage.modes_from`: remove the typed `[[fuselage.mode]]`s (or `modes_from`); to take only some of the file's modes, give `fuselage.modes = [1, 2, 4]`".into(),
+            m.span(),
+        ));
+    }
+    let Some(resolve) = resolve else {
+        return Err(bad(
+            format!("`fuselage.modes_from` = \"{name}\" reads a file, which needs a file resolver: load the model with `Model::from_toml_with` (the command line does)"),
+            file.span(),
+        ));
+    };
+    let table = f.nodes.as_ref().ok_or_else(|| Error::MissingParameter {
+        key: "fuselage.nodes".into(),
+        expected: format!("the UFF node number of each point the model uses, e.g. `[fuselage.nodes]` with `{} = 1203`", needed(points, isolators).first().map_or("front_left", |s| s.as_str())),
+        span: Some(file.span()),
+    })?;
+    let need = needed(points, isolators);
+    let mut nodes = Vec::new();
+    for (k, v) in table.get_ref() {
+        if !need.contains(k) {
+            return Err(bad(
+                format!("`fuselage.nodes.{k}`: no fuselage point or isolator (by its fuselage end) is named `{k}`; names: {}", need.join(", ")),
+                v.span(),
+            ));
+        }
+        if *v.get_ref() < 0 {
+            return Err(Error::InvalidParameter {
+                key: format!("fuselage.nodes.{k}"),
+                value: *v.get_ref() as f64,
+                expected: "a UFF node number is an integer ≥ 0".into(),
+                span: Some(v.span()),
+            });
+        }
+        nodes.push((k.clone(), *v.get_ref()));
+    }
+    if let Some(missing) = need.iter().find(|n| !table.get_ref().contains_key(*n)) {
+        return Err(Error::MissingParameter {
+            key: format!("fuselage.nodes.{missing}"),
+            expected: format!("the UFF node number of `{missing}` (every named point and every isolator's fuselage end needs one), e.g. `{missing} = 1203`"),
+            span: Some(table.span()),
+        });
+    }
+    let select: Option<Vec<i64>> = f
+        .modes
+        .as_ref()
+        .map(|m| m.get_ref().iter().map(|x| *x.get_ref()).collect());
+    if let Some(m) = &f.modes {
+        if m.get_ref().is_empty() {
+            return Err(bad(
+                "`fuselage.modes` is empty: list UFF mode numbers, or leave it out to take every mode".into(),
+                m.span(),
+            ));
+        }
+    }
+    let with_span = |e: Error| match e {
+        Error::ModesFrom {
+            key,
+            file: uff,
+            dataset,
+            line,
+            message,
+            ..
+        } => {
+            let span = if key == KEY_MODES {
+                f.modes.as_ref().map(|m| m.span())
+            } else if let Some(n) = key.strip_prefix("fuselage.nodes.") {
+                table.get_ref().get(n).map(|v| v.span())
+            } else {
+                None
+            }
+            .unwrap_or(file.span());
+            Error::ModesFrom {
+                key,
+                file: uff,
+                dataset,
+                line,
+                message,
+                span: Some(span),
+            }
+        }
+        other => other,
+    };
+    let bytes = resolve(name).map_err(|message| Error::ModesFrom {
+        key: KEY_FILE.into(),
+        file: name.clone(),
+        dataset: None,
+        line: None,
+        message,
+        span: Some(file.span()),
+    })?;
+    let read = from_uff(&bytes, name, &nodes, select.as_deref()).map_err(with_span)?;
+    // Rotations where a hinge's bending stiffness needs them.
+    for iso in isolators.iter().filter(|i| i.hinge_bending > 0.0) {
+        let n = &iso.fuselage_point_name;
+        for (j, &ndv) in read.values_per_node.iter().enumerate() {
+            if ndv < 6 {
+                let node = nodes.iter().find(|(k, _)| k == n).map_or(0, |x| x.1);
+                let (mode, line) = read.sources[j];
+                return Err(with_span(Error::ModesFrom {
+                    key: format!("fuselage.nodes.{n}"),
+                    file: name.clone(),
+                    dataset: Some(55),
+                    line: Some(line),
+                    message: format!("the hinge bending stiffness of isolator `{}` needs the rotations RX, RY, RZ at node {node}, but mode {mode} gives only X, Y, Z (3 values per node)", iso.name),
+                    span: None,
+                }));
+            }
+        }
+    }
+    Ok(read.modes)
+}
+
+/// The names a mode shape is needed at: the named points, then each isolator's fuselage end.
+fn needed(points: &[Point], isolators: &[PlacedIsolator]) -> Vec<String> {
+    let mut v: Vec<String> = points.iter().map(|p| p.name.clone()).collect();
+    for i in isolators {
+        if !v.contains(&i.fuselage_point_name) {
+            v.push(i.fuselage_point_name.clone());
+        }
+    }
+    v
 }
