@@ -1410,3 +1410,118 @@ fn modes_uff_matches_json() {
         );
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// Fuselage modes from a UFF file (`[fuselage] modes_from`, issue 11).
+
+/// The UFF example gives the same modes and FRF as the typed elastic example (the library's
+/// tests hold the response to 1e-12; here the CLI's file resolution, relative to the model
+/// file wherever aris is run from).
+#[test]
+fn modes_from_uff_example_matches_the_typed_example() {
+    let elsewhere = tempfile::tempdir().unwrap();
+    let run = |name: &str, args: &[&str]| -> Value {
+        let out = aris()
+            .current_dir(elsewhere.path())
+            .arg("--json")
+            .args(args)
+            .arg(ex(name))
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let a = run("five-axis-system-uff.toml", &["modes"]);
+    let b = run("five-axis-system-elastic.toml", &["modes"]);
+    assert_eq!(a["modes"], b["modes"]);
+    assert!(a["modes"].as_array().unwrap().len() > 3);
+}
+
+/// Each bad `modes_from` input: exit code 2 and one message naming the model file and line,
+/// the key, the UFF file, the dataset and the node.
+#[test]
+fn modes_from_bad_input_names_file_key_and_node() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = std::fs::read_to_string(examples().join("five-axis-system-uff.toml")).unwrap();
+    let uff = std::fs::read_to_string(examples().join("fuselage-modes.uff")).unwrap();
+    let cases: Vec<(&str, String, String, Vec<&str>)> = vec![
+        (
+            "missing file",
+            toml.replace("\"fuselage-modes.uff\"", "\"nowhere.uff\""),
+            uff.clone(),
+            vec!["fuselage.modes_from", "nowhere.uff", "cannot read"],
+        ),
+        (
+            "unknown node",
+            toml.replace("pilot_seat = 201", "pilot_seat = 9999"),
+            uff.clone(),
+            vec![
+                "fuselage.nodes.pilot_seat",
+                "node 9999",
+                "fuselage-modes.uff dataset 55 (line",
+            ],
+        ),
+        (
+            "missing direction",
+            toml.replacen(
+                "name = \"front_left\"\n",
+                "name = \"front_left\"\nhinge_bending_stiffness = 1e3\n",
+                1,
+            ),
+            uff.clone(),
+            vec![
+                "fuselage.nodes.front_left",
+                "RX, RY, RZ at node 101",
+                "dataset 55",
+            ],
+        ),
+        (
+            "complex set",
+            toml.clone(),
+            // Record 6's analysis type 2 (normal mode) → 3 (complex eigenvalue) in mode 1.
+            uff.replacen(
+                "         1         2         2         8         2         3",
+                "         1         3         2         8         2         3",
+                1,
+            ),
+            vec![
+                "fuselage.modes_from",
+                "real normal-mode set",
+                "dataset 55 (line",
+            ],
+        ),
+        (
+            "no dataset 55",
+            toml.clone(),
+            uff[..uff.find("    -1\n    -1\n    55").unwrap() + 7].to_string(),
+            vec!["fuselage.modes_from", "no dataset 55", "2411"],
+        ),
+        (
+            "malformed",
+            toml.clone(),
+            uff.replacen("9.500000e+00", "9.5zzzzze+00", 1),
+            vec![
+                "fuselage.modes_from",
+                "not a readable UFF file",
+                "dataset 55 (line",
+            ],
+        ),
+    ];
+    for (what, t, u, needles) in cases {
+        let model = dir.path().join("system.toml");
+        std::fs::write(&model, &t).unwrap();
+        std::fs::write(dir.path().join("fuselage-modes.uff"), &u).unwrap();
+        let out = aris().arg("modes").arg(&model).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{what}: {err}");
+        assert!(err.contains("system.toml:"), "{what}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{what}: `{n}` not in {err}");
+        }
+        assert!(!err.contains("panicked"), "{what}: {err}");
+    }
+}
