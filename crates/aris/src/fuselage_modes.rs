@@ -20,7 +20,8 @@
 //! not a normal-mode set, other than 3 or 6 values per node, a modal mass that is not positive
 //! (0, as some writers leave it, says nothing of the scaling), a hysteretic damping ratio other
 //! than 0 (the model's modal damping is viscous), a damping ratio outside [0, 1), a node the
-//! dataset does not hold, a selected mode number that is not in the file or one given twice.
+//! dataset does not hold, a selected mode number that is not in the file or one given twice,
+//! a node whose displacement coordinate system (datasets 15, 2411) is not the global one.
 
 use crate::error::{Error, Result};
 use crate::nodal::{ElasticMode, ShapeAt};
@@ -111,6 +112,28 @@ pub fn from_uff(
                 }
             ),
         ));
+    }
+    // Values are taken in the model's (global) axes: a node whose displacement coordinate
+    // system (datasets 15/2411) is a local one would be silently misread, so it is refused.
+    for e in &uff.entries {
+        if let Dataset::Nodes15(ns) | Dataset::Nodes2411(ns) = &e.dataset {
+            for (name, node) in nodes {
+                if let Some(n) = ns
+                    .iter()
+                    .find(|n| n.label == *node && n.displacement_cs != 0)
+                {
+                    return Err(err(
+                        &format!("fuselage.nodes.{name}"),
+                        Some(e.dataset.number()),
+                        Some(e.line),
+                        format!(
+                            "node {node}'s displacement coordinate system is {} (not the global 0): its mode shape values are in a local frame, which aris does not rotate; export them in the global frame",
+                            n.displacement_cs
+                        ),
+                    ));
+                }
+            }
+        }
     }
     let number = |s: &uff::Uff55| match &s.analysis {
         Analysis55::NormalMode { mode, .. } | Analysis55::ComplexMode { mode, .. } => Some(*mode),

@@ -557,6 +557,21 @@ fn bad_input_is_one_clear_error_each() {
     let (e, _) = error_of(from, &format!("{tail}{typed}"), good.clone());
     assert!(e.to_string().contains("remove the typed"), "{e}");
 
+    // A node whose values are in a local displacement coordinate system.
+    let mut f = uff::read(&good).unwrap();
+    if let Dataset::Nodes2411(ns) = &mut f.entries[0].dataset {
+        ns[2].displacement_cs = 4;
+    }
+    let local = uff::write(&f.entries.into_iter().map(|e| e.dataset).collect::<Vec<_>>()).unwrap();
+    let (e, _) = error_of(from, &tail, local);
+    let m = e.to_string();
+    assert!(
+        m.contains("fuselage.nodes.rear_left")
+            && m.contains("dataset 2411")
+            && m.contains("coordinate system is 4"),
+        "{m}"
+    );
+
     // `[fuselage.nodes]` without a file.
     let (e, _) = error_of("", &tail, good);
     assert!(e.to_string().contains("modes_from"), "{e}");
