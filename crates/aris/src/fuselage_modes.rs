@@ -226,7 +226,7 @@ pub fn from_uff(
         };
         if let Some((_, first)) = seen.iter().find(|(m, _)| *m == mode) {
             return Err(at(format!(
-                "mode {mode} appears twice (datasets on lines {first} and {line}); give `fuselage.modes = [...]` from one load case or split the file"
+                "mode {mode} appears twice (datasets on lines {first} and {line}): a file of several load cases; give `modes_from` a file of one load case"
             )));
         }
         seen.push((mode, line));

@@ -557,6 +557,12 @@ fn bad_input_is_one_clear_error_each() {
     let (e, _) = error_of(from, &format!("{tail}{typed}"), good.clone());
     assert!(e.to_string().contains("remove the typed"), "{e}");
 
+    // The same mode number twice (two load cases in one file).
+    let mut sets = example_sets();
+    sets.push(sets[0].clone());
+    let (e, _) = error_of(from, &tail, write55(sets));
+    assert!(e.to_string().contains("mode 1 appears twice"), "{e}");
+
     // A node whose values are in a local displacement coordinate system.
     let mut f = uff::read(&good).unwrap();
     if let Dataset::Nodes2411(ns) = &mut f.entries[0].dataset {
