@@ -342,13 +342,14 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(12))]
 
     /// Random elastic fuselages written to UFF with modal mass m ≠ 1 (shapes √m times the
-    /// mass-normalised ones), read through `modes_from`, against the same modes typed:
+    /// mass-normalised ones; with rotations, every isolator gets stiff quasi-hinges that use
+    /// them), read through `modes_from`, against the same modes typed:
     /// (a) as read and renormalised by hand (φ/√m, modal_mass 1): the same numbers, so the same
     ///     response to 1e-12;
     /// (b) as read with `modal_mass = m` and the shapes unscaled: the same physics on a
     ///     differently scaled modal coordinate, so the response agrees to the rounding of two
     ///     different assemblies amplified by the dynamic stiffness's conditioning (isolator
-    ///     stiffnesses of 10⁸ N/m beside modal stiffnesses of 10⁻¹–10⁵): observed ≤ 4.2e-8
+    ///     stiffnesses of 10⁸ N/m beside modal stiffnesses of 10⁻¹–10⁵): observed ≤ 5.2e-8
     ///     over these cases (`ARIS_WORST=1 … -- --nocapture` prints it), asserted 1e-6.
     #[test]
     fn random_fuselages_from_uff_match_typed((modes, masses, ndv, first) in random_modes()) {
@@ -358,13 +359,23 @@ proptest! {
         let bytes = uff::write(&sets).unwrap();
         let read = as_read(&bytes);
         let resolve = with_file("f.uff", bytes);
+        // With rotations, stiff quasi-hinges that use them (bending needs the rotations).
+        let hinges = |t: String| if ndv == 6 {
+            t.replace("[[isolator]]\n", "[[isolator]]\nhinge_bending_stiffness = 1e3\nhinge_lateral_stiffness = 1e4\n")
+        } else {
+            t
+        };
         let from = Model::from_toml_with(
-            &five_axis("modes_from = \"f.uff\"", &nodes_table()),
+            &hinges(five_axis("modes_from = \"f.uff\"", &nodes_table())),
             &resolve,
         ).unwrap();
         let normalised: Vec<ElasticMode> = read.iter().map(mass_normalised).collect();
-        let typed = Model::from_toml(&five_axis("", &typed_modes(&normalised))).unwrap();
-        let unscaled = Model::from_toml(&five_axis("", &typed_modes(&read))).unwrap();
+        let typed = Model::from_toml(&hinges(five_axis("", &typed_modes(&normalised)))).unwrap();
+        let unscaled = Model::from_toml(&hinges(five_axis("", &typed_modes(&read)))).unwrap();
+        prop_assert_eq!(
+            system_of(&from).isolators.iter().all(|i| i.hinge_bending == 1e3),
+            ndv == 6
+        );
         prop_assert_eq!(&system_of(&from).fuselage.modes, &system_of(&typed).fuselage.modes);
         assert_same_response(&from, &typed, 1e-12, "mass-normalised");
         assert_same_response(&from, &unscaled, 1e-6, "modal mass typed");
