@@ -201,6 +201,12 @@ pub fn run(cli: &Cli) -> Result<()> {
             let (input, outs) = resolve(&model, channels, input.as_deref())?;
             cmd_zeros(file, &model, input, &outs, cli.json)
         }
+        Command::Export { file, matrices } => {
+            let args = crate::export::ExportArgs {
+                matrices: matrices.as_deref(),
+            };
+            crate::export::run(file, &args, cli.json)
+        }
     }
 }
 
@@ -548,26 +554,9 @@ fn cmd_frf(
     let phases: Vec<Vec<f64>> = frf.channels.iter().map(|c| c.phase_deg()).collect();
     let mut written = Vec::new();
     if let Some(path) = csv_path {
-        let mut header = vec!["freq_hz".to_string()];
-        for c in &frf.channels {
-            header.push(format!("{}_mag", c.output));
-            header.push(format!("{}_phase_deg", c.output));
-        }
+        let names: Vec<&str> = frf.channels.iter().map(|c| c.output.as_str()).collect();
         crate::write::stream(path, |out| {
-            let mut w = csv::Writer::from_writer(out);
-            w.write_record(&header).map_err(csv_io)?;
-            let mut rec = Vec::with_capacity(header.len());
-            for (n, f) in freqs.iter().enumerate() {
-                rec.clear();
-                rec.push(format!("{f:.10e}"));
-                for (m, p) in mags.iter().zip(&phases) {
-                    rec.push(format!("{:.10e}", m[n]));
-                    rec.push(format!("{:.6}", p[n]));
-                }
-                w.write_record(&rec).map_err(csv_io)?;
-            }
-            w.flush()?;
-            Ok(())
+            Ok(crate::emit::frf_csv(out, freqs, &names, &mags, &phases)?)
         })?;
         written.push(path.display().to_string());
     }
@@ -610,28 +599,30 @@ fn cmd_frf(
         written.push(path.display().to_string());
     }
     if json_out {
-        // Streamed: serialised straight to standard output, never built as one text. Fields
-        // in alphabetical order, as `json!`'s sorted maps print them.
-        let channels: Vec<FrfChannelJson> = frf
+        // Streamed: written straight to standard output in serde_json's pretty layout, never
+        // built as one text (see emit.rs). Fields in alphabetical order, as `json!` prints.
+        let channels: Vec<crate::emit::FrfJsonChannel> = frf
             .channels
             .iter()
             .zip(mags.iter().zip(&phases))
-            .map(|(c, (m, p))| FrfChannelJson {
-                im: Parts(&c.values, |v| v.im),
-                magnitude: m,
+            .map(|(c, (m, p))| crate::emit::FrfJsonChannel {
                 name: &c.output,
-                phase_deg: p,
-                re: Parts(&c.values, |v| v.re),
                 unit: &c.unit,
+                values: &c.values,
+                magnitude: m,
+                phase_deg: p,
             })
             .collect();
-        return crate::out::json(&FrfJson {
-            channels,
-            file: file.display().to_string(),
+        let file = file.display().to_string();
+        let doc = crate::emit::FrfJson {
+            channels: &channels,
+            file: &file,
             frequencies_hz: freqs,
             input: &lm.inputs()[input].name,
+            method: None,
             written: &written,
-        });
+        };
+        return crate::out::stream(|w| crate::emit::frf_json(w, &doc));
     }
     let mut tab = table();
     tab.set_header(vec![
@@ -681,35 +672,6 @@ fn cmd_frf(
         crate::outln!("wrote {w}");
     }
     Ok(())
-}
-
-/// `aris frf --json`.
-#[derive(serde::Serialize)]
-struct FrfJson<'a> {
-    channels: Vec<FrfChannelJson<'a>>,
-    file: String,
-    frequencies_hz: &'a [f64],
-    input: &'a str,
-    written: &'a [String],
-}
-
-#[derive(serde::Serialize)]
-struct FrfChannelJson<'a> {
-    im: Parts<'a>,
-    magnitude: &'a [f64],
-    name: &'a str,
-    phase_deg: &'a [f64],
-    re: Parts<'a>,
-    unit: &'a str,
-}
-
-/// One part of complex values, serialised as an array without collecting it.
-struct Parts<'a>(&'a [C64], fn(&C64) -> f64);
-
-impl serde::Serialize for Parts<'_> {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        s.collect_seq(self.0.iter().map(self.1))
-    }
 }
 
 fn argmax_min(v: &[f64]) -> (usize, usize) {
@@ -974,20 +936,10 @@ fn cmd_time(
     let (th, data) = time_channels(model, exc, &opts, a.channels)?;
     let mut written = Vec::new();
     if let Some(path) = a.csv {
-        let mut header = vec!["t_s".to_string()];
-        header.extend(data.iter().map(|d| d.channel.name.clone()));
+        let names: Vec<&str> = data.iter().map(|d| d.channel.name.as_str()).collect();
+        let samples: Vec<&[f64]> = data.iter().map(|d| d.samples.as_slice()).collect();
         crate::write::stream(path, |out| {
-            let mut w = csv::Writer::from_writer(out);
-            w.write_record(&header).map_err(csv_io)?;
-            let mut rec = Vec::with_capacity(header.len());
-            for (n, t) in th.t.iter().enumerate() {
-                rec.clear();
-                rec.push(format!("{t:.9e}"));
-                rec.extend(data.iter().map(|d| format!("{:.9e}", d.samples[n])));
-                w.write_record(&rec).map_err(csv_io)?;
-            }
-            w.flush()?;
-            Ok(())
+            Ok(crate::emit::time_csv(out, &th.t, &names, &samples)?)
         })?;
         written.push(path.display().to_string());
     }

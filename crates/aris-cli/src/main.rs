@@ -8,6 +8,8 @@
 //! temporary files.
 
 mod commands;
+mod emit;
+mod export;
 mod limits;
 mod load;
 mod out;
@@ -147,6 +149,15 @@ pub enum Command {
         #[arg(long)]
         input: Option<String>,
     },
+    /// Export the model's linear system (M, C, K, B, output rows, names) for other tools.
+    Export {
+        /// The model file (TOML).
+        file: PathBuf,
+        /// Write the reduced second-order matrices (and the original ones with their
+        /// constraints) as JSON to this file.
+        #[arg(long)]
+        matrices: Option<PathBuf>,
+    },
 }
 
 impl Command {
@@ -158,7 +169,8 @@ impl Command {
             | Command::Frf { file, .. }
             | Command::Time { file, .. }
             | Command::Report { file, .. }
-            | Command::Zeros { file, .. } => file,
+            | Command::Zeros { file, .. }
+            | Command::Export { file, .. } => file,
         }
     }
 }

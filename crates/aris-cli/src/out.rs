@@ -55,6 +55,13 @@ pub fn json<T: Serialize + ?Sized>(value: &T) -> Result<()> {
     w.write_all(b"\n").and_then(|()| w.flush()).map_err(failed)
 }
 
+/// Runs a writer on standard output (buffered), its failures as [`StdoutError`] (so a closed
+/// pipe ends the run quietly); used by the streamed writers of `emit.rs`.
+pub fn stream(fill: impl FnOnce(&mut dyn Write) -> io::Result<()>) -> Result<()> {
+    let mut w = BufWriter::with_capacity(1 << 16, io::stdout().lock());
+    fill(&mut w).and_then(|()| w.flush()).map_err(failed)
+}
+
 /// Flushes standard output at the end of a run.
 pub fn flush() -> Result<()> {
     io::stdout().flush().map_err(failed)
