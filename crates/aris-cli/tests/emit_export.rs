@@ -205,9 +205,10 @@ fn csolve(mut z: Vec<Vec<C>>, mut b: Vec<C>) -> Vec<C> {
         b.swap(k, p);
         for i in k + 1..n {
             let l = cdiv(z[i][k], z[k][k]);
-            for j in k..n {
-                let t = cmul(l, z[k][j]);
-                z[i][j] = (z[i][j].0 - t.0, z[i][j].1 - t.1);
+            let pivot_row = z[k].clone();
+            for (zij, &zkj) in z[i].iter_mut().zip(&pivot_row).skip(k) {
+                let t = cmul(l, zkj);
+                *zij = (zij.0 - t.0, zij.1 - t.1);
             }
             let t = cmul(l, b[k]);
             b[i] = (b[i].0 - t.0, b[i].1 - t.1);
