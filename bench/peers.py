@@ -94,6 +94,8 @@ def bench(fn, budget):
     t0 = time.perf_counter()
     result = fn()
     first = time.perf_counter() - t0
+    if budget <= 0:  # agreement only: the one call
+        return result, dict(median_s=first, min_s=first, reps=1, first_s=first)
     reps = int(max(3, min(31, budget / max(first, 1e-9))))
     if first > budget:
         reps = 2
@@ -228,6 +230,19 @@ def frf_peers(sy, w, one, have_c):
             return rk.Modal(lam, Phi, beta)(w)
         peers["C modal"] = c_modal
     return peers
+
+
+def modal_tolerance(sy):
+    """The modal peers' own rounding bound: eigenvalues of A = [[0, I], [−M⁻¹K, −M⁻¹C]] carry
+    an absolute error of about ε‖A‖, and near the least damped pole the response's relative
+    error is that over the pole's distance |Re λ| from the axis (2 ε‖A‖/|Re λ|, twice for
+    the residue). With stiff modes (‖A‖ ≈ 2.5e8 s⁻² at n = 200) beside 0.4 s⁻¹ of damping
+    this is far above 1e-9, so those peers are checked to it (and say so)."""
+    import numpy as np
+    import scipy.linalg as sla
+    A, _ = sy.state_space()
+    lam = sla.eigvals(A)
+    return float(2 * np.finfo(float).eps * np.linalg.norm(A, 1) / np.min(np.abs(lam.real)))
 
 
 def frf_agreement(sy, X, w, check):
@@ -447,18 +462,26 @@ def main():
     ap.add_argument("--smoke", action="store_true", help="tiny sizes, agreement only")
     ap.add_argument("--only", default=None, help="comma-separated workload names")
     ap.add_argument("--budget", type=float, default=None,
-                    help="seconds of repetitions per cell (default 3, smoke 0.2)")
+                    help="seconds of repetitions per cell (default 3; 0 = one call, the "
+                         "smoke default)")
     ap.add_argument("--limit", type=float, default=60.0,
                     help="skip a peer whose estimated time exceeds this many seconds")
     ap.add_argument("--json", default=os.path.join(TARGET, "bench", "peers.json"))
     ap.add_argument("--md", default=os.path.join(TARGET, "bench", "peers.md"))
     ap.add_argument("--no-c", action="store_true", help="skip the C peers")
     ap.add_argument("--peak", action="store_true", help="measure the FMA peak (bench/c/peak.c)")
+    ap.add_argument("--cost-vs-n", type=int, default=None,
+                    help="aris alone at 1e2 .. 1eK frequencies, 3 coordinates (default 7; smoke 0)")
+    ap.add_argument("--blas-threads", type=int, default=None,
+                    help="OPENBLAS_NUM_THREADS for the peers (default: unset, all cores)")
     args = ap.parse_args()
+    if args.blas_threads is not None and "OPENBLAS_NUM_THREADS" not in os.environ:
+        os.environ["OPENBLAS_NUM_THREADS"] = str(args.blas_threads)
+        os.environ["OMP_NUM_THREADS"] = str(args.blas_threads)
     ensure_venv()
     import numpy as np
 
-    budget = args.budget if args.budget is not None else (0.2 if args.smoke else 3.0)
+    budget = args.budget if args.budget is not None else (0.0 if args.smoke else 3.0)
     have_c = not args.no_c and shutil.which("gcc") is not None
     if have_c:
         sys.path.insert(0, HERE)
@@ -475,6 +498,9 @@ def main():
            "--budget", str(budget)]
     if args.smoke:
         cmd.append("--smoke")
+    cost = args.cost_vs_n if args.cost_vs_n is not None else (0 if args.smoke else 7)
+    if cost >= 2:
+        cmd += ["--cost-vs-n", str(cost)]
     if args.only:
         cmd += ["--only", args.only]
     sh(cmd)
@@ -531,6 +557,7 @@ def main():
                 # Probe on a short grid to skip peers that would take longer than --limit.
                 probe_n = min(size, 50)
                 sub = frf_peers(sy, wgrid[:probe_n], one, have_c)[peer]
+                sub()  # imports, first-call set-up
                 t0 = time.perf_counter()
                 sub()
                 est = (time.perf_counter() - t0) * size / probe_n
@@ -540,7 +567,12 @@ def main():
                                      estimate_s=est, aris_s=w["timing"]["median_s"]))
                     continue
                 X, t = bench(fn, budget)
-                record(w, peer, t, frf_agreement(sy, X, wgrid, check), 1e-9)
+                tol, note = 1e-9, ""
+                if "modal" in peer:
+                    tol = max(1e-9, modal_tolerance(sy))
+                    if tol > 1e-9:
+                        note = f"tol {tol:.1e}: the modal peer's own rounding bound"
+                record(w, peer, t, frf_agreement(sy, X, wgrid, check), tol, note)
         elif name.startswith("time_"):
             for peer, (fn, tol) in time_peers(sy, w["steps"], have_c).items():
                 Y, t = bench(fn, budget)
@@ -573,6 +605,8 @@ def main():
     peak = None
     if args.peak and have_c:
         peak = measure_peak()
+    env["OPENBLAS_NUM_THREADS"] = os.environ.get("OPENBLAS_NUM_THREADS")
+    env["loadavg"] = open("/proc/loadavg").read().split()[:3]
     doc = dict(machine=env, peak=peak, smoke=args.smoke, budget_s=budget, aris=ours, rows=rows,
                failures=failures)
     with open(args.json, "w") as fh:

@@ -136,13 +136,13 @@ pub fn workloads(smoke: bool) -> Vec<Workload> {
         w("frf_n24", 24, Kind::Frf { all: true }, 100_000, 1_000),
         w("frf_n200", 200, Kind::Frf { all: true }, 1_000, 20),
         w("modes_n24", 24, Kind::Modes, 1, 1),
-        w("modes_n200", 200, Kind::Modes, 1, 1),
         w("zeros_n24", 24, Kind::Zeros, 1, 1),
         w("time_n3", 3, Kind::Time, 1_000_000, 2_000),
         w("time_n24", 24, Kind::Time, 1_000_000, 2_000),
         w("setup_n200", 200, Kind::Setup, 1, 1),
     ];
     if !smoke {
+        v.push(w("modes_n200", 200, Kind::Modes, 1, 1));
         v.push(w("modes_n1000", 1000, Kind::Modes, 1, 1));
         v.push(w("zeros_n200", 200, Kind::Zeros, 1, 1));
         v.push(w("setup_n1000", 1000, Kind::Setup, 1, 1));

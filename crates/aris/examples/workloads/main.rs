@@ -30,11 +30,19 @@ fn median(mut t: Vec<f64>) -> f64 {
     }
 }
 
-/// Median seconds of `f` (after one warm-up call, whose result is returned).
+/// Median seconds of `f` (after one warm-up call, whose result is returned); with a budget
+/// of 0, only that call.
 fn time_it<T>(budget: f64, mut f: impl FnMut() -> T) -> (T, Value) {
     let t0 = Instant::now();
     let first = f();
     let t_first = t0.elapsed().as_secs_f64();
+    if budget <= 0.0 {
+        // Agreement only (smoke): the one call.
+        return (
+            first,
+            json!({ "median_s": t_first, "min_s": t_first, "reps": 1, "first_s": t_first }),
+        );
+    }
     let reps = ((budget / t_first.max(1e-9)) as usize).clamp(3, 31);
     let mut ts = Vec::with_capacity(reps);
     for _ in 0..reps {
