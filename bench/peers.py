@@ -94,11 +94,9 @@ def bench(fn, budget):
     t0 = time.perf_counter()
     result = fn()
     first = time.perf_counter() - t0
-    if budget <= 0:  # agreement only: the one call
+    if budget <= 0 or first > budget:  # agreement only, or a long call: that one call
         return result, dict(median_s=first, min_s=first, reps=1, first_s=first)
     reps = int(max(3, min(31, budget / max(first, 1e-9))))
-    if first > budget:
-        reps = 2
     ts = []
     for _ in range(reps):
         t0 = time.perf_counter()
@@ -474,7 +472,14 @@ def main():
                     help="aris alone at 1e2 .. 1eK frequencies, 3 coordinates (default 7; smoke 0)")
     ap.add_argument("--blas-threads", type=int, default=None,
                     help="OPENBLAS_NUM_THREADS for the peers (default: unset, all cores)")
+    ap.add_argument("--render", default=None, metavar="RUN.json",
+                    help="only print the markdown table of an earlier run's JSON")
     args = ap.parse_args()
+    if args.render:
+        with open(args.render) as fh:
+            doc = json.load(fh)
+        print(table(doc["rows"], doc["aris"], doc.get("peak")))
+        return
     if args.blas_threads is not None and "OPENBLAS_NUM_THREADS" not in os.environ:
         os.environ["OPENBLAS_NUM_THREADS"] = str(args.blas_threads)
         os.environ["OMP_NUM_THREADS"] = str(args.blas_threads)
@@ -583,9 +588,11 @@ def main():
                 if fn == "dgeev":
                     import refkernels as rk
                     A, _ = sy.state_space()
-                    t1, _ = rk.eig_bench(A, 1, True)
-                    reps = int(max(3, min(31, budget / max(t1[0], 1e-9))))
-                    ts, lam = rk.eig_bench(A, reps, True)
+                    ts, lam = rk.eig_bench(A, 1, True)
+                    if 0 < budget and ts[0] < budget:
+                        reps = int(max(3, min(31, budget / max(ts[0], 1e-9))))
+                        ts, lam = rk.eig_bench(A, reps, True)
+                    reps = ts.size
                     t = dict(median_s=float(np.median(ts)), min_s=float(ts.min()), reps=reps)
                 else:
                     lam, t = bench(fn, budget)
@@ -650,6 +657,16 @@ def table(rows, ours, peak):
         for p in peak:
             if "gflops" in p:
                 out += f"| {p['bench']} | {p['threads']} | {p['gflops']} |\n"
+        best = max((p["gflops"] for p in peak if p.get("bench") == "fma_avx512"), default=None)
+        small = next((w for w in ours["workloads"] if w["name"] == "frf_n3" and "timing" in w), None)
+        if best and small:
+            n = 3
+            flops = 8 / 3 * n ** 3 + 11 * n ** 2  # direct complex LU + solve, one right-hand side
+            rate = small["size"] / small["timing"]["median_s"]
+            out += (f"\nSmall-system path (3 coordinates): {rate:.3g} points/s × {flops:.0f} flops "
+                    f"per point (complex LU (8/3)n³ + 11n²) = {rate * flops / 1e9:.3g} GFLOP/s, "
+                    f"{100 * rate * flops / 1e9 / best:.2g} % of the measured AVX-512 FMA peak "
+                    f"({best} GFLOP/s on {max(p['threads'] for p in peak)} threads).\n")
     return out
 
 

@@ -8,7 +8,7 @@
 //! Each workload loads its model file (`bench/models/n<N>.toml`, or `$ARIS_BENCH_MODELS`),
 //! then times only the engine call (parsing and start-up excluded): one warm-up call, then
 //! repetitions until about `--budget` seconds (at least 3, at most 31), and reports the
-//! median. Check values (responses at up to 64 evenly spaced points, eigenvalues, zeros, time
+//! median; a call longer than the budget is measured once (that call). Check values (responses at up to 64 evenly spaced points, eigenvalues, zeros, time
 //! samples, each with the channel's largest magnitude over the whole run as its scale) let
 //! `bench/peers.py` compare every peer against aris. `--cost-vs-n K` adds the 3-coordinate
 //! response at 1e2 … 1eK frequencies (cost linear in N).
@@ -36,8 +36,8 @@ fn time_it<T>(budget: f64, mut f: impl FnMut() -> T) -> (T, Value) {
     let t0 = Instant::now();
     let first = f();
     let t_first = t0.elapsed().as_secs_f64();
-    if budget <= 0.0 {
-        // Agreement only (smoke): the one call.
+    if budget <= 0.0 || t_first > budget {
+        // Agreement only (smoke), or a call longer than the budget: the one call.
         return (
             first,
             json!({ "median_s": t_first, "min_s": t_first, "reps": 1, "first_s": t_first }),
