@@ -472,6 +472,9 @@ def main():
                     help="aris alone at 1e2 .. 1eK frequencies, 3 coordinates (default 7; smoke 0)")
     ap.add_argument("--blas-threads", type=int, default=None,
                     help="OPENBLAS_NUM_THREADS for the peers (default: unset, all cores)")
+    ap.add_argument("--profile", default=os.environ.get("ARIS_BENCH_PROFILE", "release"),
+                    help="cargo profile for aris (default release; `dev` reuses a debug build "
+                         "for a smoke run, timings then mean nothing)")
     ap.add_argument("--render", default=None, metavar="RUN.json",
                     help="only print the markdown table of an earlier run's JSON")
     args = ap.parse_args()
@@ -495,11 +498,13 @@ def main():
 
     sizes = ["3", "24", "200"] if args.smoke else ["3", "24", "200", "1000"]
     sh([sys.executable, os.path.join(HERE, "gen_models.py"), "--n", *sizes])
-    sh(["cargo", "build", "--release", "-q", "-p", "aris-cli"])
-    sh(["cargo", "build", "--release", "-q", "-p", "aris", "--example", "workloads"])
-    aris = os.path.join(TARGET, "release", "aris")
+    profile = args.profile
+    sub = "debug" if profile == "dev" else profile
+    sh(["cargo", "build", "--profile", profile, "-q", "-p", "aris-cli"])
+    sh(["cargo", "build", "--profile", profile, "-q", "-p", "aris", "--example", "workloads"])
+    aris = os.path.join(TARGET, sub, "aris")
     aris_json = os.path.join(out_dir, "aris-workloads.json")
-    cmd = [os.path.join(TARGET, "release", "examples", "workloads"), "--json", aris_json,
+    cmd = [os.path.join(TARGET, sub, "examples", "workloads"), "--json", aris_json,
            "--budget", str(budget)]
     if args.smoke:
         cmd.append("--smoke")

@@ -1,6 +1,6 @@
 //! Throughput of the streamed writers (`src/emit.rs`): 1e6 points of `frf --csv` (one
 //! channel), `time --csv` (four channels) and `frf --json`, into memory (so the disk is not
-//! measured). The bar: ≥ 100 MB/s. `cargo bench -p aris-cli --bench emit`.
+//! measured), beside the earlier csv-crate writer. The bar: ≥ 100 MB/s. `cargo bench -p aris-cli --bench emit`.
 
 #[allow(dead_code)]
 #[path = "../src/emit.rs"]
@@ -41,6 +41,23 @@ fn writers(c: &mut Criterion) {
             let mut out = Vec::with_capacity(size.len());
             emit::frf_csv(&mut out, black_box(&f), &["h"], one_m, one_p).unwrap();
             out
+        })
+    });
+    // The earlier writer, for a ratio in the same run: the csv crate with one formatted
+    // String per field (`{:.10e}`, `{:.6}`).
+    g.bench_function("frf_csv_1e6_one_channel_earlier_format", |b| {
+        b.iter(|| {
+            let mut w = csv::Writer::from_writer(Vec::with_capacity(size.len()));
+            w.write_record(["freq_hz", "h_mag", "h_phase_deg"]).unwrap();
+            let mut rec = Vec::with_capacity(3);
+            for n in 0..f.len() {
+                rec.clear();
+                rec.push(format!("{:.10e}", black_box(f[n])));
+                rec.push(format!("{:.10e}", m[n]));
+                rec.push(format!("{:.6}", p[n]));
+                w.write_record(&rec).unwrap();
+            }
+            w.into_inner().unwrap()
         })
     });
     let ys: Vec<Vec<f64>> = (0..4)
