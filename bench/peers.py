@@ -564,13 +564,16 @@ def main():
             wgrid = 2 * np.pi * hz
             one = len(check["channels"]) == 1
             for peer, fn in frf_peers(sy, wgrid, one, have_c).items():
-                # Probe on a short grid to skip peers that would take longer than --limit.
-                probe_n = min(size, 50)
-                sub = frf_peers(sy, wgrid[:probe_n], one, have_c)[peer]
-                sub()  # imports, first-call set-up
-                t0 = time.perf_counter()
-                sub()
-                est = (time.perf_counter() - t0) * size / probe_n
+                # Probe on two short grids (set-up + per point) to skip peers that would take
+                # longer than --limit.
+                probe = []
+                for k in (50, 100):
+                    sub = frf_peers(sy, wgrid[:min(size, k)], one, have_c)[peer]
+                    sub()  # imports, first-call set-up
+                    t0 = time.perf_counter()
+                    sub()
+                    probe.append(time.perf_counter() - t0)
+                est = probe[0] + max(probe[1] - probe[0], probe[0] / 50 * 0.1) / 50 * size
                 if est > args.limit:
                     print(f"  {peer}: skipped (estimated {est:.0f} s > --limit)", file=sys.stderr)
                     rows.append(dict(workload=name, n=n, size=size, peer=peer, skipped=True,
