@@ -26,7 +26,10 @@ What it does, in order:
 
 Agreement (each against aris's own check values):
   * frequency response: max over the check points of |H_peer − H_aris| / max_f |H_aris|
-    (complex values, scaled by the channel's norm over the whole sweep) ≤ 1e-9;
+    (complex values, scaled by the channel's norm over the whole sweep) ≤ 1e-9; the modal
+    peers (eigen once) to their own rounding bound 2ε‖A‖/min|Re λ| where that is larger
+    (see modal_tolerance: at 200 coordinates they are ~2e-9 off while every direct peer
+    agrees with aris to ≤ 1e-11);
   * time history: max |y_peer − y_aris| / max_t |y_aris| ≤ 1e-9, for the exact peers (lsim
     and the C stepper on the system augmented with the sinusoid's oscillator, zero input:
     exact stepping, as aris does). `lsim` with the sampled sinusoid as input (first-order
