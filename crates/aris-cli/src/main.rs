@@ -8,6 +8,8 @@
 //! temporary files.
 
 mod commands;
+mod emit;
+mod export;
 mod limits;
 mod load;
 mod out;
@@ -173,6 +175,15 @@ pub enum Command {
         #[command(flatten)]
         out: study_cmd::OutArgs,
     },
+    /// Export the model's linear system (M, C, K, B, output rows, names) for other tools.
+    Export {
+        /// The model file (TOML).
+        file: PathBuf,
+        /// Write the reduced second-order matrices (and the original ones with their
+        /// constraints) as JSON to this file.
+        #[arg(long)]
+        matrices: Option<PathBuf>,
+    },
 }
 
 impl Command {
@@ -186,7 +197,8 @@ impl Command {
             | Command::Report { file, .. }
             | Command::Zeros { file, .. }
             | Command::Params { file }
-            | Command::Study { file, .. } => file,
+            | Command::Study { file, .. }
+            | Command::Export { file, .. } => file,
             Command::Sweep(a) => &a.file,
         }
     }
