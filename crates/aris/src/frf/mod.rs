@@ -1,4 +1,4 @@
-//! Complex frequency response by direct solution of the dynamic stiffness.
+//! Complex frequency response: one entry, three paths.
 //!
 //! For `z(t) = Re{Z e^{iωt}}` (the e^{iωt} convention), the reduced equations
 //! `M q̈ + C q̇ + K q = B u` give
@@ -7,15 +7,36 @@
 //! (K − ω² M + iω C) Q(ω) = B,        H_y(ω) = (d + iω v − ω² a)·Q(ω)
 //! ```
 //!
-//! for each output `y = d·z + v·ż + a·z̈` and each input (one column of B), solved by LU with
-//! partial pivoting at each frequency. Amplitudes are `|H|`, phases `arg H` in degrees,
-//! unwrapped along a sweep by [`unwrap_phase_deg`]. This direct solve is the reference that the
-//! state-space form ([`crate::statespace`]) is tested against.
+//! for each output `y = d·z + v·ż + a·z̈` and each input (one column of B). Amplitudes are
+//! `|H|`, phases `arg H` in degrees, unwrapped along a sweep by [`unwrap_phase_deg`] (computed
+//! only when asked for: [`Channel::magnitude`], [`Channel::phase_deg`]).
+//!
+//! [`frequency_response_with`] takes a [`Method`] and returns which [`Path`] produced the
+//! result and why ([`MethodUsed`]); [`FrfPlan`] is the same set up once for many evaluations:
+//!
+//! * **direct** (`direct.rs`): equilibrated LU with partial pivoting per frequency; [`solve_at`]
+//!   is the reference every other path (and the state-space form) is tested against;
+//! * **small-direct** (`small.rs`): at most 8 reduced coordinates, a guarded, unpivoted complex
+//!   symmetric LDLᵀ, 8 frequencies at a time, only the requested rows (`yᵀ Z⁻¹ b`);
+//! * **modal** (`modal.rs`): `H = D + Σ r_k/(iω − λ_k)` from one eigendecomposition of the
+//!   first-order system, refused for (near-)defective systems and checked against the direct
+//!   solve.
+//!
+//! Frequencies are evaluated in chunks over rayon's pool; each point is computed by the same
+//! code whatever the chunking, so results do not depend on the number of threads.
 
-use nalgebra::{Complex, DMatrix};
+mod direct;
+mod modal;
+mod plan;
+mod small;
+
+use nalgebra::Complex;
 
 use crate::error::{Error, Result};
-use crate::system::{LinearModel, Reduced, ReducedOutput};
+use crate::system::LinearModel;
+
+pub use direct::{observe, solve_at};
+pub use plan::{FrfOptions, FrfPlan, Method, MethodUsed, Path};
 
 /// Complex numbers used throughout.
 pub type C64 = Complex<f64>;
@@ -52,6 +73,8 @@ pub struct FrequencyResponse {
     pub frequencies_hz: Vec<f64>,
     /// One per (output, input) pair requested.
     pub channels: Vec<Channel>,
+    /// The path that produced it and why.
+    pub method: MethodUsed,
 }
 
 /// Frequencies from `from_hz` to `to_hz` inclusive: `points` of them, linearly or
@@ -113,99 +136,33 @@ pub fn unwrap_phase_deg(values: &[C64]) -> Vec<f64> {
     out
 }
 
-/// Dynamic-stiffness solve `Q = (K − ω²M + iωC)⁻¹ B` on the reduced coordinates.
-///
-/// The dynamic stiffness Z is equilibrated first, `Z̃ = D Z D` with `D = diag(1/√|Z_ii|)`, so
-/// that the LU's pivots and its singularity test do not depend on units or on how widely the
-/// masses and stiffnesses are spread (a 1e-9 kg coordinate beside a 1e9 kg one).
-pub fn solve_at(r: &Reduced, omega: f64) -> Result<DMatrix<C64>> {
-    let n = r.m.nrows();
-    let z = DMatrix::from_fn(n, n, |i, j| {
-        C64::new(
-            r.k[(i, j)] - omega * omega * r.m[(i, j)],
-            omega * r.c[(i, j)],
-        )
-    });
-    let d: Vec<f64> = (0..n)
-        .map(|i| {
-            let a = z[(i, i)].norm();
-            if a > 0.0 && a.is_finite() {
-                1.0 / a.sqrt()
-            } else {
-                1.0
-            }
-        })
-        .collect();
-    let zs = DMatrix::from_fn(n, n, |i, j| z[(i, j)] * (d[i] * d[j]));
-    let b = DMatrix::from_fn(n, r.b.ncols(), |i, j| C64::new(r.b[(i, j)] * d[i], 0.0));
-    let singular = || Error::SingularSystem {
-        frequency_hz: omega / (2.0 * std::f64::consts::PI),
-    };
-    let lu = zs.lu();
-    // A pivot 1e-14 times the largest is singular to working precision (a rigid-body mode
-    // at 0 Hz, an undamped resonance hit exactly): report it rather than return noise.
-    let u = lu.u();
-    let piv: Vec<f64> = (0..n).map(|i| u[(i, i)].norm()).collect();
-    let pmax = piv.iter().cloned().fold(0.0_f64, f64::max);
-    if piv.iter().any(|&p| p <= 1e-14 * pmax) {
-        return Err(singular());
-    }
-    let mut q = lu.solve(&b).ok_or_else(singular)?;
-    for i in 0..n {
-        q.row_mut(i).scale_mut(d[i]);
-    }
-    if q.iter().any(|x| !x.re.is_finite() || !x.im.is_finite()) {
-        return Err(singular());
-    }
-    Ok(q)
-}
-
-/// `H = (d + iω v − ω² a)·Q[:, input]`: an output's response from the solved coordinates.
-fn observe(out: &ReducedOutput, q: &DMatrix<C64>, input: usize, w: f64) -> C64 {
-    (0..q.nrows())
-        .map(|k| {
-            C64::new(
-                out.displacement[k] - w * w * out.acceleration[k],
-                w * out.velocity[k],
-            ) * q[(k, input)]
-        })
-        .sum()
-}
-
-/// Frequency response of the given (output, input) pairs at the given frequencies (Hz).
+/// Frequency response of the given (output, input) pairs at the given frequencies (Hz), by
+/// [`Method::Auto`] (see [`frequency_response_with`]).
 pub fn frequency_response(
     model: &LinearModel,
     pairs: &[(usize, usize)],
     frequencies_hz: &[f64],
 ) -> Result<FrequencyResponse> {
-    let r = model.reduce()?;
-    let mut channels: Vec<Channel> = pairs
-        .iter()
-        .map(|&(o, i)| Channel {
-            output: model.outputs()[o].name.clone(),
-            input: model.inputs()[i].name.clone(),
-            unit: model.outputs()[o].unit.clone(),
-            values: Vec::with_capacity(frequencies_hz.len()),
-        })
-        .collect();
-    for &f in frequencies_hz {
-        let w = 2.0 * std::f64::consts::PI * f;
-        let q = solve_at(&r, w)?;
-        for (ch, &(o, i)) in channels.iter_mut().zip(pairs) {
-            let h = observe(&r.outputs[o], &q, i, w);
-            if !(h.re.is_finite() && h.im.is_finite()) {
-                return Err(Error::Untrusted {
-                    what: format!("the frequency response {} → {}", ch.input, ch.output),
-                    condition: format!("it overflowed at {f} Hz ({h})"),
-                });
-            }
-            ch.values.push(h);
-        }
-    }
-    Ok(FrequencyResponse {
-        frequencies_hz: frequencies_hz.to_vec(),
-        channels,
-    })
+    frequency_response_with(model, pairs, frequencies_hz, &FrfOptions::default())
+}
+
+/// Frequency response of the given (output, input) pairs at the given frequencies (Hz) by the
+/// method `opts` asks for; the result says which path produced it and why
+/// ([`FrequencyResponse::method`]). Every path agrees with the direct reference
+/// ([`solve_at`]) to 1e-9 of the channel's size over the sweep (tests/frf_paths.rs).
+///
+/// Errors: [`Error::SingularSystem`] at the first singular frequency (an undamped resonance
+/// hit exactly, a rigid-body mode at 0 Hz), [`Error::Untrusted`] for an overflow, as the
+/// direct path reports them whichever path runs.
+pub fn frequency_response_with(
+    model: &LinearModel,
+    pairs: &[(usize, usize)],
+    frequencies_hz: &[f64],
+    opts: &FrfOptions,
+) -> Result<FrequencyResponse> {
+    let mut o = opts.clone();
+    o.points_hint = o.points_hint.or(Some(frequencies_hz.len()));
+    FrfPlan::new(model, pairs, &o)?.eval(frequencies_hz)
 }
 
 /// The largest |H| of one path between two frequencies and where it is: a 400-point
@@ -218,19 +175,23 @@ pub fn peak(
     lo_hz: f64,
     hi_hz: f64,
 ) -> Result<(f64, f64)> {
-    let r = model.reduce()?;
-    let out = &r.outputs[output];
-    let mag = |f: f64| -> Result<f64> {
-        let w = 2.0 * std::f64::consts::PI * f;
-        let q = solve_at(&r, w)?;
-        let h = observe(out, &q, input, w).norm();
-        if !h.is_finite() {
+    let opts = FrfOptions {
+        points_hint: Some(450),
+        parallel: false,
+        ..FrfOptions::default()
+    };
+    let plan = FrfPlan::new(model, &[(output, input)], &opts)?;
+    let mut h = [C64::new(0.0, 0.0)];
+    let mut mag = |f: f64| -> Result<f64> {
+        plan.eval_point(f, &mut h)?;
+        let v = h[0].norm();
+        if !v.is_finite() {
             return Err(Error::Untrusted {
                 what: "the peak search".into(),
                 condition: format!("|H| overflowed at {f} Hz"),
             });
         }
-        Ok(h)
+        Ok(v)
     };
     let grid = sweep(lo_hz, hi_hz, 400, lo_hz > 0.0)?;
     let mut best = 0;

@@ -1,0 +1,517 @@
+//! The frequency-response plan: set up once (reduce, choose the path, precompute), evaluate
+//! many frequencies cheaply, in parallel chunks.
+
+use rayon::prelude::*;
+
+use super::direct::{DirectPlan, Row};
+use super::modal::ModalPlan;
+use super::small::{SmallPlan, LANES, MAX_N};
+use super::{Channel, FrequencyResponse, C64};
+use crate::error::{Error, Result};
+use crate::system::{LinearModel, Reduced};
+
+/// Which algorithm evaluates the frequency response.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Choose: the small-system path for at most 8 reduced coordinates; otherwise the modal
+    /// path for sweeps of at least 3·n points (when it is accepted), else the direct path.
+    #[default]
+    Auto,
+    /// The equilibrated, pivoted LU per frequency (the reference algorithm).
+    Direct,
+    /// The fixed-size, vectorised LDLᵀ (at most 8 reduced coordinates; else direct).
+    Small,
+    /// The sum over poles of the first-order system (falls back to direct when refused).
+    Modal,
+}
+
+/// The path that produced a result.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Path {
+    /// [`Method::Small`]: fixed-size LDLᵀ, guarded, pivoted LU for refused points.
+    #[serde(rename = "small-direct")]
+    SmallDirect,
+    /// [`Method::Direct`].
+    #[serde(rename = "direct")]
+    Direct,
+    /// [`Method::Modal`]: `H = D + Σ r_k/(iω − λ_k)`; points within a pole's resolution by
+    /// the direct path.
+    #[serde(rename = "modal")]
+    Modal,
+}
+
+impl Path {
+    /// The name used in JSON: `small-direct`, `direct` or `modal`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Path::SmallDirect => "small-direct",
+            Path::Direct => "direct",
+            Path::Modal => "modal",
+        }
+    }
+}
+
+/// Which path produced a frequency response, and why (including a refused path's reason).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MethodUsed {
+    /// The path.
+    pub path: Path,
+    /// Why it was chosen, e.g. `"3 reduced coordinates ≤ 8"` or `"modal refused: …"`.
+    pub reason: String,
+}
+
+/// Options of [`super::frequency_response_with`] and [`FrfPlan::new`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrfOptions {
+    /// The algorithm (default [`Method::Auto`]).
+    pub method: Method,
+    /// Evaluate frequency chunks on rayon's pool (default true). Results are the same bit
+    /// for bit either way: each point is computed by the same code whatever the chunking.
+    pub parallel: bool,
+    /// How many frequencies will be evaluated (for [`Method::Auto`]'s choice; `None`: many).
+    pub points_hint: Option<usize>,
+}
+
+impl Default for FrfOptions {
+    fn default() -> Self {
+        FrfOptions {
+            method: Method::Auto,
+            parallel: true,
+            points_hint: None,
+        }
+    }
+}
+
+/// Frequencies per parallel task (a multiple of the small path's lanes).
+const CHUNK: usize = 4096;
+
+#[derive(Debug, Clone)]
+enum Kind {
+    Small(SmallPlan),
+    Direct,
+    Modal(ModalPlan),
+}
+
+/// A frequency-response evaluation set up once for a model and its channels.
+///
+/// ```
+/// use aris::frf::{FrfOptions, FrfPlan};
+/// let model = aris::problems::sdof(2.0, 800.0, 4.0).unwrap();
+/// let plan = FrfPlan::new(&model, &[(0, 0)], &FrfOptions::default()).unwrap();
+/// let mut out = vec![Vec::new()];
+/// plan.eval_into(&[1.0, 2.0, 3.0], &mut out).unwrap();
+/// assert_eq!(out[0].len(), 3);
+/// assert_eq!(plan.method().path.as_str(), "small-direct");
+/// ```
+#[derive(Debug, Clone)]
+pub struct FrfPlan {
+    names: Vec<(String, String, String)>,
+    n: usize,
+    direct: DirectPlan,
+    kind: Kind,
+    used: MethodUsed,
+    parallel: bool,
+}
+
+impl FrfPlan {
+    /// Reduces the model, chooses the path and precomputes it for the `(output, input)` pairs.
+    pub fn new(model: &LinearModel, pairs: &[(usize, usize)], opts: &FrfOptions) -> Result<Self> {
+        let r = model.reduce()?;
+        Self::from_reduced(model, &r, pairs, opts)
+    }
+
+    /// As [`FrfPlan::new`], from an already reduced model.
+    pub fn from_reduced(
+        model: &LinearModel,
+        r: &Reduced,
+        pairs: &[(usize, usize)],
+        opts: &FrfOptions,
+    ) -> Result<Self> {
+        let (no, ni) = (model.outputs().len(), model.inputs().len());
+        for &(o, i) in pairs {
+            if o >= no || i >= ni {
+                return Err(Error::InvalidArgument {
+                    what: format!("channel (output #{o}, input #{i})"),
+                    expected: format!("an output below {no} and an input below {ni}"),
+                });
+            }
+        }
+        let names = pairs
+            .iter()
+            .map(|&(o, i)| {
+                let out = &model.outputs()[o];
+                (
+                    out.name.clone(),
+                    model.inputs()[i].name.clone(),
+                    out.unit.clone(),
+                )
+            })
+            .collect();
+        let mut slots: Vec<usize> = Vec::new();
+        let channels: Vec<(usize, Row)> = pairs
+            .iter()
+            .map(|&(o, i)| {
+                let s = slots.iter().position(|&x| x == i).unwrap_or_else(|| {
+                    slots.push(i);
+                    slots.len() - 1
+                });
+                (s, Row::of(&r.outputs[o]))
+            })
+            .collect();
+        let direct = DirectPlan::new(r, &slots, channels);
+        let n = direct.n;
+        let small = |d: &DirectPlan| {
+            Kind::Small(SmallPlan::new(
+                n,
+                &d.k,
+                &d.m,
+                &d.c,
+                d.inputs.clone(),
+                d.channels.clone(),
+            ))
+        };
+        let mut plan = FrfPlan {
+            names,
+            n,
+            kind: Kind::Direct,
+            used: MethodUsed {
+                path: Path::Direct,
+                reason: String::new(),
+            },
+            direct,
+            parallel: opts.parallel,
+        };
+        let try_modal = |plan: &mut FrfPlan, why: &str| match plan.modal(model, r, pairs) {
+            Ok(m) => {
+                let reason = format!(
+                    "{why}; {} poles, κ₁(V) = {:.1e}, checked against the direct solve",
+                    m.n_poles(),
+                    m.kappa
+                );
+                plan.kind = Kind::Modal(m);
+                plan.used = MethodUsed {
+                    path: Path::Modal,
+                    reason,
+                };
+            }
+            Err(e) => plan.used.reason = format!("modal refused: {e}"),
+        };
+        match opts.method {
+            Method::Direct => plan.used.reason = "requested".into(),
+            Method::Small if n <= MAX_N => {
+                plan.kind = small(&plan.direct);
+                plan.used = MethodUsed {
+                    path: Path::SmallDirect,
+                    reason: "requested".into(),
+                };
+            }
+            Method::Small => {
+                plan.used.reason = format!("small path refused: {n} reduced coordinates > {MAX_N}")
+            }
+            Method::Modal => try_modal(&mut plan, "requested"),
+            Method::Auto if n <= MAX_N => {
+                plan.kind = small(&plan.direct);
+                plan.used = MethodUsed {
+                    path: Path::SmallDirect,
+                    reason: format!("{n} reduced coordinates ≤ {MAX_N}"),
+                };
+            }
+            Method::Auto => match opts.points_hint {
+                Some(p) if p < 3 * n => {
+                    plan.used.reason = format!(
+                        "{p} frequencies < 3 × {n} reduced coordinates: an eigendecomposition \
+                         would cost more than it saves"
+                    )
+                }
+                _ => try_modal(&mut plan, &format!("{n} reduced coordinates > {MAX_N}")),
+            },
+        }
+        Ok(plan)
+    }
+
+    /// The modal plan, checked against the direct solve just above each pole's frequency
+    /// (where a lost digit shows first): at most 8 poles spread over the band, to 1e-10 of
+    /// the largest |H| of the check points per channel.
+    fn modal(
+        &self,
+        model: &LinearModel,
+        r: &Reduced,
+        pairs: &[(usize, usize)],
+    ) -> std::result::Result<ModalPlan, String> {
+        let m = ModalPlan::new(model, r, pairs)?;
+        let mut w: Vec<f64> = m
+            .pole_magnitudes()
+            .into_iter()
+            .filter(|&x| x > 0.0)
+            .collect();
+        w.sort_by(f64::total_cmp);
+        w.dedup();
+        let picks = 8.min(w.len());
+        let mut omegas: Vec<f64> = (0..picks)
+            .map(|j| 1.03 * w[j * w.len() / picks.max(1)])
+            .collect();
+        if omegas.is_empty() {
+            omegas.push(1.0);
+        }
+        self.agrees(&m, &omegas)?;
+        Ok(m)
+    }
+
+    /// Whether the modal sum agrees with the direct path at `omegas` (rad/s), to 1e-10 of the
+    /// channel's largest |H| there (or `scale` if given). Points the direct path finds
+    /// singular are skipped.
+    fn agrees(&self, m: &ModalPlan, omegas: &[f64]) -> std::result::Result<(), String> {
+        self.agrees_scaled(m, omegas, None)
+    }
+
+    fn agrees_scaled(
+        &self,
+        m: &ModalPlan,
+        omegas: &[f64],
+        scale: Option<&[f64]>,
+    ) -> std::result::Result<(), String> {
+        let nch = self.names.len();
+        let mut wk = self.direct.work();
+        let mut scratch = vec![0.0; 2 * m.n_poles()];
+        let (mut hd, mut hm) = (vec![C64::new(0.0, 0.0); nch], vec![C64::new(0.0, 0.0); nch]);
+        let mut pts: Vec<(f64, Vec<C64>, Vec<C64>)> = Vec::new();
+        for &w in omegas {
+            if self.direct.eval_point(&mut wk, w, &mut hd).is_err() {
+                continue;
+            }
+            if !m.eval_point(w, &mut scratch, &mut hm) {
+                continue;
+            }
+            pts.push((w, hd.clone(), hm.clone()));
+        }
+        for ch in 0..nch {
+            let s = match scale {
+                Some(s) => s[ch],
+                None => pts.iter().map(|p| p.1[ch].norm()).fold(0.0, f64::max),
+            };
+            for (w, d, mm) in &pts {
+                let err = (d[ch] - mm[ch]).norm();
+                let ok = err <= 1e-10 * s || err == 0.0;
+                if !ok {
+                    return Err(format!(
+                        "the modal sum of {} → {} differs from the direct solve by {:.1e} of \
+                         the channel's size at {:.6e} Hz",
+                        self.names[ch].1,
+                        self.names[ch].0,
+                        err / s,
+                        w / std::f64::consts::TAU
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The path this plan evaluates by, and why.
+    pub fn method(&self) -> &MethodUsed {
+        &self.used
+    }
+
+    /// Number of channels (the pairs given).
+    pub fn n_channels(&self) -> usize {
+        self.names.len()
+    }
+
+    /// Number of reduced coordinates (constraints eliminated).
+    pub fn n_coordinates(&self) -> usize {
+        self.n
+    }
+
+    /// Evaluates every channel at `frequencies_hz`: `out[ch]` is resized to the number of
+    /// frequencies and filled with H. Returns the path used: the plan's, or the direct path
+    /// when the modal sum fails its check against the direct solve at three points of this
+    /// sweep (first, middle, last; 1e-10 of the channel's largest |H| over the sweep).
+    ///
+    /// Errors as [`super::frequency_response`]: `SingularSystem` at the first (lowest-index)
+    /// singular frequency, `Untrusted` for an overflow, `InvalidArgument` for a non-finite
+    /// frequency or a wrong number of output vectors.
+    pub fn eval_into(&self, frequencies_hz: &[f64], out: &mut [Vec<C64>]) -> Result<MethodUsed> {
+        if out.len() != self.names.len() {
+            return Err(Error::InvalidArgument {
+                what: format!("{} output vectors", out.len()),
+                expected: format!("one per channel ({})", self.names.len()),
+            });
+        }
+        if let Some(f) = frequencies_hz.iter().find(|f| !f.is_finite()) {
+            return Err(Error::InvalidArgument {
+                what: format!("frequency {f} Hz"),
+                expected: "finite frequencies".into(),
+            });
+        }
+        for v in out.iter_mut() {
+            v.clear();
+            v.resize(frequencies_hz.len(), C64::new(0.0, 0.0));
+        }
+        self.run(&self.kind, frequencies_hz, out)?;
+        let Kind::Modal(m) = &self.kind else {
+            return Ok(self.used.clone());
+        };
+        let nf = frequencies_hz.len();
+        if nf == 0 {
+            return Ok(self.used.clone());
+        }
+        let scale: Vec<f64> = out
+            .iter()
+            .map(|v| v.iter().map(|h| h.norm()).fold(0.0, f64::max))
+            .collect();
+        let mut idx = vec![0, nf / 2, nf - 1];
+        idx.dedup();
+        let omegas: Vec<f64> = idx
+            .iter()
+            .map(|&i| std::f64::consts::TAU * frequencies_hz[i])
+            .collect();
+        match self.agrees_scaled(m, &omegas, Some(&scale)) {
+            Ok(()) => Ok(self.used.clone()),
+            Err(why) => {
+                self.run(&Kind::Direct, frequencies_hz, out)?;
+                Ok(MethodUsed {
+                    path: Path::Direct,
+                    reason: format!("modal refused for this sweep: {why}"),
+                })
+            }
+        }
+    }
+
+    /// One frequency, every channel, on the calling thread (for searches such as
+    /// [`super::peak`]).
+    pub fn eval_point(&self, frequency_hz: f64, h: &mut [C64]) -> Result<()> {
+        let mut out: Vec<Vec<C64>> = vec![Vec::new(); self.names.len()];
+        let one = [frequency_hz];
+        if !frequency_hz.is_finite() || h.len() != self.names.len() {
+            return Err(Error::InvalidArgument {
+                what: format!("frequency {frequency_hz} Hz, {} outputs", h.len()),
+                expected: format!("a finite frequency and {} outputs", self.names.len()),
+            });
+        }
+        for v in out.iter_mut() {
+            v.push(C64::new(0.0, 0.0));
+        }
+        {
+            let mut slices: Vec<&mut [C64]> = out.iter_mut().map(|v| &mut v[..]).collect();
+            self.chunk(&self.kind, &one, &mut slices)?;
+        }
+        for (hc, v) in h.iter_mut().zip(&out) {
+            *hc = v[0];
+        }
+        Ok(())
+    }
+
+    /// Evaluates into `out` in chunks of [`CHUNK`] frequencies, over rayon's pool when
+    /// `parallel`; the error of the lowest-index failing chunk is returned.
+    fn run(&self, kind: &Kind, freqs: &[f64], out: &mut [Vec<C64>]) -> Result<()> {
+        let nchunks = freqs.len().div_ceil(CHUNK);
+        let mut per: Vec<Vec<&mut [C64]>> = (0..nchunks)
+            .map(|_| Vec::with_capacity(out.len()))
+            .collect();
+        for v in out.iter_mut() {
+            for (c, s) in v.chunks_mut(CHUNK).enumerate() {
+                per[c].push(s);
+            }
+        }
+        let results: Vec<Result<()>> = if self.parallel && nchunks > 1 {
+            per.into_par_iter()
+                .zip(freqs.par_chunks(CHUNK))
+                .map(|(mut o, f)| self.chunk(kind, f, &mut o))
+                .collect()
+        } else {
+            per.into_iter()
+                .zip(freqs.chunks(CHUNK))
+                .map(|(mut o, f)| self.chunk(kind, f, &mut o))
+                .collect()
+        };
+        results.into_iter().collect()
+    }
+
+    /// One chunk: `out[ch][p]` for the frequencies `freqs[p]`.
+    fn chunk(&self, kind: &Kind, freqs: &[f64], out: &mut [&mut [C64]]) -> Result<()> {
+        let nch = self.names.len();
+        let mut wk = self.direct.work();
+        let mut hp = vec![C64::new(0.0, 0.0); nch];
+        let tau = std::f64::consts::TAU;
+        match kind {
+            Kind::Direct => {
+                for (p, &f) in freqs.iter().enumerate() {
+                    self.direct.eval_point(&mut wk, tau * f, &mut hp)?;
+                    self.store(out, p, f, &hp)?;
+                }
+            }
+            Kind::Modal(m) => {
+                let mut scratch = vec![0.0; 2 * m.n_poles()];
+                for (p, &f) in freqs.iter().enumerate() {
+                    if !m.eval_point(tau * f, &mut scratch, &mut hp) {
+                        self.direct.eval_point(&mut wk, tau * f, &mut hp)?;
+                    }
+                    self.store(out, p, f, &hp)?;
+                }
+            }
+            Kind::Small(s) => {
+                let mut hb = vec![C64::new(0.0, 0.0); nch * LANES];
+                let mut w = [0.0; LANES];
+                for (b, fb) in freqs.chunks(LANES).enumerate() {
+                    for (l, &f) in fb.iter().enumerate() {
+                        w[l] = tau * f;
+                    }
+                    let bad = s.eval_block(&w[..fb.len()], &mut hb);
+                    for (l, &f) in fb.iter().enumerate() {
+                        let p = b * LANES + l;
+                        if bad[l] {
+                            self.direct.eval_point(&mut wk, tau * f, &mut hp)?;
+                        } else {
+                            for ch in 0..nch {
+                                hp[ch] = hb[ch * LANES + l];
+                            }
+                        }
+                        self.store(out, p, f, &hp)?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Stores one point, refusing an overflow.
+    #[inline]
+    fn store(&self, out: &mut [&mut [C64]], p: usize, f: f64, h: &[C64]) -> Result<()> {
+        for (ch, &v) in h.iter().enumerate() {
+            if !(v.re.is_finite() && v.im.is_finite()) {
+                return Err(Error::Untrusted {
+                    what: format!(
+                        "the frequency response {} → {}",
+                        self.names[ch].1, self.names[ch].0
+                    ),
+                    condition: format!("it overflowed at {f} Hz ({v})"),
+                });
+            }
+            out[ch][p] = v;
+        }
+        Ok(())
+    }
+
+    /// Evaluates the plan over `frequencies_hz` into a [`FrequencyResponse`].
+    pub fn eval(&self, frequencies_hz: &[f64]) -> Result<FrequencyResponse> {
+        let mut out: Vec<Vec<C64>> = vec![Vec::new(); self.names.len()];
+        let method = self.eval_into(frequencies_hz, &mut out)?;
+        let channels = self
+            .names
+            .iter()
+            .zip(out)
+            .map(|((o, i, u), values)| Channel {
+                output: o.clone(),
+                input: i.clone(),
+                unit: u.clone(),
+                values,
+            })
+            .collect();
+        Ok(FrequencyResponse {
+            frequencies_hz: frequencies_hz.to_vec(),
+            channels,
+            method,
+        })
+    }
+}

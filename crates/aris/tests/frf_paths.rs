@@ -1,0 +1,547 @@
+//! Every frequency-response path against the direct reference.
+//!
+//! The reference is the original per-frequency solve: `aris::frf::solve_at` (nalgebra's
+//! equilibrated LU with partial pivoting, every input) followed by `aris::frf::observe`. Each
+//! path (small-direct, direct, modal, auto) must agree with it to 1e-9 of the channel's size
+//! over the sweep (`max |H_ref|`): away from exact zeros relative errors mean nothing, so
+//! complex values are compared scaled by that norm. Where the reference itself is sensitive
+//! (a point next to an undamped resonance) both sides carry an error of about
+//! `ε·κ(Z̃)·‖y‖‖x‖` (backward error times the condition of the equilibrated dynamic
+//! stiffness, `x = Z⁻¹b`); the tolerance adds `1e-13·κ(Z̃)·‖y‖‖x‖` (≈ 500 ε, a margin for
+//! n ≤ 300) for that, and nothing else. A reference error (a singular point) must be the
+//! same error from every path.
+#![allow(clippy::needless_range_loop)]
+
+mod common;
+use aris::frf::{
+    frequency_response_with, observe, solve_at, FrfOptions, FrfPlan, Method, Path, C64,
+};
+use aris::system::{Element, ElementKind, Input, LinearModel, Output, Quantity};
+use aris::Error;
+use common::cases;
+use nalgebra::DMatrix;
+use proptest::prelude::*;
+
+const TAU: f64 = std::f64::consts::TAU;
+
+/// `h[ch][f]` and the sensitivity bound `[ch][f]`.
+type Reference = (Vec<Vec<C64>>, Vec<Vec<f64>>);
+
+/// Reference values `h[ch][f]` with the per-point sensitivity `ε-bound[ch][f]`, or the first
+/// error.
+fn reference(lm: &LinearModel, pairs: &[(usize, usize)], hz: &[f64]) -> Result<Reference, Error> {
+    let r = lm.reduce()?;
+    let n = r.m.nrows();
+    let mut h = vec![Vec::new(); pairs.len()];
+    let mut sens = vec![Vec::new(); pairs.len()];
+    for &f in hz {
+        let w = TAU * f;
+        let q = solve_at(&r, w)?;
+        // κ of the equilibrated dynamic stiffness (an SVD: independent of the LU).
+        let z = DMatrix::from_fn(n, n, |i, j| {
+            C64::new(r.k[(i, j)] - w * w * r.m[(i, j)], w * r.c[(i, j)])
+        });
+        let d: Vec<f64> = (0..n)
+            .map(|i| {
+                let a = z[(i, i)].norm();
+                if a > 0.0 && a.is_finite() {
+                    1.0 / a.sqrt()
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        let zs = DMatrix::from_fn(n, n, |i, j| z[(i, j)] * (d[i] * d[j]));
+        let sv = zs.singular_values();
+        let kappa = sv.max() / sv.min();
+        for (ch, &(o, i)) in pairs.iter().enumerate() {
+            let v = observe(&r.outputs[o], &q, i, w);
+            if !(v.re.is_finite() && v.im.is_finite()) {
+                return Err(Error::Untrusted {
+                    what: "overflow".into(),
+                    condition: String::new(),
+                });
+            }
+            let out = &r.outputs[o];
+            let ynorm = (0..n)
+                .map(|k| {
+                    C64::new(
+                        out.displacement[k] - w * w * out.acceleration[k],
+                        w * out.velocity[k],
+                    )
+                    .norm_sqr()
+                })
+                .sum::<f64>()
+                .sqrt();
+            let xnorm = q.column(i).norm();
+            h[ch].push(v);
+            sens[ch].push(kappa * ynorm * xnorm);
+        }
+    }
+    Ok((h, sens))
+}
+
+/// Compares one path's result with the reference; returns the path used.
+fn check_path(lm: &LinearModel, pairs: &[(usize, usize)], hz: &[f64], method: Method) -> Path {
+    let refr = reference(lm, pairs, hz);
+    let opts = FrfOptions {
+        method,
+        ..FrfOptions::default()
+    };
+    // A plan (as a study would build it: many points expected) and the one-call entry.
+    let plan = FrfPlan::new(lm, pairs, &opts).expect("the reference reduced it");
+    let mut out = vec![Vec::new(); pairs.len()];
+    let got = plan.eval_into(hz, &mut out);
+    let one = frequency_response_with(lm, pairs, hz, &opts);
+    match (&refr, &got) {
+        (Err(e), Err(g)) => {
+            if let Error::SingularSystem { .. } = e {
+                assert_eq!(e, g, "{method:?}: the same singular point");
+            } else {
+                assert_eq!(std::mem::discriminant(e), std::mem::discriminant(g));
+            }
+            assert!(one.is_err());
+            return plan.method().path;
+        }
+        (Ok(_), Err(g)) => panic!("{method:?} failed where the reference did not: {g}"),
+        (Err(e), Ok(_)) => panic!("{method:?} succeeded where the reference failed: {e}"),
+        (Ok(_), Ok(_)) => {}
+    }
+    let (h, sens) = refr.unwrap();
+    let used = got.unwrap();
+    let one = one.expect("the one-call entry agrees with the plan");
+    for ch in 0..pairs.len() {
+        let scale = h[ch].iter().map(|v| v.norm()).fold(0.0, f64::max);
+        for p in 0..hz.len() {
+            let tol = 1e-9 * scale + 1e-13 * sens[ch][p];
+            let err = (out[ch][p] - h[ch][p]).norm();
+            assert!(
+                err <= tol || err == 0.0,
+                "{method:?} ({:?}: {}) channel {ch} at {} Hz: {} vs reference {}, error {:.2e} \
+                 of the channel's size {:.2e}",
+                used.path,
+                used.reason,
+                hz[p],
+                out[ch][p],
+                h[ch][p],
+                err / scale,
+                scale
+            );
+            let e1 = (one.channels[ch].values[p] - h[ch][p]).norm();
+            assert!(e1 <= tol || e1 == 0.0, "one-call entry, {method:?}");
+        }
+    }
+    used.path
+}
+
+// ---------------------------------------------------------------------------------------------
+// Random models of 1–300 coordinates
+// ---------------------------------------------------------------------------------------------
+
+/// A random chain-like model: `n` coordinates, each massive (70 %), massless damped or
+/// massless undamped; springs and dampers between neighbours and to random partners, ground
+/// springs unless free-free (then springs act only on differences: rigid-body modes), some
+/// damped free-free rigid directions, rigid links between random pairs (`"inf"` springs),
+/// undamped models, values spread over decades.
+#[derive(Debug, Clone)]
+struct Spec {
+    n: usize,
+    free: bool,
+    undamped: bool,
+    ground_damper: bool,
+    /// (class draw, value draws)
+    coords: Vec<(f64, f64, f64)>,
+    /// (a, b, kind draw, value draw)
+    extra: Vec<(usize, usize, f64, f64)>,
+    rigid: Vec<(usize, usize, f64)>,
+    freqs: Vec<f64>,
+    with_zero: bool,
+}
+
+fn size() -> impl Strategy<Value = usize> {
+    prop_oneof![6 => 1usize..=8, 3 => 9usize..=30, 1 => 31usize..=300]
+}
+
+fn spec() -> impl Strategy<Value = Spec> {
+    size()
+        .prop_flat_map(|n| {
+            (
+                Just(n),
+                prop::bool::weighted(0.3),
+                prop::bool::weighted(0.2),
+                prop::bool::weighted(0.3),
+                prop::collection::vec((0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0), n),
+                prop::collection::vec((0..n, 0..n, 0.0f64..1.0, 0.0f64..1.0), 0..=n.min(12)),
+                prop::collection::vec((0..n, 0..n, -1.5f64..1.5), 0..=(n / 3).min(4)),
+                prop::collection::vec(-1.0f64..3.5, if n > 60 { 4 } else { 12 }),
+                prop::bool::weighted(0.2),
+            )
+        })
+        .prop_map(
+            |(n, free, undamped, ground_damper, coords, extra, rigid, freqs, with_zero)| Spec {
+                n,
+                free,
+                undamped,
+                ground_damper,
+                coords,
+                extra,
+                rigid,
+                freqs,
+                with_zero,
+            },
+        )
+}
+
+fn val(lo: f64, hi: f64, u: f64) -> f64 {
+    10f64.powf(lo + u * (hi - lo))
+}
+
+fn build(s: &Spec) -> LinearModel {
+    let n = s.n;
+    let mut lm = LinearModel::new();
+    for i in 0..n {
+        lm.coordinate(&format!("z{i}"));
+    }
+    let mut count = 0;
+    let mut add = |lm: &mut LinearModel, kind: ElementKind, on: Vec<(usize, f64)>| {
+        count += 1;
+        lm.add(Element::new(format!("e{count}"), kind, on)).unwrap();
+    };
+    let damper = |v: f64| ElementKind::Damper(if s.undamped { 0.0 } else { v });
+    for i in 0..n {
+        let (class, u1, u2) = s.coords[i];
+        let class = if i == 0 || s.undamped {
+            0
+        } else {
+            (class * 10.0) as usize
+        };
+        // Neighbour link (or ground for the first coordinate of a grounded model).
+        let on = if i == 0 {
+            vec![(0, 1.0)]
+        } else {
+            vec![(i, 1.0), (i - 1, -1.0)]
+        };
+        match class {
+            0..=6 => add(
+                &mut lm,
+                ElementKind::Inertia(val(-1.0, 2.0, u1)),
+                vec![(i, 1.0)],
+            ),
+            7 | 8 => add(&mut lm, damper(val(0.0, 2.0, u1)), on.clone()),
+            _ => {}
+        }
+        if !(i == 0 && s.free) {
+            add(&mut lm, ElementKind::Spring(val(3.0, 6.0, u2)), on.clone());
+        }
+        if class <= 6 && u2 < 0.5 && !(i == 0 && s.free) {
+            add(&mut lm, damper(val(-1.0, 1.5, u1)), on);
+        }
+    }
+    if s.free && s.ground_damper {
+        add(&mut lm, damper(5.0), vec![(0, 1.0)]);
+    }
+    for &(a, b, kind, u) in &s.extra {
+        if a == b {
+            continue;
+        }
+        let on = vec![(a, 1.0), (b, -1.0)];
+        if kind < 0.6 {
+            add(&mut lm, ElementKind::Spring(val(2.0, 6.0, u)), on);
+        } else {
+            add(&mut lm, damper(val(-1.0, 1.0, u)), on);
+        }
+    }
+    // Rigid links z_a = ratio·z_b between distinct coordinates (translation-preserving when
+    // free-free: ratio 1), at most n − 1.
+    for &(a, b, ratio) in s.rigid.iter().take(n.saturating_sub(1)) {
+        if a == b {
+            continue;
+        }
+        let ratio = if s.free || ratio.abs() < 0.2 {
+            1.0
+        } else {
+            ratio
+        };
+        add(&mut lm, ElementKind::Rigid, vec![(a, 1.0), (b, -ratio)]);
+    }
+    lm.add_input(Input {
+        name: "f0".into(),
+        on: vec![(n - 1, 1.0)],
+    })
+    .unwrap();
+    lm.add_input(Input {
+        name: "f1".into(),
+        on: vec![(0, 1.0), (n / 2, 0.5)],
+    })
+    .unwrap();
+    let mid = n / 2;
+    for (j, (q, on)) in [
+        (Quantity::Displacement, vec![(0, 1.0)]),
+        (Quantity::Velocity, vec![(mid, 1.0), (n - 1, -1.0)]),
+        (Quantity::Acceleration, vec![(n - 1, 1.0)]),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        lm.add_output(Output::of(format!("y{j}"), "m/N", q, on))
+            .unwrap();
+    }
+    lm.add_output(Output {
+        name: "force".into(),
+        unit: "1".into(),
+        displacement: vec![(mid, 1e4)],
+        velocity: vec![(mid, 10.0)],
+        acceleration: vec![],
+    })
+    .unwrap();
+    lm
+}
+
+fn sweep_of(s: &Spec) -> Vec<f64> {
+    let mut hz: Vec<f64> = s.freqs.iter().map(|&l| 10f64.powf(l) / TAU).collect();
+    hz.sort_by(f64::total_cmp);
+    if s.with_zero {
+        hz.insert(0, 0.0);
+    }
+    hz
+}
+
+/// 48 cases (or `PROPTEST_CASES`) from a fixed seed, as tests/robustness.rs does.
+fn config() -> ProptestConfig {
+    let mut c = ProptestConfig::with_cases(cases(48));
+    if std::env::var("PROPTEST_RNG_SEED").is_err() {
+        c.rng_seed = proptest::test_runner::RngSeed::Fixed(0x0f2f_2026);
+    }
+    c
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    /// Every path equals the reference on random models of 1–300 coordinates.
+    #[test]
+    fn every_path_equals_the_direct_reference(s in spec()) {
+        let lm = build(&s);
+        // Models the reduction or the reference rejects (a mechanism) are not this test's.
+        let Ok(r) = lm.reduce() else { return Ok(()) };
+        let hz = sweep_of(&s);
+        let pairs: Vec<(usize, usize)> =
+            (0..4).flat_map(|o| (0..2).map(move |i| (o, i))).collect();
+        if matches!(reference(&lm, &pairs, &hz[..1]), Err(Error::Unrestrained { .. })) {
+            return Ok(());
+        }
+        for m in [Method::Direct, Method::Small, Method::Modal, Method::Auto] {
+            let path = check_path(&lm, &pairs, &hz, m);
+            if m == Method::Small && r.m.nrows() <= 8 {
+                prop_assert_eq!(path, Path::SmallDirect);
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The paper's examples
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn examples_every_path_equals_the_reference() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let src = std::fs::read_to_string(&path).unwrap();
+        let model = aris::config::Model::from_toml(&src).unwrap();
+        let lm = &model.linear;
+        let pairs: Vec<(usize, usize)> = (0..lm.outputs().len())
+            .flat_map(|o| (0..lm.inputs().len()).map(move |i| (o, i)))
+            .collect();
+        let hz = aris::frf::sweep(0.5, 200.0, 97, true).unwrap();
+        let mut paths = Vec::new();
+        for m in [Method::Direct, Method::Small, Method::Modal, Method::Auto] {
+            paths.push(check_path(lm, &pairs, &hz, m));
+        }
+        eprintln!("{}: {:?}", path.display(), paths);
+        seen += 1;
+    }
+    assert!(seen >= 5);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Refusals and special points
+// ---------------------------------------------------------------------------------------------
+
+/// `count` uncoupled, identical SDOFs (m, k, c) with one input and one output on each.
+fn sdofs(count: usize, m: f64, k: f64, c: f64) -> LinearModel {
+    let mut lm = LinearModel::new();
+    for i in 0..count {
+        let z = lm.coordinate(&format!("z{i}"));
+        for (kind, name) in [
+            (ElementKind::Inertia(m), "m"),
+            (ElementKind::Spring(k), "k"),
+            (ElementKind::Damper(c), "c"),
+        ] {
+            lm.add(Element::new(format!("{name}{i}"), kind, vec![(z, 1.0)]))
+                .unwrap();
+        }
+    }
+    lm.add_input(Input {
+        name: "f".into(),
+        on: (0..count).map(|i| (i, 1.0)).collect(),
+    })
+    .unwrap();
+    lm.add_output(Output::of(
+        "x",
+        "m/N",
+        Quantity::Displacement,
+        (0..count).map(|i| (i, 1.0)).collect(),
+    ))
+    .unwrap();
+    lm
+}
+
+/// Critically damped SDOFs (c = 2√(km): a double root, one eigenvector, a Jordan block) make
+/// the modal path refuse; Auto (more than 8 coordinates) and Modal fall back to direct and say
+/// why; the values are the reference's.
+#[test]
+fn critically_damped_falls_back_to_direct_and_says_so() {
+    let (m, k) = (2.0_f64, 8.0e4_f64);
+    let c = 2.0 * (k * m).sqrt();
+    for count in [1, 12] {
+        let lm = sdofs(count, m, k, c);
+        let hz = aris::frf::sweep(1.0, 100.0, 200, true).unwrap();
+        for method in [Method::Modal, Method::Auto] {
+            let opts = FrfOptions {
+                method,
+                ..FrfOptions::default()
+            };
+            let frf = frequency_response_with(&lm, &[(0, 0)], &hz, &opts).unwrap();
+            if method == Method::Auto && count == 1 {
+                assert_eq!(frf.method.path, Path::SmallDirect);
+                continue;
+            }
+            assert_eq!(frf.method.path, Path::Direct, "{:?}", frf.method);
+            assert!(
+                frf.method.reason.contains("modal refused"),
+                "{}",
+                frf.method.reason
+            );
+            // Against the closed form: count / (k − mω² + icω).
+            for (f, h) in hz.iter().zip(&frf.channels[0].values) {
+                let w = TAU * f;
+                let exact = count as f64 / C64::new(k - m * w * w, c * w);
+                assert!((h - exact).norm() <= 1e-12 * exact.norm());
+            }
+            check_path(&lm, &[(0, 0)], &hz, method);
+        }
+    }
+}
+
+/// Lightly damped, well separated modes: the modal path is taken (not refused), and agrees.
+#[test]
+fn modal_is_taken_for_a_damped_chain() {
+    let s = Spec {
+        n: 40,
+        free: false,
+        undamped: false,
+        ground_damper: false,
+        coords: (0..40)
+            .map(|i| (0.1, (i as f64 * 0.37) % 1.0, 0.2))
+            .collect(),
+        extra: vec![],
+        rigid: vec![],
+        freqs: vec![],
+        with_zero: false,
+    };
+    let lm = build(&s);
+    let hz = aris::frf::sweep(0.1, 300.0, 400, true).unwrap();
+    let pairs = [(0, 0), (2, 1), (3, 0)];
+    let path = check_path(&lm, &pairs, &hz, Method::Auto);
+    assert_eq!(path, Path::Modal);
+    let frf = frequency_response_with(&lm, &pairs, &hz, &FrfOptions::default()).unwrap();
+    assert_eq!(frf.method.path, Path::Modal, "{}", frf.method.reason);
+}
+
+/// ω = 0 on a free-free model: every path reports the reference's `SingularSystem` at 0 Hz.
+#[test]
+fn rigid_body_mode_at_zero_hz_is_the_same_error_on_every_path() {
+    for (n, ground_damper) in [(3, false), (20, false), (20, true)] {
+        let s = Spec {
+            n,
+            free: true,
+            undamped: false,
+            ground_damper,
+            coords: (0..n)
+                .map(|i| (0.1, (i as f64 * 0.61) % 1.0, 0.2))
+                .collect(),
+            extra: vec![],
+            rigid: vec![],
+            freqs: vec![],
+            with_zero: true,
+        };
+        let lm = build(&s);
+        let hz = [0.0, 1.0, 10.0];
+        for method in [Method::Direct, Method::Small, Method::Modal, Method::Auto] {
+            let opts = FrfOptions {
+                method,
+                ..FrfOptions::default()
+            };
+            let e = frequency_response_with(&lm, &[(0, 0)], &hz, &opts).unwrap_err();
+            assert_eq!(e, Error::SingularSystem { frequency_hz: 0.0 }, "{method:?}");
+            check_path(&lm, &[(0, 0), (3, 1)], &hz[1..], method);
+        }
+    }
+}
+
+/// The result does not depend on the number of threads or on chunking: a sweep evaluated in
+/// parallel equals the same sweep evaluated serially, and point by point, bit for bit.
+#[test]
+fn parallel_serial_and_pointwise_are_identical() {
+    let lm = sdofs(3, 1.0, 1e4, 3.0);
+    let mut lm2 = lm.clone();
+    lm2.add(Element::new(
+        "couple",
+        ElementKind::Spring(3e3),
+        vec![(0, 1.0), (1, -1.0)],
+    ))
+    .unwrap();
+    let chain = build(&Spec {
+        n: 30,
+        free: false,
+        undamped: false,
+        ground_damper: false,
+        coords: (0..30)
+            .map(|i| (0.1, (i as f64 * 0.37) % 1.0, 0.2))
+            .collect(),
+        extra: vec![],
+        rigid: vec![],
+        freqs: vec![],
+        with_zero: false,
+    });
+    let hz = aris::frf::sweep(0.5, 80.0, 10_001, false).unwrap();
+    for (model, pairs) in [(&lm2, vec![(0, 0)]), (&chain, vec![(0, 0), (3, 1)])] {
+        for method in [Method::Small, Method::Direct, Method::Modal] {
+            let par = FrfOptions {
+                method,
+                ..FrfOptions::default()
+            };
+            let ser = FrfOptions {
+                parallel: false,
+                ..par.clone()
+            };
+            let a = frequency_response_with(model, &pairs, &hz, &par).unwrap();
+            let b = frequency_response_with(model, &pairs, &hz, &ser).unwrap();
+            assert_eq!(a, b);
+            let plan = FrfPlan::new(model, &pairs, &par).unwrap();
+            let mut h = vec![C64::new(0.0, 0.0); pairs.len()];
+            for p in (0..hz.len()).step_by(997) {
+                plan.eval_point(hz[p], &mut h).unwrap();
+                for ch in 0..pairs.len() {
+                    assert_eq!(h[ch], a.channels[ch].values[p]);
+                }
+            }
+        }
+    }
+}
