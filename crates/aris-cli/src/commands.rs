@@ -6,7 +6,7 @@ use std::path::Path;
 use anyhow::{bail, Result};
 use aris::config::{Kind, Model, Source, TimeChannel};
 use aris::frf::C64;
-use aris::frf::{frequency_response, sweep};
+use aris::frf::{frequency_response_with, sweep, FrfOptions};
 use aris::isolator::Isolator;
 use aris::time::{
     simulate, slowest_time_constant, steady_state, Excitation, Start, TimeHistory, TimeOptions,
@@ -140,6 +140,7 @@ pub fn run(cli: &Cli) -> Result<()> {
             input,
             csv,
             plot,
+            method,
         } => {
             check_plot_path(plot.as_deref())?;
             let model = crate::load::load(file)?;
@@ -158,6 +159,7 @@ pub fn run(cli: &Cli) -> Result<()> {
                 csv.as_deref(),
                 plot.as_deref(),
                 cli.json,
+                (*method).into(),
             )
         }
         Command::Time {
@@ -540,10 +542,15 @@ fn cmd_frf(
     csv_path: Option<&Path>,
     plot_path: Option<&Path>,
     json_out: bool,
+    method: aris::frf::Method,
 ) -> Result<()> {
     let lm = &model.linear;
     let pairs: Vec<(usize, usize)> = outs.iter().map(|&o| (o, input)).collect();
-    let frf = frequency_response(lm, &pairs, freqs)?;
+    let opts = FrfOptions {
+        method,
+        ..FrfOptions::default()
+    };
+    let frf = frequency_response_with(lm, &pairs, freqs, &opts)?;
     let mags: Vec<Vec<f64>> = frf.channels.iter().map(|c| c.magnitude()).collect();
     let phases: Vec<Vec<f64>> = frf.channels.iter().map(|c| c.phase_deg()).collect();
     let mut written = Vec::new();
@@ -630,6 +637,7 @@ fn cmd_frf(
             file: file.display().to_string(),
             frequencies_hz: freqs,
             input: &lm.inputs()[input].name,
+            method: &frf.method,
             written: &written,
         });
     }
@@ -658,6 +666,11 @@ fn cmd_frf(
         if log { " (log)" } else { "" }
     );
     crate::outln!("{tab}");
+    crate::outln!(
+        "evaluated by the {} path ({})",
+        frf.method.path.as_str(),
+        frf.method.reason
+    );
     if freqs.len() <= 40 {
         let mut t = table();
         let mut header = vec!["f / Hz".to_string()];
@@ -690,6 +703,7 @@ struct FrfJson<'a> {
     file: String,
     frequencies_hz: &'a [f64],
     input: &'a str,
+    method: &'a aris::frf::MethodUsed,
     written: &'a [String],
 }
 

@@ -29,6 +29,9 @@ pub struct Cli {
     /// Print machine-readable JSON instead of tables.
     #[arg(long, global = true)]
     pub json: bool,
+    /// Worker threads for the frequency sweeps (0 or absent: one per core).
+    #[arg(long, global = true, value_parser = parse_threads)]
+    pub threads: Option<usize>,
     #[command(subcommand)]
     pub command: Command,
 }
@@ -80,6 +83,11 @@ pub enum Command {
         /// Write a plot to this file (.svg or .png).
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// The algorithm: auto (small system ≤ 8 coordinates, else modal for long sweeps when
+        /// accepted, else direct), direct (LU per frequency), small, modal (falls back to
+        /// direct when refused; `--json` says which ran and why).
+        #[arg(long, value_enum, default_value_t = MethodArg::Auto)]
+        method: MethodArg,
     },
     /// Time history under sinusoidal or rotor-harmonic excitation; by default the isolation
     /// case (a sinusoid at the model's antiresonance), started on the steady state.
@@ -149,6 +157,41 @@ pub enum Command {
     },
 }
 
+/// `--method` of `aris frf`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// Choose automatically.
+    Auto,
+    /// Equilibrated, pivoted LU per frequency.
+    Direct,
+    /// Fixed-size vectorised LDLᵀ (at most 8 reduced coordinates).
+    Small,
+    /// Sum over the poles of one eigendecomposition.
+    Modal,
+}
+
+impl From<MethodArg> for aris::frf::Method {
+    fn from(m: MethodArg) -> Self {
+        match m {
+            MethodArg::Auto => aris::frf::Method::Auto,
+            MethodArg::Direct => aris::frf::Method::Direct,
+            MethodArg::Small => aris::frf::Method::Small,
+            MethodArg::Modal => aris::frf::Method::Modal,
+        }
+    }
+}
+
+/// `--threads`: 0 (all cores) up to 1024.
+fn parse_threads(s: &str) -> Result<usize, String> {
+    let n: usize = s
+        .parse()
+        .map_err(|_| format!("`{s}` is not a thread count (a whole number, 0 = all cores)"))?;
+    if n > 1024 {
+        return Err(format!("{n} threads: at most 1024"));
+    }
+    Ok(n)
+}
+
 impl Command {
     /// The model file the command reads.
     pub fn file(&self) -> &Path {
@@ -208,6 +251,16 @@ fn classify(e: &anyhow::Error) -> Failure {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Some(n) = cli.threads.filter(|&n| n > 0) {
+        // Only fails if a pool was built already, which nothing here does first.
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+        {
+            let _ = writeln!(std::io::stderr(), "error: --threads {n}: {e}");
+            return ExitCode::from(2);
+        }
+    }
     write::install_signal_cleanup();
     let Err(e) = commands::run(&cli).and_then(|()| out::flush()) else {
         return ExitCode::SUCCESS;

@@ -1212,3 +1212,162 @@ fn report_twice_into_one_directory_keeps_only_the_second() {
         leftovers(dir.path())
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// `aris frf --method` and `--threads` (the frequency-response engine)
+// ---------------------------------------------------------------------------------------------
+
+/// `--method` on each example: the JSON says which path ran and why, and every method gives
+/// the same values as `--method direct` to 1e-9 of the channel's largest |H|.
+#[test]
+fn frf_method_choice_is_reported_and_agrees() {
+    for name in [
+        "braun1980-hydraulic.toml",
+        "braun1980-mechanical.toml",
+        "two-dof-absorber.toml",
+        "five-axis-system.toml",
+        "five-axis-system-elastic.toml",
+    ] {
+        let run = |method: &str| {
+            json(&[
+                "frf",
+                &ex(name),
+                "--from",
+                "1",
+                "--to",
+                "80",
+                "--points",
+                "300",
+                "--method",
+                method,
+            ])
+        };
+        let direct = run("direct");
+        assert_eq!(direct["method"]["path"], "direct", "{name}");
+        assert_eq!(direct["method"]["reason"], "requested");
+        for method in ["auto", "small", "modal"] {
+            let v = run(method);
+            let path = v["method"]["path"].as_str().unwrap().to_string();
+            let reason = v["method"]["reason"].as_str().unwrap();
+            match method {
+                "modal" => assert!(
+                    path == "modal" || reason.contains("modal refused"),
+                    "{name}: {path} {reason}"
+                ),
+                "small" => assert!(
+                    path == "small-direct" || reason.contains("small path refused"),
+                    "{name}: {path} {reason}"
+                ),
+                _ => assert!(["small-direct", "direct", "modal"].contains(&path.as_str())),
+            }
+            let (a, b) = (&v["channels"], &direct["channels"]);
+            for (ca, cb) in a.as_array().unwrap().iter().zip(b.as_array().unwrap()) {
+                let vals = |c: &Value, k: &str| -> Vec<f64> {
+                    c[k].as_array()
+                        .unwrap()
+                        .iter()
+                        .map(|x| x.as_f64().unwrap())
+                        .collect()
+                };
+                let (ra, ia, rb, ib) = (
+                    vals(ca, "re"),
+                    vals(ca, "im"),
+                    vals(cb, "re"),
+                    vals(cb, "im"),
+                );
+                let scale = rb
+                    .iter()
+                    .zip(&ib)
+                    .map(|(r, i)| r.hypot(*i))
+                    .fold(0.0, f64::max);
+                for p in 0..ra.len() {
+                    let err = (ra[p] - rb[p]).hypot(ia[p] - ib[p]);
+                    assert!(err <= 1e-9 * scale, "{name} {method} point {p}: {err:e}");
+                }
+            }
+        }
+    }
+}
+
+/// A bad `--method` or `--threads` is a usage error (exit 2), with the accepted values.
+#[test]
+fn frf_bad_method_or_threads_is_a_usage_error() {
+    let h = ex("braun1980-hydraulic.toml");
+    for args in [
+        vec![
+            "frf", &h, "--from", "1", "--to", "50", "--points", "10", "--method", "fast",
+        ],
+        vec![
+            "--threads",
+            "many",
+            "frf",
+            &h,
+            "--from",
+            "1",
+            "--to",
+            "50",
+            "--points",
+            "10",
+        ],
+        vec![
+            "--threads",
+            "5000",
+            "frf",
+            &h,
+            "--from",
+            "1",
+            "--to",
+            "50",
+            "--points",
+            "10",
+        ],
+    ] {
+        let out = aris().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+    }
+}
+
+/// `--threads 1` and `--threads 2` (and 0, all cores) write byte-identical CSV: each point is
+/// computed by the same code whatever the chunking; sweeps long enough for several chunks.
+#[test]
+fn frf_threads_give_identical_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, method) in [
+        ("braun1980-hydraulic.toml", "auto"),
+        ("five-axis-system-elastic.toml", "modal"),
+        ("five-axis-system-elastic.toml", "direct"),
+    ] {
+        let mut files = Vec::new();
+        for threads in ["1", "2", "0"] {
+            let csv = dir.path().join(format!("{threads}-{method}-{name}.csv"));
+            let out = aris()
+                .args([
+                    "--threads",
+                    threads,
+                    "frf",
+                    &ex(name),
+                    "--from",
+                    "1",
+                    "--to",
+                    "80",
+                    "--points",
+                    "9000",
+                    "--method",
+                    method,
+                    "--csv",
+                ])
+                .arg(&csv)
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            files.push(std::fs::read(&csv).unwrap());
+        }
+        assert!(files[0].len() > 9000 * 10);
+        assert_eq!(files[0], files[1], "{name} {method}: --threads 1 vs 2");
+        assert_eq!(files[0], files[2], "{name} {method}: --threads 1 vs 0");
+    }
+}
