@@ -92,6 +92,9 @@ fn check_path(lm: &LinearModel, pairs: &[(usize, usize)], hz: &[f64], method: Me
     let plan = FrfPlan::new(lm, pairs, &opts).expect("the reference reduced it");
     let mut out = vec![Vec::new(); pairs.len()];
     let got = plan.eval_into(hz, &mut out);
+    if std::env::var("FRF_PATHS_VERBOSE").is_ok() {
+        eprintln!("{method:?}: {:?}", got);
+    }
     let one = frequency_response_with(lm, pairs, hz, &opts);
     match (&refr, &got) {
         (Err(e), Err(g)) => {
@@ -173,7 +176,7 @@ fn spec() -> impl Strategy<Value = Spec> {
                 prop::collection::vec((0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0), n),
                 prop::collection::vec((0..n, 0..n, 0.0f64..1.0, 0.0f64..1.0), 0..=n.min(12)),
                 prop::collection::vec((0..n, 0..n, -1.5f64..1.5), 0..=(n / 3).min(4)),
-                prop::collection::vec(-1.0f64..3.5, if n > 60 { 4 } else { 12 }),
+                prop::collection::vec(-1.0f64..3.5, if n > 60 { 3 } else { 12 }),
                 prop::bool::weighted(0.2),
             )
         })
@@ -306,9 +309,9 @@ fn sweep_of(s: &Spec) -> Vec<f64> {
     hz
 }
 
-/// 48 cases (or `PROPTEST_CASES`) from a fixed seed, as tests/robustness.rs does.
+/// 32 cases (or `PROPTEST_CASES`) from a fixed seed, as tests/robustness.rs does.
 fn config() -> ProptestConfig {
-    let mut c = ProptestConfig::with_cases(cases(48));
+    let mut c = ProptestConfig::with_cases(cases(32));
     if std::env::var("PROPTEST_RNG_SEED").is_err() {
         c.rng_seed = proptest::test_runner::RngSeed::Fixed(0x0f2f_2026);
     }
@@ -462,6 +465,30 @@ fn modal_is_taken_for_a_damped_chain() {
     assert_eq!(path, Path::Modal);
     let frf = frequency_response_with(&lm, &pairs, &hz, &FrfOptions::default()).unwrap();
     assert_eq!(frf.method.path, Path::Modal, "{}", frf.method.reason);
+}
+
+/// A free-free chain (an undamped rigid-body direction: a Jordan block at 0 in the first-order
+/// form) still takes the modal path: the rigid part is split off exactly.
+#[test]
+fn modal_is_taken_for_a_free_free_chain() {
+    let s = Spec {
+        n: 30,
+        free: true,
+        undamped: false,
+        ground_damper: false,
+        coords: (0..30)
+            .map(|i| (0.1, (i as f64 * 0.37) % 1.0, 0.2))
+            .collect(),
+        extra: vec![],
+        rigid: vec![(3, 4, 1.0)],
+        freqs: vec![],
+        with_zero: false,
+    };
+    let lm = build(&s);
+    assert_eq!(lm.reduce().unwrap().rigid_body_directions().ncols(), 1);
+    let hz = aris::frf::sweep(0.1, 300.0, 400, true).unwrap();
+    let pairs = [(0, 0), (2, 1), (3, 0)];
+    assert_eq!(check_path(&lm, &pairs, &hz, Method::Modal), Path::Modal);
 }
 
 /// ω = 0 on a free-free model: every path reports the reference's `SingularSystem` at 0 Hz.

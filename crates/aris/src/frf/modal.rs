@@ -21,10 +21,70 @@
 //! margin for the eigensolver's own backward error).
 
 use faer::linalg::solvers::DenseSolveCore;
+use nalgebra::DMatrix;
 
 use super::C64;
 use crate::statespace::StateSpace;
-use crate::system::{LinearModel, Reduced};
+use crate::system::{symmetrize, LinearModel, Reduced, ReducedOutput};
+
+/// Undamped rigid-body directions R (`K R = 0`, `C R = 0`, decided on the element patterns)
+/// split off exactly: with E a basis of `{e : Rᵀ M e = 0}` (which holds every massless
+/// direction), `[R E]ᵀ Z [R E] = diag(s² RᵀMR, EᵀZE)`, so
+///
+/// ```text
+/// H(s) = y(s) R (RᵀMR)⁻¹ Rᵀ b / s² + (the model projected on E)(s)
+/// ```
+///
+/// and the double pole at 0 (a Jordan block of the first-order form, which would make V
+/// singular) never reaches the eigensolver. Returns the projected model and `R (RᵀMR)⁻¹ Rᵀ`.
+fn split_rigid(r: &Reduced) -> Option<(Reduced, DMatrix<f64>)> {
+    let rd = r.rigid_body_directions();
+    if rd.ncols() == 0 {
+        return None;
+    }
+    let cp = symmetrize(rd.transpose() * &r.c_pattern * &rd);
+    if !crate::psd::psd_split(&cp).pivots.is_empty() {
+        return None; // a damped rigid direction: simple poles at 0, left to the eigensolver
+    }
+    let mrr = symmetrize(rd.transpose() * &r.m * &rd);
+    let g = crate::psd::spd_inverse(&mrr)?;
+    let n = r.m.nrows();
+    // P = I − R G Rᵀ M projects onto {Rᵀ M e = 0} along R; E: its left singular vectors.
+    let p = DMatrix::identity(n, n) - &rd * &g * rd.transpose() * &r.m;
+    let svd = p.svd(true, false);
+    let u = svd.u?;
+    let smax = svd.singular_values.max();
+    let keep: Vec<usize> = (0..svd.singular_values.len())
+        .filter(|&j| svd.singular_values[j] > 1e-8 * smax)
+        .collect();
+    if keep.len() + rd.ncols() != n {
+        return None;
+    }
+    let e = DMatrix::from_fn(n, keep.len(), |i, j| u[(i, keep[j])]);
+    let et = e.transpose();
+    let proj = |a: &DMatrix<f64>| symmetrize(&et * a * &e);
+    let row = |v: &nalgebra::RowDVector<f64>| v * &e;
+    let reduced = Reduced {
+        basis: &r.basis * &e,
+        m: proj(&r.m),
+        c: proj(&r.c),
+        k: proj(&r.k),
+        m_pattern: proj(&r.m_pattern),
+        c_pattern: proj(&r.c_pattern),
+        k_pattern: proj(&r.k_pattern),
+        b: &et * &r.b,
+        outputs: r
+            .outputs
+            .iter()
+            .map(|o| ReducedOutput {
+                displacement: row(&o.displacement),
+                velocity: row(&o.velocity),
+                acceleration: row(&o.acceleration),
+            })
+            .collect(),
+    };
+    Some((reduced, &rd * g * rd.transpose()))
+}
 
 /// Largest accepted `κ₁(V)`.
 pub(crate) const KAPPA_MAX: f64 = 1e6;
@@ -42,6 +102,9 @@ pub(crate) struct ModalPlan {
     near_abs: f64,
     /// κ₁(V), for the report.
     pub kappa: f64,
+    /// Split-off rigid-body part per channel, `(ρ_d, ρ_v, ρ_a)`: `ρ_d/s² + ρ_v/s + ρ_a`,
+    /// and below which ω the double pole at 0 is too near (the direct path decides there).
+    rigid: Option<(Vec<[f64; 3]>, f64)>,
 }
 
 impl ModalPlan {
@@ -51,6 +114,22 @@ impl ModalPlan {
         r: &Reduced,
         pairs: &[(usize, usize)],
     ) -> std::result::Result<Self, String> {
+        let split = split_rigid(r);
+        let rigid_res: Option<Vec<[f64; 3]>> = split.as_ref().map(|(_, g)| {
+            pairs
+                .iter()
+                .map(|&(o, i)| {
+                    let gb = g * r.b.column(i);
+                    let out = &r.outputs[o];
+                    [
+                        (&out.displacement * &gb)[0],
+                        (&out.velocity * &gb)[0],
+                        (&out.acceleration * &gb)[0],
+                    ]
+                })
+                .collect()
+        });
+        let r = split.as_ref().map_or(r, |(p, _)| p);
         let ss =
             StateSpace::from_reduced(model, r).map_err(|e| format!("no state-space form ({e})"))?;
         for &(o, _) in pairs {
@@ -122,7 +201,14 @@ impl ModalPlan {
             res.push((rr, ri, ss.d[(o, i)]));
         }
         let lmax = lam.iter().map(|l| l.norm()).fold(0.0_f64, f64::max);
+        let lmin = lam
+            .iter()
+            .map(|l| l.norm())
+            .filter(|&x| x > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let rigid = rigid_res.map(|rr| (rr, 1e-6 * if lmin.is_finite() { lmin } else { 1.0 }));
         Ok(ModalPlan {
+            rigid,
             lr: lam.iter().map(|l| l.re).collect(),
             li: lam.iter().map(|l| l.im).collect(),
             res,
@@ -152,6 +238,13 @@ impl ModalPlan {
     /// when ω is within the resolution of a pole (the caller uses the direct path there, which
     /// reports a singular point as the reference does).
     pub fn eval_point(&self, omega: f64, scratch: &mut [f64], h: &mut [C64]) -> bool {
+        pulp::Arch::new().dispatch(|| self.eval_point_impl(omega, scratch, h))
+    }
+
+    /// [`ModalPlan::eval_point`], inlined into pulp's instruction-set dispatch so the loops
+    /// over poles vectorise; sums kept in 8 partial sums in a fixed order (deterministic).
+    #[inline(always)]
+    fn eval_point_impl(&self, omega: f64, scratch: &mut [f64], h: &mut [C64]) -> bool {
         let np = self.lr.len();
         let (qr, qi) = scratch.split_at_mut(np);
         let mut near = 0.0;
@@ -168,13 +261,38 @@ impl ModalPlan {
         if near != 0.0 {
             return false;
         }
-        for (ch, (rr, ri, d)) in self.res.iter().enumerate() {
-            let (mut hr, mut hi) = (0.0, 0.0);
-            for k in 0..np {
-                hr += rr[k] * qr[k] - ri[k] * qi[k];
-                hi += rr[k] * qi[k] + ri[k] * qr[k];
+        if let Some((_, w0)) = &self.rigid {
+            if omega.abs() <= *w0 {
+                return false;
             }
-            h[ch] = C64::new(d + hr, hi);
+        }
+        const P: usize = 8;
+        for (ch, (rr, ri, d)) in self.res.iter().enumerate() {
+            let (mut hr, mut hi) = ([0.0; P], [0.0; P]);
+            let full = np / P * P;
+            for k0 in (0..full).step_by(P) {
+                for l in 0..P {
+                    let k = k0 + l;
+                    hr[l] += rr[k] * qr[k] - ri[k] * qi[k];
+                    hi[l] += rr[k] * qi[k] + ri[k] * qr[k];
+                }
+            }
+            for k in full..np {
+                hr[k - full] += rr[k] * qr[k] - ri[k] * qi[k];
+                hi[k - full] += rr[k] * qi[k] + ri[k] * qr[k];
+            }
+            let (mut sr, mut si) = (*d, 0.0);
+            if let Some((rho, _)) = &self.rigid {
+                // ρ_d/(iω)² + ρ_v/(iω) + ρ_a
+                let [rd, rv, ra] = rho[ch];
+                sr += ra - rd / (omega * omega);
+                si -= rv / omega;
+            }
+            for l in 0..P {
+                sr += hr[l];
+                si += hi[l];
+            }
+            h[ch] = C64::new(sr, si);
         }
         true
     }

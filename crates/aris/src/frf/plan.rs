@@ -83,6 +83,11 @@ impl Default for FrfOptions {
     }
 }
 
+/// The modal sum must agree with the direct solve to this fraction of the channel's largest
+/// |H| at the check points: a factor 3 inside the 1e-9 the paths promise, for the points
+/// between the checks.
+const CHECK_TOL: f64 = 3e-10;
+
 /// Frequencies per parallel task (a multiple of the small path's lanes).
 const CHUNK: usize = 4096;
 
@@ -231,7 +236,7 @@ impl FrfPlan {
     }
 
     /// The modal plan, checked against the direct solve just above each pole's frequency
-    /// (where a lost digit shows first): at most 8 poles spread over the band, to 1e-10 of
+    /// (where a lost digit shows first): at most 8 poles spread over the band, to [`CHECK_TOL`] of
     /// the largest |H| of the check points per channel.
     fn modal(
         &self,
@@ -258,7 +263,7 @@ impl FrfPlan {
         Ok(m)
     }
 
-    /// Whether the modal sum agrees with the direct path at `omegas` (rad/s), to 1e-10 of the
+    /// Whether the modal sum agrees with the direct path at `omegas` (rad/s), to [`CHECK_TOL`] of the
     /// channel's largest |H| there (or `scale` if given). Points the direct path finds
     /// singular are skipped.
     fn agrees(&self, m: &ModalPlan, omegas: &[f64]) -> std::result::Result<(), String> {
@@ -292,7 +297,7 @@ impl FrfPlan {
             };
             for (w, d, mm) in &pts {
                 let err = (d[ch] - mm[ch]).norm();
-                let ok = err <= 1e-10 * s || err == 0.0;
+                let ok = err <= CHECK_TOL * s || err == 0.0;
                 if !ok {
                     return Err(format!(
                         "the modal sum of {} → {} differs from the direct solve by {:.1e} of \
@@ -326,7 +331,7 @@ impl FrfPlan {
     /// Evaluates every channel at `frequencies_hz`: `out[ch]` is resized to the number of
     /// frequencies and filled with H. Returns the path used: the plan's, or the direct path
     /// when the modal sum fails its check against the direct solve at three points of this
-    /// sweep (first, middle, last; 1e-10 of the channel's largest |H| over the sweep).
+    /// sweep (first, middle, last; 3e-10 of the channel's largest |H| over the sweep).
     ///
     /// Errors as [`super::frequency_response`]: `SingularSystem` at the first (lowest-index)
     /// singular frequency, `Untrusted` for an overflow, `InvalidArgument` for a non-finite
