@@ -53,7 +53,7 @@ fn chain(n: usize) -> LinearModel {
     lm
 }
 
-fn rate(label: &str, points: usize, f: impl Fn()) -> f64 {
+fn rate(label: &str, points: usize, mut f: impl FnMut()) -> f64 {
     f();
     let t = Instant::now();
     f();
