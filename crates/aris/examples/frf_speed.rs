@@ -53,13 +53,30 @@ fn chain(n: usize) -> LinearModel {
     lm
 }
 
+/// CPU time of the calling thread, s (Linux: /proc/thread-self/schedstat, ns on CPU); on a
+/// machine shared with other jobs this, not the wall clock, measures the work of a one-thread
+/// run.
+fn thread_cpu_s() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or(f64::NAN, |ns| ns * 1e-9)
+}
+
+/// Returns points per CPU-second of the calling thread (meaningful for one-thread runs) and
+/// prints it beside the wall-clock rate.
 fn rate(label: &str, points: usize, mut f: impl FnMut()) -> f64 {
     f();
     let t = Instant::now();
+    let c = thread_cpu_s();
     f();
+    let cpu = thread_cpu_s() - c;
     let s = t.elapsed().as_secs_f64();
-    let r = points as f64 / s;
-    println!("{label:40} {points:>9} points {s:9.4} s {r:10.3e} points/s");
+    let r = points as f64 / cpu;
+    println!(
+        "{label:40} {points:>9} points {s:8.4} s wall {:10.3e}/s, {cpu:8.4} s cpu {r:10.3e}/s",
+        points as f64 / s
+    );
     r
 }
 
@@ -85,14 +102,17 @@ fn main() {
         });
         for (m, par) in [
             (Method::Direct, false),
-            (Method::Direct, true),
             (Method::Small, false),
-            (Method::Small, true),
             (Method::Modal, false),
-            (Method::Modal, true),
         ] {
             if m == Method::Small && n > 8 {
                 continue;
+            }
+            // FRF_SPEED_ONLY=small|modal|direct: one path (for a profiler).
+            if let Ok(only) = std::env::var("FRF_SPEED_ONLY") {
+                if format!("{m:?}").to_lowercase() != only {
+                    continue;
+                }
             }
             let opts = FrfOptions {
                 method: m,
@@ -118,7 +138,7 @@ fn main() {
                     plan.eval_into(&hz[..pts], &mut out).unwrap();
                 },
             );
-            println!("{:40} ratio to reference: {:.1}", "", x / reference);
+            println!("{:40} ratio to reference (cpu): {:.1}", "", x / reference);
         }
     }
 }
