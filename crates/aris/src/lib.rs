@@ -13,7 +13,8 @@
 //!    [`system::Element`]s — an inertia, spring, damper or rigid link acting on a linear
 //!    combination of named coordinates.
 //! 3. [`system`]: assembly into M, C, K; exact elimination of rigid links (z = N q).
-//! 4. Analyses: [`frf`] (direct complex solve of `(K − ω²M + iωC) Q = B`), [`statespace`]
+//! 4. Analyses: [`frf`] (`(K − ω²M + iωC) Q = B` by a direct, a small-system or a modal
+//!    path, one entry, the path reported), [`statespace`]
 //!    (first-order form with massless coordinates condensed), [`modes`] (damped modes),
 //!    [`zeros`] (transmission zeros = antiresonances), [`tuning`].
 //!

@@ -102,7 +102,7 @@ enum Kind {
 ///
 /// ```
 /// use aris::frf::{FrfOptions, FrfPlan};
-/// let model = aris::problems::sdof(2.0, 800.0, 4.0).unwrap();
+/// let model = aris::problems::sdof(2.0, 800.0, 4.0);
 /// let plan = FrfPlan::new(&model, &[(0, 0)], &FrfOptions::default()).unwrap();
 /// let mut out = vec![Vec::new()];
 /// plan.eval_into(&[1.0, 2.0, 3.0], &mut out).unwrap();

@@ -30,10 +30,21 @@
 //! the backward error is within about 100 n ε of Z's size, so away from a singular point the
 //! result agrees with the pivoted reference to `~1e-13·κ(Z̃)`.
 //!
-//! **Work per point** (real flops, one input, `n_y` output rows, `T = n(n+1)/2`,
-//! `S = n(n−1)/2`, `P = Σ_{j} j(n−j) = (n³ − n)/6`): build Z 2T + 1, factor 8P + 6S + 9n
-//! (+ n divisions), guard 7T, input substitution 6S + 6n, per output row 2n + 8S + 8n.
-//! For n = 3, one channel: 13 + 110 + 42 + 36 + 54 ≈ 255 flops and 3 divisions.
+//! **Work per point** (real flops counted from the code below; one input, one output row;
+//! `T = n(n+1)/2` entries of the triangle, `S = n(n−1)/2` below the diagonal,
+//! `P = Σ_j j(n−j) = (n³ − n)/6` inner updates):
+//!
+//! | step | flops |
+//! |---|---|
+//! | ω², Z (`k − ω²m`, `ωc`), `|Z_ii|²` | 1 + 3T + 3n |
+//! | factor: updates, pivots' reciprocals, `L = s·d⁻¹` | 8P + 6n + 6S (+ n divisions) |
+//! | guard: pivot bounds, growth per entry | 4n + 7S |
+//! | input: `u = L⁻¹b`, `t = D⁻¹u` | 8S + 6n |
+//! | output: `y(ω)`, `g = L⁻¹y`, `h = gᵀt` | 3n + 8S + 8n |
+//!
+//! n = 3: 28 + 68 + 33 + 42 + 57 = **228 flops and 3 divisions per point** (no FMA: the
+//! kernel avoids `mul_add` so its result is the same on every instruction set); each further
+//! channel on the same input adds 11n + 8S (57 at n = 3).
 
 use super::direct::Row;
 use super::C64;
@@ -188,7 +199,6 @@ fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [C64]) -> [bool; LANES] 
             }
         }
     }
-    let nch = p.channels.len();
     for (slot, b) in p.inputs.iter().enumerate() {
         // u = L⁻¹ b, t = D⁻¹ u.
         let mut ur = [zero; N];
@@ -247,7 +257,6 @@ fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [C64]) -> [bool; LANES] 
             }
         }
     }
-    let _ = nch;
     let mut mask = [false; LANES];
     for l in 0..LANES {
         mask[l] = bad[l] != 0.0;
