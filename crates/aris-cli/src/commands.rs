@@ -6,7 +6,7 @@ use std::path::Path;
 use anyhow::{bail, Result};
 use aris::config::{Kind, Model, Source, TimeChannel};
 use aris::frf::C64;
-use aris::frf::{frequency_response, sweep};
+use aris::frf::{frequency_response_with, sweep, FrfOptions};
 use aris::isolator::Isolator;
 use aris::time::{
     simulate, slowest_time_constant, steady_state, Excitation, Start, TimeHistory, TimeOptions,
@@ -146,6 +146,7 @@ pub fn run(cli: &Cli) -> Result<()> {
             csv,
             plot,
             uff,
+            method,
         } => {
             check_plot_path(plot.as_deref())?;
             let model = crate::load::load(file)?;
@@ -170,6 +171,7 @@ pub fn run(cli: &Cli) -> Result<()> {
                 csv.as_deref(),
                 plot.as_deref(),
                 cli.json,
+                (*method).into(),
             )
         }
         Command::Time {
@@ -561,10 +563,15 @@ fn cmd_frf(
     csv_path: Option<&Path>,
     plot_path: Option<&Path>,
     json_out: bool,
+    method: aris::frf::Method,
 ) -> Result<()> {
     let lm = &model.linear;
     let pairs: Vec<(usize, usize)> = outs.iter().map(|&o| (o, input)).collect();
-    let frf = frequency_response(lm, &pairs, freqs)?;
+    let opts = FrfOptions {
+        method,
+        ..FrfOptions::default()
+    };
+    let frf = frequency_response_with(lm, &pairs, freqs, &opts)?;
     let mags: Vec<Vec<f64>> = frf.channels.iter().map(|c| c.magnitude()).collect();
     let phases: Vec<Vec<f64>> = frf.channels.iter().map(|c| c.phase_deg()).collect();
     let mut written = Vec::new();
@@ -634,7 +641,7 @@ fn cmd_frf(
             file: &file,
             frequencies_hz: freqs,
             input: &lm.inputs()[input].name,
-            method: None,
+            method: Some(&frf.method),
             written: &written,
         };
         return crate::out::stream(|w| crate::emit::frf_json(w, &doc));
@@ -664,6 +671,11 @@ fn cmd_frf(
         if log { " (log)" } else { "" }
     );
     crate::outln!("{tab}");
+    crate::outln!(
+        "evaluated by the {} path ({})",
+        frf.method.path.as_str(),
+        frf.method.reason
+    );
     if freqs.len() <= 40 {
         let mut t = table();
         let mut header = vec!["f / Hz".to_string()];

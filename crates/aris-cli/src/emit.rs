@@ -187,7 +187,7 @@ pub struct FrfJson<'a> {
     /// The input's name.
     pub input: &'a str,
     /// Which path computed the response (`"method"`), when the library says.
-    pub method: Option<&'a str>,
+    pub method: Option<&'a aris::frf::MethodUsed>,
     /// Files written in this run.
     pub written: &'a [String],
 }
@@ -305,7 +305,12 @@ pub fn frf_json(w: &mut dyn Write, doc: &FrfJson) -> io::Result<()> {
     j.string(doc.input);
     if let Some(m) = doc.method {
         j.key("method");
-        j.string(m);
+        j.open(b'{');
+        j.key("path");
+        j.string(m.path.as_str());
+        j.key("reason");
+        j.string(&m.reason);
+        j.close(b'}');
     }
     j.key("written");
     j.strings(doc.written);
@@ -326,7 +331,7 @@ mod tests {
         frequencies_hz: &'a [f64],
         input: &'a str,
         #[serde(skip_serializing_if = "Option::is_none")]
-        method: Option<&'a str>,
+        method: Option<&'a aris::frf::MethodUsed>,
         written: &'a [String],
     }
 
@@ -359,7 +364,7 @@ mod tests {
         ]
     }
 
-    fn check_json(method: Option<&str>, written: &[String]) {
+    fn check_json(method: Option<&aris::frf::MethodUsed>, written: &[String]) {
         let f = values();
         let vals: Vec<C64> = f
             .iter()
@@ -419,7 +424,11 @@ mod tests {
     #[test]
     fn frf_json_is_serde_pretty_layout() {
         check_json(None, &[]);
-        check_json(Some("modal"), &["out.csv".into(), "p.svg".into()]);
+        let m = aris::frf::MethodUsed {
+            path: aris::frf::Path::Modal,
+            reason: "a \"quoted\" reason".into(),
+        };
+        check_json(Some(&m), &["out.csv".into(), "p.svg".into()]);
     }
 
     fn parse_csv(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use aris::error::line_col;
 use aris::metrics::{available, Metric, MetricOptions};
 use aris::montecarlo::MonteCarloResult;
@@ -77,9 +77,6 @@ pub struct OutArgs {
     /// Write a plot (.svg or .png): the metrics over the parameter, stacked.
     #[arg(long)]
     pub plot: Option<PathBuf>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
 }
 
 /// Renders a library error against a file's text (file:line:col and the line).
@@ -156,14 +153,9 @@ pub fn params(file: &Path, json_out: bool) -> Result<()> {
     Ok(())
 }
 
-fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
-    if threads == Some(0) {
-        return Err(UsageError("--threads 0: give at least 1 thread".into()).into());
-    }
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()
-        .context("cannot start the worker threads")
+/// Runs a study on rayon's global pool, which the global `--threads N` sizes (main.rs).
+fn on_pool<R>(f: impl FnOnce() -> R) -> R {
+    f()
 }
 
 fn progress_bar(designs: usize) -> indicatif::ProgressBar {
@@ -239,7 +231,7 @@ fn run_sweep(
 ) -> Result<()> {
     let n: usize = axes.iter().map(|a| a.values.len()).product();
     let pb = progress_bar(n);
-    let r = pool(out.threads)?.install(|| {
+    let r = on_pool(|| {
         aris::study::sweep(s, axes, m, &MetricOptions::default(), &|k| pb.inc(k as u64))
     })?;
     pb.finish_and_clear();
@@ -362,7 +354,7 @@ pub fn study(file: &Path, study: &Path, out: &OutArgs, json_out: bool) -> Result
             sampling,
         } => {
             let pb = progress_bar(samples);
-            let r = pool(out.threads)?.install(|| {
+            let r = on_pool(|| {
                 aris::montecarlo::monte_carlo(
                     &s,
                     &parameters,
