@@ -18,7 +18,10 @@
 //! transient and build-up are visible) or directly on the steady state. A run from rest reports
 //! how far its transient has decayed: the slowest mode decays as `e^{−σt}`, σ = min(−Re λ).
 
-use nalgebra::{DMatrix, DVector};
+mod dense;
+pub mod modal;
+
+use nalgebra::DMatrix;
 
 use crate::error::{Error, Result};
 use crate::frf::{frequency_response, C64};
@@ -181,6 +184,8 @@ pub struct TimeHistory {
     pub unavailable: Vec<Option<Error>>,
     /// The transient's state at the end (for a run from rest; settled for a steady start).
     pub settling: Settling,
+    /// Which path computed the samples, and why.
+    pub stepping: Stepping,
 }
 
 impl TimeHistory {
@@ -270,10 +275,57 @@ fn check_options(opts: &TimeOptions) -> Result<usize> {
     Ok(steps)
 }
 
-/// Simulates a model under harmonic excitation, exactly (exosystem + matrix exponential).
+/// How the exact response is computed (both are exact discretisations, equal to rounding).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TimeMethod {
+    /// Modal when it can be trusted (see [`modal`]) and the run is long enough to repay the
+    /// eigendecomposition (`samples·n_a² ≥ 30·n_x³`), dense otherwise.
+    #[default]
+    Auto,
+    /// Dense stepping with the exact step matrix: `z_{k+1} = e^{FΔt} z_k`.
+    Dense,
+    /// Modal form: closed-form sums of exponentials (harmonic) or a diagonal complex update
+    /// per mode pair (sampled input); an error if the modal basis cannot be trusted.
+    Modal,
+}
+
+/// How a time history was computed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stepping {
+    /// [`TimeMethod::Dense`] or [`TimeMethod::Modal`]: the path that produced the samples.
+    pub method: TimeMethod,
+    /// κ₁ of the eigenvector matrix, when the modal basis was formed.
+    pub eigenvector_condition: Option<f64>,
+    /// Why the dense path was used under [`TimeMethod::Auto`] (a short run, or the modal basis
+    /// failed a check: defective, ill-conditioned, an excitation at a root).
+    pub note: Option<String>,
+}
+
+fn modal_worth_it(samples: usize, na: usize, nx: usize) -> bool {
+    nx > 0 && (samples as f64) * (na * na) as f64 >= 30.0 * (nx as f64).powi(3)
+}
+
+/// Simulates a model under harmonic excitation, exactly (exosystem + matrix exponential, or
+/// its modal form), with [`TimeMethod::Auto`].
 pub fn simulate(model: &LinearModel, exc: &Excitation, opts: &TimeOptions) -> Result<TimeHistory> {
+    simulate_with(model, exc, opts, TimeMethod::Auto)
+}
+
+/// As [`simulate`], with the method chosen; [`TimeHistory::stepping`] says which was used.
+///
+/// Both paths solve `ż = F z`, `F = [[A, b c_u], [0, S]]` (the excitation's oscillator `S`
+/// appended to the state) exactly: dense by stepping `z_{k+1} = e^{FΔt} z_k`, modal by
+/// evaluating the same solution as a sum of exponentials at every sample ([`modal`]). The
+/// step-size guard ([`bounded_exp`] on `FΔt`) applies to both.
+pub fn simulate_with(
+    model: &LinearModel,
+    exc: &Excitation,
+    opts: &TimeOptions,
+    method: TimeMethod,
+) -> Result<TimeHistory> {
     exc.check()?;
     let steps = check_options(opts)?;
+    let samples = steps + 1;
     let ss = StateSpace::new(model)?;
     let n = ss.n_states();
     let nh = exc.harmonics.len();
@@ -292,64 +344,121 @@ pub fn simulate(model: &LinearModel, exc: &Excitation, opts: &TimeOptions) -> Re
         f[(c, s)] = -w;
     }
     let phi = bounded_exp(&(&f * opts.dt), "the harmonic time step")?;
-    let mut z = DVector::zeros(na);
-    for (k, h) in exc.harmonics.iter().enumerate() {
-        let p = h.phase_deg.to_radians();
-        z[n + 2 * k] = p.sin();
-        z[n + 2 * k + 1] = p.cos();
-    }
-    if opts.start == Start::SteadyState {
-        // x(0) = Σ Im{(iω_k I − A)⁻¹ B A_k e^{iφ_k}}.
-        for h in &exc.harmonics {
-            let w = TWO_PI * h.frequency_hz;
-            let m = DMatrix::from_fn(n, n, |i, j| {
-                C64::new(-ss.a[(i, j)], if i == j { w } else { 0.0 })
-            });
-            let rhs = bi.map(|b| C64::from_polar(b * h.amplitude, h.phase_deg.to_radians()));
-            let x = m.lu().solve(&rhs).ok_or(Error::SingularSystem {
-                frequency_hz: h.frequency_hz,
-            })?;
-            for i in 0..n {
-                z[i] += x[i].im;
-            }
-        }
-    }
     let ny = ss.c.nrows();
-    let di = ss.d.column(exc.input).into_owned();
-    let mut t = Vec::with_capacity(steps + 1);
-    let mut input = Vec::with_capacity(steps + 1);
-    let mut outputs = vec![Vec::with_capacity(steps + 1); ny];
-    let mut znext = DVector::zeros(na);
-    for step in 0..=steps {
-        let u: f64 = exc
+    let proper: Vec<usize> = (0..ny).filter(|&o| ss.proper[o]).collect();
+    let c_p = DMatrix::from_fn(proper.len(), n, |r, j| ss.c[(proper[r], j)]);
+    let d_p: Vec<f64> = proper.iter().map(|&o| ss.d[(o, exc.input)]).collect();
+    let duration = steps as f64 * opts.dt;
+
+    let mut note = None;
+    let mut kappa = None;
+    let mut series = None;
+    if method == TimeMethod::Modal || (method == TimeMethod::Auto && modal_worth_it(samples, na, n))
+    {
+        let harm: Vec<(f64, C64)> = exc
             .harmonics
             .iter()
-            .enumerate()
-            .map(|(k, h)| h.amplitude * z[n + 2 * k])
-            .sum();
-        t.push(step as f64 * opts.dt);
-        input.push(u);
-        let x = z.rows(0, n);
-        for o in 0..ny {
-            if ss.proper[o] {
-                outputs[o].push((ss.c.row(o) * x)[0] + di[o] * u);
+            .map(|h| {
+                (
+                    TWO_PI * h.frequency_hz,
+                    C64::from_polar(h.amplitude, h.phase_deg.to_radians()),
+                )
+            })
+            .collect();
+        let phi_a = phi.view((0, 0), (n, n)).into_owned();
+        let attempt = modal::basis(&ss.a, &phi_a, opts.dt).and_then(|basis| {
+            kappa = Some(basis.kappa);
+            modal::harmonic(
+                &basis,
+                bi.as_slice(),
+                &c_p,
+                &d_p,
+                &harm,
+                opts.start == Start::FromRest,
+                duration.max(opts.dt),
+            )
+        });
+        match attempt {
+            Ok(e) => series = Some(modal::evaluate(&e, opts.dt, samples)),
+            Err(reason) if method == TimeMethod::Modal => {
+                return Err(Error::Untrusted {
+                    what: "the modal time response".into(),
+                    condition: reason,
+                })
             }
+            Err(reason) => note = Some(reason),
         }
-        phi.mul_to(&z, &mut znext);
-        std::mem::swap(&mut z, &mut znext);
+    } else if method == TimeMethod::Auto {
+        note = Some(format!(
+            "{samples} samples do not repay an eigendecomposition of {n} states"
+        ));
     }
-    for (o, series) in outputs.iter().enumerate() {
-        if let Some(k) = series.iter().position(|v| !v.is_finite()) {
-            return Err(Error::Untrusted {
-                what: format!("the time history of `{}`", model.outputs()[o].name),
-                condition: format!(
-                    "sample {k} (t = {:.6e} s) overflowed to {}",
-                    k as f64 * opts.dt,
-                    series[k]
-                ),
-            });
+    let used = if series.is_some() {
+        TimeMethod::Modal
+    } else {
+        TimeMethod::Dense
+    };
+    let mut series = match series {
+        Some(s) => s,
+        None => {
+            let mut z = vec![0.0; na];
+            for (k, h) in exc.harmonics.iter().enumerate() {
+                let p = h.phase_deg.to_radians();
+                z[n + 2 * k] = p.sin();
+                z[n + 2 * k + 1] = p.cos();
+            }
+            if opts.start == Start::SteadyState {
+                // x(0) = Σ Im{(iω_k I − A)⁻¹ B A_k e^{iφ_k}}.
+                for h in &exc.harmonics {
+                    let w = TWO_PI * h.frequency_hz;
+                    let m = DMatrix::from_fn(n, n, |i, j| {
+                        C64::new(-ss.a[(i, j)], if i == j { w } else { 0.0 })
+                    });
+                    let rhs =
+                        bi.map(|b| C64::from_polar(b * h.amplitude, h.phase_deg.to_radians()));
+                    let x = m.lu().solve(&rhs).ok_or(Error::SingularSystem {
+                        frequency_hz: h.frequency_hz,
+                    })?;
+                    for i in 0..n {
+                        z[i] += x[i].im;
+                    }
+                }
+            }
+            // Rows: the proper outputs `C x + d u`, then the input `u = Σ A_k s_k`.
+            let mut g = DMatrix::zeros(proper.len() + 1, na);
+            g.view_mut((0, 0), (proper.len(), n)).copy_from(&c_p);
+            for (k, h) in exc.harmonics.iter().enumerate() {
+                for r in 0..proper.len() {
+                    g[(r, n + 2 * k)] = d_p[r] * h.amplitude;
+                }
+                g[(proper.len(), n + 2 * k)] = h.amplitude;
+            }
+            dense::run(
+                &dense::column_major(&phi),
+                &[],
+                &[],
+                &[],
+                &z,
+                samples,
+                &g,
+                false,
+            )
         }
+    };
+    let input = series.pop().unwrap_or_default();
+    let mut outputs = vec![Vec::new(); ny];
+    for (r, s) in proper.iter().zip(series) {
+        outputs[*r] = s;
     }
+    let t: Vec<f64> = (0..samples).map(|k| k as f64 * opts.dt).collect();
+    for (o, s) in outputs.iter().enumerate() {
+        check_finite(
+            s,
+            &format!("the time history of `{}`", model.outputs()[o].name),
+            opts.dt,
+        )?;
+    }
+    check_finite(&input, "the excitation's samples", opts.dt)?;
     let unavailable = (0..ny)
         .map(|o| {
             (!ss.proper[o]).then(|| Error::ImproperOutput {
@@ -358,7 +467,6 @@ pub fn simulate(model: &LinearModel, exc: &Excitation, opts: &TimeOptions) -> Re
             })
         })
         .collect();
-    let duration = steps as f64 * opts.dt;
     let settling = match opts.start {
         Start::SteadyState => Settling {
             slowest_time_constant_s: slowest_decay(&ss).map(|s| 1.0 / s),
@@ -381,7 +489,30 @@ pub fn simulate(model: &LinearModel, exc: &Excitation, opts: &TimeOptions) -> Re
         outputs,
         unavailable,
         settling,
+        stepping: Stepping {
+            method: used,
+            eigenvector_condition: kappa,
+            note: if used == TimeMethod::Dense {
+                note
+            } else {
+                None
+            },
+        },
     })
+}
+
+fn check_finite(series: &[f64], what: &str, dt: f64) -> Result<()> {
+    match series.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(k) => Err(Error::Untrusted {
+            what: what.to_string(),
+            condition: format!(
+                "sample {k} (t = {:.6e} s) overflowed to {}",
+                k as f64 * dt,
+                series[k]
+            ),
+        }),
+    }
 }
 
 /// Largest `‖F‖₁` (of the step matrix `F = A·Δt`) whose exponential is formed. Scaling and
@@ -441,18 +572,45 @@ pub fn foh_matrices(
     ))
 }
 
+/// Every output of a sampled-input run, and how it was computed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampledHistory {
+    /// One series per model output, one value per input sample.
+    pub outputs: Vec<Vec<f64>>,
+    /// The path used.
+    pub stepping: Stepping,
+}
+
 /// Simulates a sampled input (samples `u[k]` at `t = k dt`, linear between samples) from rest
-/// with the first-order hold; returns every output at every sample.
+/// with the first-order hold; returns every output at every sample ([`TimeMethod::Auto`]).
 pub fn simulate_sampled(
     model: &LinearModel,
     input: usize,
     u: &[f64],
     dt: f64,
 ) -> Result<Vec<Vec<f64>>> {
+    Ok(simulate_sampled_with(model, input, u, dt, TimeMethod::Auto)?.outputs)
+}
+
+/// As [`simulate_sampled`], with the method chosen: dense `x_{k+1} = Φ x_k + γ₀ u_k +
+/// γ₁ u_{k+1}` (`γ₀ = Γ₁ − Γ₂`, `γ₁ = Γ₂` from [`foh_matrices`]) or its diagonal modal form.
+pub fn simulate_sampled_with(
+    model: &LinearModel,
+    input: usize,
+    u: &[f64],
+    dt: f64,
+    method: TimeMethod,
+) -> Result<SampledHistory> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(Error::InvalidArgument {
             what: format!("time step {dt} s"),
             expected: "a finite time step above 0 s".into(),
+        });
+    }
+    if let Some(k) = u.iter().position(|v| !v.is_finite()) {
+        return Err(Error::InvalidArgument {
+            what: format!("input sample {k} = {}", u[k]),
+            expected: "finite input samples".into(),
         });
     }
     let ss = StateSpace::new(model)?;
@@ -460,16 +618,75 @@ pub fn simulate_sampled(
     let bm = DMatrix::from_column_slice(b.len(), 1, b.as_slice());
     let (phi, g1, g2) = foh_matrices(&ss.a, &bm, dt)?;
     let n = ss.n_states();
-    let ny = ss.c.nrows();
-    let mut x = DVector::zeros(n);
-    let mut out = vec![Vec::with_capacity(u.len()); ny];
-    for k in 0..u.len() {
-        for o in 0..ny {
-            out[o].push((ss.c.row(o) * &x)[0] + ss.d[(o, input)] * u[k]);
+    let gamma0: Vec<f64> = (0..n).map(|i| g1[(i, 0)] - g2[(i, 0)]).collect();
+    let gamma1: Vec<f64> = (0..n).map(|i| g2[(i, 0)]).collect();
+    let d: Vec<f64> = (0..ss.c.nrows()).map(|o| ss.d[(o, input)]).collect();
+    let mut note = None;
+    let mut kappa = None;
+    let mut outputs = None;
+    if method == TimeMethod::Modal || (method == TimeMethod::Auto && modal_worth_it(u.len(), n, n))
+    {
+        match modal::basis(&ss.a, &phi, dt) {
+            Ok(basis) => {
+                kappa = Some(basis.kappa);
+                outputs = Some(modal::run_foh(&basis, dt, &gamma0, &gamma1, &ss.c, &d, u));
+            }
+            Err(reason) if method == TimeMethod::Modal => {
+                return Err(Error::Untrusted {
+                    what: "the modal time response".into(),
+                    condition: reason,
+                })
+            }
+            Err(reason) => note = Some(reason),
         }
-        if k + 1 < u.len() {
-            x = &phi * &x + g1.column(0) * u[k] + g2.column(0) * (u[k + 1] - u[k]);
-        }
+    } else if method == TimeMethod::Auto {
+        note = Some(format!(
+            "{} samples do not repay an eigendecomposition of {n} states",
+            u.len()
+        ));
     }
-    Ok(out)
+    let used = if outputs.is_some() {
+        TimeMethod::Modal
+    } else {
+        TimeMethod::Dense
+    };
+    let outputs = match outputs {
+        Some(o) => o,
+        None => {
+            let mut g = DMatrix::zeros(ss.c.nrows(), n + 1);
+            g.view_mut((0, 0), (ss.c.nrows(), n)).copy_from(&ss.c);
+            for (o, &dv) in d.iter().enumerate() {
+                g[(o, n)] = dv;
+            }
+            dense::run(
+                &dense::column_major(&phi),
+                &gamma0,
+                &gamma1,
+                u,
+                &vec![0.0; n],
+                u.len(),
+                &g,
+                true,
+            )
+        }
+    };
+    for (o, s) in outputs.iter().enumerate() {
+        check_finite(
+            s,
+            &format!("the time history of `{}`", model.outputs()[o].name),
+            dt,
+        )?;
+    }
+    Ok(SampledHistory {
+        outputs,
+        stepping: Stepping {
+            method: used,
+            eigenvector_condition: kappa,
+            note: if used == TimeMethod::Dense {
+                note
+            } else {
+                None
+            },
+        },
+    })
 }

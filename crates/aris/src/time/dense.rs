@@ -1,0 +1,115 @@
+//! Dense exact stepping: `z_{k+1} = Φ z_k (+ γ₀ u_k + γ₁ u_{k+1})`, the step matrices formed once.
+//!
+//! Φ is stored column-major (column j contiguous), so one step is `na` axpys `z' += Φ[:, j] z_j`:
+//! contiguous, element-wise, vectorised by the compiler for the instruction set `pulp` detects at
+//! run time (no reassociation: the order of every sum is fixed, so results are deterministic).
+//! States are collected in blocks of [`BLOCK`] steps and all outputs of a block come from one
+//! matrix product `Y = Zᵀ Gᵀ` (faer), instead of one strided dot product per output and step.
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatRef, Par};
+use nalgebra::DMatrix;
+
+/// Steps per block of states whose outputs are formed by one matrix product.
+pub(super) const BLOCK: usize = 512;
+
+/// One exact step `out = Φ x + γ₀ u₀ + γ₁ u₁` (γ's empty for an autonomous system).
+#[inline(always)]
+fn step(phi_cm: &[f64], x: &[f64], g0: &[f64], g1: &[f64], u0: f64, u1: f64, out: &mut [f64]) {
+    let na = x.len();
+    if g0.is_empty() {
+        out.fill(0.0);
+    } else {
+        for i in 0..na {
+            out[i] = g0[i] * u0 + g1[i] * u1;
+        }
+    }
+    for (j, &xj) in x.iter().enumerate() {
+        let col = &phi_cm[j * na..(j + 1) * na];
+        for (o, &a) in out.iter_mut().zip(col) {
+            *o += a * xj;
+        }
+    }
+}
+
+/// `Φ` (nalgebra, column-major already) as a contiguous column-major vector.
+pub(super) fn column_major(m: &DMatrix<f64>) -> Vec<f64> {
+    m.as_slice().to_vec()
+}
+
+/// The output map `G` (rows: outputs) applied to a block of states stored column-major
+/// (`na × len`, one state per column): `scratch = Zᵀ Gᵀ` (`len × rows`, one output per column),
+/// then each output's `len` samples are appended to its series.
+pub(super) fn emit_block(
+    g_t: MatRef<'_, f64>,
+    states: &[f64],
+    na: usize,
+    len: usize,
+    scratch: &mut Vec<f64>,
+    series: &mut [Vec<f64>],
+) {
+    let rows = g_t.ncols();
+    scratch.resize(len * rows, 0.0);
+    let z = MatRef::from_column_major_slice(&states[..na * len], na, len);
+    let dst = faer::MatMut::from_column_major_slice_mut(&mut scratch[..len * rows], len, rows);
+    matmul(dst, Accum::Replace, z.transpose(), g_t, 1.0, Par::Seq);
+    for (r, s) in series.iter_mut().enumerate() {
+        s.extend_from_slice(&scratch[r * len..(r + 1) * len]);
+    }
+}
+
+/// Runs `samples` samples of `z_{k+1} = Φ z_k + γ₀ u_k + γ₁ u_{k+1}` from `z0` (the state of
+/// sample 0) and returns, per row of `g` (rows × na), the series `g_r · z_k`. `u` (one value
+/// per sample) is used only if the γ's are non-empty; if `u_row` is set, `u_k` is appended to
+/// the state as its last entry before `g` is applied (so `g` is rows × (na + 1)).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn run(
+    phi_cm: &[f64],
+    g0: &[f64],
+    g1: &[f64],
+    u: &[f64],
+    z0: &[f64],
+    samples: usize,
+    g: &DMatrix<f64>,
+    u_row: bool,
+) -> Vec<Vec<f64>> {
+    let na = z0.len();
+    let nz = na + usize::from(u_row);
+    let rows = g.nrows();
+    let g_t = g.transpose();
+    let g_t = MatRef::from_column_major_slice(g_t.as_slice(), nz, rows);
+    let mut series: Vec<Vec<f64>> = (0..rows).map(|_| Vec::with_capacity(samples)).collect();
+    let mut buf = vec![0.0; nz * BLOCK];
+    let mut scratch = Vec::new();
+    let mut x = z0.to_vec();
+    let mut next = vec![0.0; na];
+    let arch = pulp::Arch::new();
+    let mut k = 0;
+    while k < samples {
+        let len = BLOCK.min(samples - k);
+        arch.dispatch(
+            #[inline(always)]
+            || {
+                for i in 0..len {
+                    let col = &mut buf[i * nz..(i + 1) * nz];
+                    col[..na].copy_from_slice(&x);
+                    if u_row {
+                        col[na] = u[k + i];
+                    }
+                    if k + i + 1 < samples {
+                        let (u0, u1) = if g0.is_empty() {
+                            (0.0, 0.0)
+                        } else {
+                            (u[k + i], u[k + i + 1])
+                        };
+                        step(phi_cm, &x, g0, g1, u0, u1, &mut next);
+                        std::mem::swap(&mut x, &mut next);
+                    }
+                }
+            },
+        );
+        emit_block(g_t, &buf, nz, len, &mut scratch, &mut series);
+        k += len;
+    }
+    series
+}

@@ -1,0 +1,426 @@
+//! Modal (diagonal) form of the exact time response.
+//!
+//! With `A = V Λ V⁻¹` (faer's non-symmetric eigensolver; columns of V of unit length), the
+//! response of `ẋ = A x + b u` is a sum of exponentials:
+//!
+//! * **Harmonic input** `u = Σ_h Im{a_h e^{iω_h t}}`, `a_h = A_h e^{iφ_h}`: per mode the
+//!   particular solution is `ξ_{hk} = β_k a_h / (iω_h − λ_k)`, `β = V⁻¹ b`, so the steady state
+//!   is `x_p(t) = Σ_h Im{V ξ_h e^{iω_h t}}`; from rest the homogeneous part `Σ_k v_k c_k e^{λ_k t}`
+//!   cancels it at t = 0: `c_k = −Σ_h (ξ_{hk} − conj ξ_{hk'})/(2i)`, k' the conjugate partner
+//!   of k (`conj v_k = v_{k'}`). Every output is then `y(t) = Re Σ_j H_j e^{s_j t}` over the
+//!   exponents `s_j ∈ {iω_h} ∪ {λ_k}` (one per conjugate pair, weight 2): the closed-form solution
+//!   of the same equation the dense exosystem steps, evaluated at each sample with no recursion.
+//!   At `t = (jB + i)Δt` the factor `e^{s t} = e^{s jBΔt} · e^{s iΔt}` is two exponentials from
+//!   tables, so an error does not accumulate over steps, and a block of B samples of every
+//!   output is one real matrix product `Tᵀ G` (T: the B × 2J table, G: each block's coefficients).
+//! * **Sampled input (first-order hold)**: `η_{k+1} = μ η_k + β₀ u_k + β₁ u_{k+1}` per mode,
+//!   `μ = e^{λΔt}`, `β = V⁻¹ γ` from the dense step's exact `γ₀ = Γ₁ − Γ₂`, `γ₁ = Γ₂`: a
+//!   diagonal complex update (one per conjugate pair) instead of a dense `na × na` one.
+//!
+//! Used only when it can be trusted: V has a condition number `κ₁(V) ≤` [`MAX_CONDITION`]
+//! (a defective or nearly defective A — rigid-body modes, repeated roots without a full set
+//! of vectors — is refused), the eigenvalues come in exact conjugate pairs, every column
+//! satisfies `‖Φ v − e^{λΔt} v‖ ≤ 1e-10·max(1, ‖AΔt‖₁)` against the dense step Φ, and (harmonic,
+//! from rest) no excitation frequency lies so close to a root that the particular and
+//! homogeneous parts cancel: `|iω − λ|·T ≥ 1e-3` over the run's duration T, which bounds the
+//! cancellation's rounding to `ε / 1e-3` of the channel's amplitude. Otherwise the reason is
+//! returned and the caller steps densely.
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+
+use crate::frf::C64;
+
+/// Largest accepted `κ₁(V) = ‖V‖₁‖V⁻¹‖₁` (unit columns). The modal sums lose about
+/// `κ·ε ≈ 1e-10` of the channel's scale at this bound, below the 1e-9 the paths agree to.
+pub const MAX_CONDITION: f64 = 1e6;
+
+/// Smallest accepted `|iω − λ|·T` for a run from rest (see the module documentation).
+const MIN_DETUNING_TIME: f64 = 1e-3;
+
+/// An eigendecomposition `A = V Λ V⁻¹`, columns ordered: `nc` complex representatives
+/// (Im λ > 0), their `nc` conjugates, `nr` real roots.
+pub(super) struct Basis {
+    pub lam: Vec<C64>,
+    pub v: DMatrix<C64>,
+    pub v_inv: DMatrix<C64>,
+    pub nc: usize,
+    pub nr: usize,
+    /// κ₁(V).
+    pub kappa: f64,
+}
+
+impl Basis {
+    fn partner(&self, k: usize) -> usize {
+        if k < self.nc {
+            k + self.nc
+        } else if k < 2 * self.nc {
+            k - self.nc
+        } else {
+            k
+        }
+    }
+
+    /// Representatives: one per conjugate pair, then the real roots.
+    pub fn reps(&self) -> Vec<usize> {
+        (0..self.nc)
+            .chain(2 * self.nc..2 * self.nc + self.nr)
+            .collect()
+    }
+
+    /// 2 for a pair's representative (the pair's sum is twice its real part), 1 for a real root.
+    pub fn weight(&self, k: usize) -> f64 {
+        if k < self.nc {
+            2.0
+        } else {
+            1.0
+        }
+    }
+
+    /// `C V` (rows × nx).
+    pub fn cv(&self, c: &DMatrix<f64>) -> DMatrix<C64> {
+        c.map(|x| C64::new(x, 0.0)) * &self.v
+    }
+}
+
+fn norm1(m: &DMatrix<C64>) -> f64 {
+    (0..m.ncols())
+        .map(|j| m.column(j).iter().map(|z| z.norm()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// The modal basis of A, checked against the dense exact step `phi = e^{AΔt}`; `Err` gives the
+/// reason it cannot be used.
+pub(super) fn basis(
+    a: &DMatrix<f64>,
+    phi: &DMatrix<f64>,
+    dt: f64,
+) -> std::result::Result<Basis, String> {
+    let n = a.nrows();
+    if n == 0 {
+        return Err("the model has no dynamic state".into());
+    }
+    let fa = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    let evd = fa
+        .eigen()
+        .map_err(|e| format!("the eigensolver failed ({e:?})"))?;
+    let (s, u) = (evd.S(), evd.U());
+    let col = |j: usize| -> Vec<C64> {
+        (0..n)
+            .map(|i| C64::new(u[(i, j)].re, u[(i, j)].im))
+            .collect()
+    };
+    let (mut pos, mut neg, mut real) = (vec![], 0usize, vec![]);
+    for j in 0..n {
+        let l = C64::new(s[j].re, s[j].im);
+        if !(l.re.is_finite() && l.im.is_finite()) {
+            return Err("an eigenvalue is not finite".into());
+        }
+        match l.im.partial_cmp(&0.0) {
+            Some(std::cmp::Ordering::Greater) => pos.push(j),
+            Some(std::cmp::Ordering::Less) => neg += 1,
+            _ => real.push(j),
+        }
+    }
+    if pos.len() != neg {
+        return Err(format!(
+            "the eigenvalues are not in exact conjugate pairs ({} above the real axis, {neg} below)",
+            pos.len()
+        ));
+    }
+    let (nc, nr) = (pos.len(), real.len());
+    let mut lam = vec![C64::new(0.0, 0.0); n];
+    let mut v = DMatrix::<C64>::zeros(n, n);
+    let unit = |x: Vec<C64>| -> Vec<C64> {
+        let nrm = x.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+        x.into_iter().map(|z| z / nrm).collect()
+    };
+    for (k, &j) in pos.iter().enumerate() {
+        let x = unit(col(j));
+        lam[k] = C64::new(s[j].re, s[j].im);
+        lam[k + nc] = lam[k].conj();
+        for i in 0..n {
+            v[(i, k)] = x[i];
+            v[(i, k + nc)] = x[i].conj();
+        }
+    }
+    for (k, &j) in real.iter().enumerate() {
+        // A real root's vector is real up to a complex factor: remove it, keep the real part.
+        let x = col(j);
+        let big = x
+            .iter()
+            .copied()
+            .max_by(|p, q| p.norm().total_cmp(&q.norm()))
+            .unwrap_or(C64::new(1.0, 0.0));
+        let ph = if big.norm() > 0.0 {
+            big / big.norm()
+        } else {
+            C64::new(1.0, 0.0)
+        };
+        let x = unit(x.into_iter().map(|z| C64::new((z / ph).re, 0.0)).collect());
+        lam[2 * nc + k] = C64::new(s[j].re, 0.0);
+        for i in 0..n {
+            v[(i, 2 * nc + k)] = x[i];
+        }
+    }
+    if v.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+        return Err("an eigenvector is not finite".into());
+    }
+    let v_inv = v
+        .clone()
+        .lu()
+        .try_inverse()
+        .ok_or_else(|| "the eigenvector matrix is singular (a defective root)".to_string())?;
+    let kappa = norm1(&v) * norm1(&v_inv);
+    if !(kappa.is_finite() && kappa <= MAX_CONDITION) {
+        return Err(format!(
+            "the eigenvector matrix has condition {kappa:.1e} (limit {MAX_CONDITION:.0e}): the \
+             state matrix is defective or nearly so (rigid-body motion, coincident roots)"
+        ));
+    }
+    // Each column against the dense exact step: ‖Φ v − e^{λΔt} v‖ (unit v).
+    let adt = a
+        .column_iter()
+        .map(|c| c.iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+        * dt;
+    let tol = 1e-10 * adt.max(1.0);
+    let phic = phi.map(|x| C64::new(x, 0.0));
+    let pv = &phic * &v;
+    for k in 0..n {
+        let mu = (lam[k] * dt).exp();
+        let r = (0..n)
+            .map(|i| (pv[(i, k)] - mu * v[(i, k)]).norm_sqr())
+            .sum::<f64>()
+            .sqrt();
+        if !(r <= tol) {
+            return Err(format!(
+                "mode {k} (λ = {:.6e}) disagrees with the exact step by {r:.1e} (limit {tol:.1e})",
+                lam[k]
+            ));
+        }
+    }
+    Ok(Basis {
+        lam,
+        v,
+        v_inv,
+        nc,
+        nr,
+        kappa,
+    })
+}
+
+/// Harmonic excitation in modal form: the exponents `s_j` and, per output row, the
+/// coefficients `H_{rj}` of `y_r(t) = Re Σ_j H_{rj} e^{s_j t}`.
+pub(super) struct Exponentials {
+    pub s: Vec<C64>,
+    pub h: DMatrix<C64>,
+}
+
+/// The exponentials of a harmonic run (see the module documentation). `harm`: (ω_h rad/s,
+/// a_h complex amplitude); rows of `c`/`d` are the outputs; the input itself is appended as
+/// the last row. `duration`: the run's length T, s.
+pub(super) fn harmonic(
+    basis: &Basis,
+    b: &[f64],
+    c: &DMatrix<f64>,
+    d: &[f64],
+    harm: &[(f64, C64)],
+    from_rest: bool,
+    duration: f64,
+) -> std::result::Result<Exponentials, String> {
+    let n = basis.lam.len();
+    let bc = nalgebra::DVector::from_iterator(n, b.iter().map(|&x| C64::new(x, 0.0)));
+    let beta = &basis.v_inv * bc;
+    let cv = basis.cv(c);
+    let ny = c.nrows();
+    let reps = basis.reps();
+    let mut s = Vec::new();
+    let mut coef: Vec<Vec<C64>> = vec![vec![]; ny + 1];
+    let mut ck = vec![C64::new(0.0, 0.0); n];
+    let i2 = C64::new(0.0, 2.0);
+    for &(w, a) in harm {
+        let iw = C64::new(0.0, w);
+        let mut xi = vec![C64::new(0.0, 0.0); n];
+        for k in 0..n {
+            let det = iw - basis.lam[k];
+            if from_rest && det.norm() * duration < MIN_DETUNING_TIME {
+                return Err(format!(
+                    "the excitation at {:.6e} Hz is within {:.1e} rad/s of the root {:.6e} \
+                     (over {duration:.3e} s the particular and transient parts would cancel)",
+                    w / (2.0 * std::f64::consts::PI),
+                    det.norm(),
+                    basis.lam[k]
+                ));
+            }
+            if det.norm() == 0.0 {
+                return Err("an excitation frequency equals an undamped root".into());
+            }
+            xi[k] = beta[k] * a / det;
+        }
+        s.push(iw);
+        for o in 0..ny {
+            let y: C64 = (0..n).map(|k| cv[(o, k)] * xi[k]).sum::<C64>() + d[o] * a;
+            // Im{Y e^{iωt}} = Re{−iY e^{iωt}}.
+            coef[o].push(C64::new(y.im, -y.re));
+        }
+        coef[ny].push(C64::new(a.im, -a.re));
+        if from_rest {
+            for &k in &reps {
+                ck[k] -= (xi[k] - xi[basis.partner(k)].conj()) / i2;
+            }
+        }
+    }
+    if from_rest {
+        for &k in &reps {
+            s.push(basis.lam[k]);
+            let wk = basis.weight(k);
+            for o in 0..ny {
+                coef[o].push(cv[(o, k)] * ck[k] * wk);
+            }
+            coef[ny].push(C64::new(0.0, 0.0));
+        }
+    }
+    let j = s.len();
+    let h = DMatrix::from_fn(ny + 1, j, |r, q| coef[r][q]);
+    if h.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+        return Err("a modal coefficient overflowed".into());
+    }
+    Ok(Exponentials { s, h })
+}
+
+/// Samples `0..samples` (t = kΔt) of every row of `y_r(t) = Re Σ_j H_{rj} e^{s_j t}`, blocked:
+/// one matrix product per row over all blocks, rows in parallel (each value is computed the
+/// same way whatever the thread count).
+pub(super) fn evaluate(e: &Exponentials, dt: f64, samples: usize) -> Vec<Vec<f64>> {
+    let j = e.s.len();
+    let rows = e.h.nrows();
+    let bl = if samples <= 2048 {
+        samples.max(1)
+    } else {
+        1024
+    };
+    let nb = samples.div_ceil(bl);
+    let nfull = samples / bl;
+    let rem = samples - nfull * bl;
+    // Tᵀ: bl × 2j column-major: column 2q = Re e^{s_q iΔt}, 2q+1 = Im.
+    let mut tt = vec![0.0; bl * 2 * j];
+    for (q, &s) in e.s.iter().enumerate() {
+        for i in 0..bl {
+            let z = (s * (i as f64 * dt)).exp();
+            tt[2 * q * bl + i] = z.re;
+            tt[(2 * q + 1) * bl + i] = z.im;
+        }
+    }
+    // P: e^{s_q · jb·bl·Δt}, nb × j.
+    let p: Vec<C64> = (0..nb)
+        .flat_map(|jb| {
+            let t0 = (jb * bl) as f64 * dt;
+            e.s.iter().map(move |&s| (s * t0).exp())
+        })
+        .collect();
+    let tt = MatRef::from_column_major_slice(&tt, bl, 2 * j);
+    let mut out: Vec<Vec<f64>> = (0..rows).map(|_| vec![0.0; samples]).collect();
+    out.par_iter_mut().enumerate().for_each(|(r, y)| {
+        // G: 2j × nb, column jb = [Re(H p), −Im(H p)] per exponent.
+        let mut g = vec![0.0; 2 * j * nb];
+        for jb in 0..nb {
+            for q in 0..j {
+                let z = e.h[(r, q)] * p[jb * j + q];
+                g[jb * 2 * j + 2 * q] = z.re;
+                g[jb * 2 * j + 2 * q + 1] = -z.im;
+            }
+        }
+        let g = MatRef::from_column_major_slice(&g, 2 * j, nb);
+        if nfull > 0 {
+            let dst = MatMut::from_column_major_slice_mut(&mut y[..nfull * bl], bl, nfull);
+            matmul(dst, Accum::Replace, tt, g.subcols(0, nfull), 1.0, Par::Seq);
+        }
+        if rem > 0 {
+            let dst = MatMut::from_column_major_slice_mut(&mut y[nfull * bl..], rem, 1);
+            matmul(
+                dst,
+                Accum::Replace,
+                tt.subrows(0, rem),
+                g.subcols(nfull, 1),
+                1.0,
+                Par::Seq,
+            );
+        }
+    });
+    out
+}
+
+/// Modal first-order-hold run from rest: `η_{k+1} = μ η_k + β₀ u_k + β₁ u_{k+1}` per
+/// representative mode, outputs `y = Re Σ w C v η + d u` by one matrix product per block.
+pub(super) fn run_foh(
+    basis: &Basis,
+    dt: f64,
+    gamma0: &[f64],
+    gamma1: &[f64],
+    c: &DMatrix<f64>,
+    d: &[f64],
+    u: &[f64],
+) -> Vec<Vec<f64>> {
+    let n = basis.lam.len();
+    let reps = basis.reps();
+    let m = reps.len();
+    let to_c = |g: &[f64]| nalgebra::DVector::from_iterator(n, g.iter().map(|&x| C64::new(x, 0.0)));
+    let b0 = &basis.v_inv * to_c(gamma0);
+    let b1 = &basis.v_inv * to_c(gamma1);
+    let split = |f: &dyn Fn(usize) -> C64| -> (Vec<f64>, Vec<f64>) {
+        reps.iter().map(|&k| (f(k).re, f(k).im)).unzip()
+    };
+    let (mr, mi) = split(&|k| (basis.lam[k] * dt).exp());
+    let (b0r, b0i) = split(&|k| b0[k]);
+    let (b1r, b1i) = split(&|k| b1[k]);
+    let cv = basis.cv(c);
+    let ny = c.nrows();
+    let nz = 2 * m + 1;
+    let g = DMatrix::from_fn(ny, nz, |o, q| {
+        if q < m {
+            basis.weight(reps[q]) * cv[(o, reps[q])].re
+        } else if q < 2 * m {
+            -basis.weight(reps[q - m]) * cv[(o, reps[q - m])].im
+        } else {
+            d[o]
+        }
+    });
+    let g_t = g.transpose();
+    let g_t = MatRef::from_column_major_slice(g_t.as_slice(), nz, ny);
+    let samples = u.len();
+    let bl = super::dense::BLOCK;
+    let mut series: Vec<Vec<f64>> = (0..ny).map(|_| Vec::with_capacity(samples)).collect();
+    let mut buf = vec![0.0; nz * bl];
+    let mut scratch = Vec::new();
+    let (mut re, mut im) = (vec![0.0; m], vec![0.0; m]);
+    let arch = pulp::Arch::new();
+    let mut k = 0;
+    while k < samples {
+        let len = bl.min(samples - k);
+        arch.dispatch(
+            #[inline(always)]
+            || {
+                for i in 0..len {
+                    let col = &mut buf[i * nz..(i + 1) * nz];
+                    col[..m].copy_from_slice(&re);
+                    col[m..2 * m].copy_from_slice(&im);
+                    col[2 * m] = u[k + i];
+                    if k + i + 1 < samples {
+                        let (u0, u1) = (u[k + i], u[k + i + 1]);
+                        for q in 0..m {
+                            let (xr, xi) = (re[q], im[q]);
+                            re[q] = mr[q] * xr - mi[q] * xi + (b0r[q] * u0 + b1r[q] * u1);
+                            im[q] = mr[q] * xi + mi[q] * xr + (b0i[q] * u0 + b1i[q] * u1);
+                        }
+                    }
+                }
+            },
+        );
+        super::dense::emit_block(g_t, &buf, nz, len, &mut scratch, &mut series);
+        k += len;
+    }
+    series
+}
