@@ -355,38 +355,41 @@ pub fn simulate_with(
     let mut series = None;
     if method == TimeMethod::Modal || (method == TimeMethod::Auto && modal_worth_it(samples, na, n))
     {
-        let harm: Vec<(f64, C64)> = exc
-            .harmonics
-            .iter()
-            .map(|h| {
-                (
-                    TWO_PI * h.frequency_hz,
-                    C64::from_polar(h.amplitude, h.phase_deg.to_radians()),
-                )
+        let from_rest = opts.start == Start::FromRest;
+        let attempt = steady_states(&ss, &bi, exc)
+            .map_err(|f| match f {
+                // From rest an exactly singular (iωI − A) is the secular case, which the dense
+                // exosystem steps exactly.
+                Fallback::Error(e) if from_rest => Fallback::Reason(e.to_string()),
+                f => f,
             })
-            .collect();
-        let phi_a = phi.view((0, 0), (n, n)).into_owned();
-        let attempt = modal::basis(&ss.a, &phi_a, opts.dt).and_then(|basis| {
-            kappa = Some(basis.kappa);
-            modal::harmonic(
-                &basis,
-                bi.as_slice(),
-                &c_p,
-                &d_p,
-                &harm,
-                opts.start == Start::FromRest,
-                duration.max(opts.dt),
-            )
-        });
+            .and_then(|harm| {
+                let phi_a = phi.view((0, 0), (n, n)).into_owned();
+                modal::basis(&ss.a, &phi_a, opts.dt)
+                    .map_err(Fallback::Reason)
+                    .and_then(|basis| {
+                        kappa = Some(basis.kappa);
+                        modal::harmonic(
+                            &basis,
+                            &c_p,
+                            &d_p,
+                            &harm,
+                            opts.start == Start::FromRest,
+                            duration.max(opts.dt),
+                        )
+                        .map_err(Fallback::Reason)
+                    })
+            });
         match attempt {
             Ok(e) => series = Some(modal::evaluate(&e, opts.dt, samples)),
-            Err(reason) if method == TimeMethod::Modal => {
+            Err(Fallback::Error(e)) => return Err(e),
+            Err(Fallback::Reason(reason)) if method == TimeMethod::Modal => {
                 return Err(Error::Untrusted {
                     what: "the modal time response".into(),
                     condition: reason,
                 })
             }
-            Err(reason) => note = Some(reason),
+            Err(Fallback::Reason(reason)) => note = Some(reason),
         }
     } else if method == TimeMethod::Auto {
         note = Some(format!(
@@ -409,16 +412,11 @@ pub fn simulate_with(
             }
             if opts.start == Start::SteadyState {
                 // x(0) = Σ Im{(iω_k I − A)⁻¹ B A_k e^{iφ_k}}.
-                for h in &exc.harmonics {
-                    let w = TWO_PI * h.frequency_hz;
-                    let m = DMatrix::from_fn(n, n, |i, j| {
-                        C64::new(-ss.a[(i, j)], if i == j { w } else { 0.0 })
-                    });
-                    let rhs =
-                        bi.map(|b| C64::from_polar(b * h.amplitude, h.phase_deg.to_radians()));
-                    let x = m.lu().solve(&rhs).ok_or(Error::SingularSystem {
-                        frequency_hz: h.frequency_hz,
-                    })?;
+                let harm = steady_states(&ss, &bi, exc).map_err(|f| match f {
+                    Fallback::Error(e) => e,
+                    Fallback::Reason(_) => unreachable!("steady_states returns errors only"),
+                })?;
+                for (_, _, x) in &harm {
                     for i in 0..n {
                         z[i] += x[i].im;
                     }
@@ -499,6 +497,41 @@ pub fn simulate_with(
             },
         },
     })
+}
+
+/// Why the modal path was not taken: a reason to step densely instead, or an error that
+/// stops the run whatever the method.
+enum Fallback {
+    Reason(String),
+    Error(Error),
+}
+
+/// Per harmonic `(ω rad/s, a = A e^{iφ}, X)` with `(iω I − A) X = b a`: the steady-state
+/// amplitude of the state, by a direct LU solve.
+fn steady_states(
+    ss: &StateSpace,
+    bi: &nalgebra::DVector<f64>,
+    exc: &Excitation,
+) -> std::result::Result<Vec<(f64, C64, Vec<C64>)>, Fallback> {
+    let n = ss.n_states();
+    exc.harmonics
+        .iter()
+        .map(|h| {
+            let w = TWO_PI * h.frequency_hz;
+            let a = C64::from_polar(h.amplitude, h.phase_deg.to_radians());
+            let m = DMatrix::from_fn(n, n, |i, j| {
+                C64::new(-ss.a[(i, j)], if i == j { w } else { 0.0 })
+            });
+            let rhs = bi.map(|b| b * a);
+            let x = m
+                .lu()
+                .solve(&rhs)
+                .ok_or(Fallback::Error(Error::SingularSystem {
+                    frequency_hz: h.frequency_hz,
+                }))?;
+            Ok((w, a, x.iter().copied().collect()))
+        })
+        .collect()
 }
 
 fn check_finite(series: &[f64], what: &str, dt: f64) -> Result<()> {

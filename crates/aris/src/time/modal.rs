@@ -3,11 +3,12 @@
 //! With `A = V Λ V⁻¹` (faer's non-symmetric eigensolver; columns of V of unit length), the
 //! response of `ẋ = A x + b u` is a sum of exponentials:
 //!
-//! * **Harmonic input** `u = Σ_h Im{a_h e^{iω_h t}}`, `a_h = A_h e^{iφ_h}`: per mode the
-//!   particular solution is `ξ_{hk} = β_k a_h / (iω_h − λ_k)`, `β = V⁻¹ b`, so the steady state
-//!   is `x_p(t) = Σ_h Im{V ξ_h e^{iω_h t}}`; from rest the homogeneous part `Σ_k v_k c_k e^{λ_k t}`
-//!   cancels it at t = 0: `c_k = −Σ_h (ξ_{hk} − conj ξ_{hk'})/(2i)`, k' the conjugate partner
-//!   of k (`conj v_k = v_{k'}`). Every output is then `y(t) = Re Σ_j H_j e^{s_j t}` over the
+//! * **Harmonic input** `u = Σ_h Im{a_h e^{iω_h t}}`, `a_h = A_h e^{iφ_h}`: the steady state is
+//!   `x_p(t) = Σ_h Im{X_h e^{iω_h t}}`, `(iω_h I − A) X_h = b a_h` (solved directly, as the dense
+//!   path does for a steady start: a modal sum `V (iω − Λ)⁻¹ V⁻¹ b` loses digits to cancelling
+//!   residues of stiff modes, measured 1e-7 at κ(V) = 1e4); from rest the homogeneous part
+//!   `Σ_k v_k c_k e^{λ_k t}` cancels it at t = 0: `c = −V⁻¹ x_p(0)`, conjugate for conjugate
+//!   roots. Every output is then `y(t) = Re Σ_j H_j e^{s_j t}` over the
 //!   exponents `s_j ∈ {iω_h} ∪ {λ_k}` (one per conjugate pair, weight 2): the closed-form solution
 //!   of the same equation the dense exosystem steps, evaluated at each sample with no recursion.
 //!   At `t = (jB + i)Δt` the factor `e^{s t} = e^{s jBΔt} · e^{s iΔt}` is two exponentials from
@@ -53,16 +54,6 @@ pub(super) struct Basis {
 }
 
 impl Basis {
-    fn partner(&self, k: usize) -> usize {
-        if k < self.nc {
-            k + self.nc
-        } else if k < 2 * self.nc {
-            k - self.nc
-        } else {
-            k
-        }
-    }
-
     /// Representatives: one per conjugate pair, then the real roots.
     pub fn reps(&self) -> Vec<usize> {
         (0..self.nc)
@@ -220,60 +211,55 @@ pub(super) struct Exponentials {
 }
 
 /// The exponentials of a harmonic run (see the module documentation). `harm`: (ω_h rad/s,
-/// a_h complex amplitude); rows of `c`/`d` are the outputs; the input itself is appended as
-/// the last row. `duration`: the run's length T, s.
+/// a_h complex amplitude, X_h the complex steady-state amplitude of the state); rows of
+/// `c`/`d` are the outputs; the input itself is appended as the last row. `duration`: the
+/// run's length T, s.
 pub(super) fn harmonic(
     basis: &Basis,
-    b: &[f64],
     c: &DMatrix<f64>,
     d: &[f64],
-    harm: &[(f64, C64)],
+    harm: &[(f64, C64, Vec<C64>)],
     from_rest: bool,
     duration: f64,
 ) -> std::result::Result<Exponentials, String> {
     let n = basis.lam.len();
-    let bc = nalgebra::DVector::from_iterator(n, b.iter().map(|&x| C64::new(x, 0.0)));
-    let beta = &basis.v_inv * bc;
     let cv = basis.cv(c);
     let ny = c.nrows();
     let reps = basis.reps();
     let mut s = Vec::new();
     let mut coef: Vec<Vec<C64>> = vec![vec![]; ny + 1];
-    let mut ck = vec![C64::new(0.0, 0.0); n];
-    let i2 = C64::new(0.0, 2.0);
-    for &(w, a) in harm {
-        let iw = C64::new(0.0, w);
-        let mut xi = vec![C64::new(0.0, 0.0); n];
-        for k in 0..n {
-            let det = iw - basis.lam[k];
-            if from_rest && det.norm() * duration < MIN_DETUNING_TIME {
-                return Err(format!(
-                    "the excitation at {:.6e} Hz is within {:.1e} rad/s of the root {:.6e} \
-                     (over {duration:.3e} s the particular and transient parts would cancel)",
-                    w / (2.0 * std::f64::consts::PI),
-                    det.norm(),
-                    basis.lam[k]
-                ));
+    let mut xp0 = vec![0.0; n];
+    for (w, a, x) in harm {
+        let iw = C64::new(0.0, *w);
+        if from_rest {
+            for k in 0..n {
+                let det = iw - basis.lam[k];
+                if det.norm() * duration < MIN_DETUNING_TIME {
+                    return Err(format!(
+                        "the excitation at {:.6e} Hz is within {:.1e} rad/s of the root {:.6e} \
+                         (over {duration:.3e} s the particular and transient parts would cancel)",
+                        w / (2.0 * std::f64::consts::PI),
+                        det.norm(),
+                        basis.lam[k]
+                    ));
+                }
             }
-            if det.norm() == 0.0 {
-                return Err("an excitation frequency equals an undamped root".into());
-            }
-            xi[k] = beta[k] * a / det;
         }
         s.push(iw);
         for o in 0..ny {
-            let y: C64 = (0..n).map(|k| cv[(o, k)] * xi[k]).sum::<C64>() + d[o] * a;
+            let y: C64 = (0..n).map(|k| x[k] * c[(o, k)]).sum::<C64>() + d[o] * a;
             // Im{Y e^{iωt}} = Re{−iY e^{iωt}}.
             coef[o].push(C64::new(y.im, -y.re));
         }
         coef[ny].push(C64::new(a.im, -a.re));
-        if from_rest {
-            for &k in &reps {
-                ck[k] -= (xi[k] - xi[basis.partner(k)].conj()) / i2;
-            }
+        for k in 0..n {
+            xp0[k] += x[k].im;
         }
     }
     if from_rest {
+        // c = V⁻¹ (x(0) − x_p(0)), x(0) = 0.
+        let ck = &basis.v_inv
+            * nalgebra::DVector::from_iterator(n, xp0.iter().map(|&v| C64::new(-v, 0.0)));
         for &k in &reps {
             s.push(basis.lam[k]);
             let wk = basis.weight(k);
