@@ -37,9 +37,17 @@ pub(super) fn column_major(m: &DMatrix<f64>) -> Vec<f64> {
     m.as_slice().to_vec()
 }
 
+/// Index of the first non-finite value in `s`, offset by `base`, unless one is known already.
+pub(super) fn note_non_finite(s: &[f64], base: usize, first: &mut Option<usize>) {
+    if first.is_none() && !s.iter().all(|v| v.is_finite()) {
+        *first = s.iter().position(|v| !v.is_finite()).map(|k| base + k);
+    }
+}
+
 /// The output map `G` (rows: outputs) applied to a block of states stored column-major
 /// (`na × len`, one state per column): `scratch = Zᵀ Gᵀ` (`len × rows`, one output per column),
-/// then each output's `len` samples are appended to its series.
+/// then each output's `len` samples are appended to its series (and checked for finiteness
+/// while in cache: `bad[r]` is the first non-finite sample of row r).
 pub(super) fn emit_block(
     g_t: MatRef<'_, f64>,
     states: &[f64],
@@ -47,6 +55,7 @@ pub(super) fn emit_block(
     len: usize,
     scratch: &mut Vec<f64>,
     series: &mut [Vec<f64>],
+    bad: &mut [Option<usize>],
 ) {
     let rows = g_t.ncols();
     scratch.resize(len * rows, 0.0);
@@ -54,14 +63,17 @@ pub(super) fn emit_block(
     let dst = faer::MatMut::from_column_major_slice_mut(&mut scratch[..len * rows], len, rows);
     matmul(dst, Accum::Replace, z.transpose(), g_t, 1.0, Par::Seq);
     for (r, s) in series.iter_mut().enumerate() {
-        s.extend_from_slice(&scratch[r * len..(r + 1) * len]);
+        let block = &scratch[r * len..(r + 1) * len];
+        note_non_finite(block, s.len(), &mut bad[r]);
+        s.extend_from_slice(block);
     }
 }
 
 /// Runs `samples` samples of `z_{k+1} = Φ z_k + γ₀ u_k + γ₁ u_{k+1}` from `z0` (the state of
 /// sample 0) and returns, per row of `g` (rows × na), the series `g_r · z_k`. `u` (one value
 /// per sample) is used only if the γ's are non-empty; if `u_row` is set, `u_k` is appended to
-/// the state as its last entry before `g` is applied (so `g` is rows × (na + 1)).
+/// the state as its last entry before `g` is applied (so `g` is rows × (na + 1)). Also returns
+/// per row the first non-finite sample.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn run(
     phi_cm: &[f64],
@@ -72,7 +84,7 @@ pub(super) fn run(
     samples: usize,
     g: &DMatrix<f64>,
     u_row: bool,
-) -> Vec<Vec<f64>> {
+) -> (Vec<Vec<f64>>, Vec<Option<usize>>) {
     let na = z0.len();
     let nz = na + usize::from(u_row);
     let rows = g.nrows();
@@ -81,6 +93,7 @@ pub(super) fn run(
     let mut series: Vec<Vec<f64>> = (0..rows).map(|_| Vec::with_capacity(samples)).collect();
     let mut buf = vec![0.0; nz * BLOCK];
     let mut scratch = Vec::new();
+    let mut bad = vec![None; rows];
     let mut x = z0.to_vec();
     let mut next = vec![0.0; na];
     let arch = pulp::Arch::new();
@@ -108,8 +121,8 @@ pub(super) fn run(
                 }
             },
         );
-        emit_block(g_t, &buf, nz, len, &mut scratch, &mut series);
+        emit_block(g_t, &buf, nz, len, &mut scratch, &mut series, &mut bad);
         k += len;
     }
-    series
+    (series, bad)
 }

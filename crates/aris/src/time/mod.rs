@@ -401,7 +401,7 @@ pub fn simulate_with(
     } else {
         TimeMethod::Dense
     };
-    let mut series = match series {
+    let (mut series, mut bad) = match series {
         Some(s) => s,
         None => {
             let mut z = vec![0.0; na];
@@ -444,19 +444,15 @@ pub fn simulate_with(
         }
     };
     let input = series.pop().unwrap_or_default();
+    let input_bad = bad.pop().flatten();
     let mut outputs = vec![Vec::new(); ny];
-    for (r, s) in proper.iter().zip(series) {
+    for ((r, s), b) in proper.iter().zip(series).zip(bad) {
+        let what = format!("the time history of `{}`", model.outputs()[*r].name);
+        check_finite(&s, b, &what, opts.dt)?;
         outputs[*r] = s;
     }
+    check_finite(&input, input_bad, "the excitation's samples", opts.dt)?;
     let t: Vec<f64> = (0..samples).map(|k| k as f64 * opts.dt).collect();
-    for (o, s) in outputs.iter().enumerate() {
-        check_finite(
-            s,
-            &format!("the time history of `{}`", model.outputs()[o].name),
-            opts.dt,
-        )?;
-    }
-    check_finite(&input, "the excitation's samples", opts.dt)?;
     let unavailable = (0..ny)
         .map(|o| {
             (!ss.proper[o]).then(|| Error::ImproperOutput {
@@ -534,8 +530,9 @@ fn steady_states(
         .collect()
 }
 
-fn check_finite(series: &[f64], what: &str, dt: f64) -> Result<()> {
-    match series.iter().position(|v| !v.is_finite()) {
+/// `first`: the first non-finite sample of `series`, found by the stepping while in cache.
+fn check_finite(series: &[f64], first: Option<usize>, what: &str, dt: f64) -> Result<()> {
+    match first {
         None => Ok(()),
         Some(k) => Err(Error::Untrusted {
             what: what.to_string(),
@@ -683,7 +680,7 @@ pub fn simulate_sampled_with(
     } else {
         TimeMethod::Dense
     };
-    let outputs = match outputs {
+    let (outputs, bad) = match outputs {
         Some(o) => o,
         None => {
             let mut g = DMatrix::zeros(ss.c.nrows(), n + 1);
@@ -703,12 +700,9 @@ pub fn simulate_sampled_with(
             )
         }
     };
-    for (o, s) in outputs.iter().enumerate() {
-        check_finite(
-            s,
-            &format!("the time history of `{}`", model.outputs()[o].name),
-            dt,
-        )?;
+    for (o, (s, b)) in outputs.iter().zip(bad).enumerate() {
+        let what = format!("the time history of `{}`", model.outputs()[o].name);
+        check_finite(s, b, &what, dt)?;
     }
     Ok(SampledHistory {
         outputs,

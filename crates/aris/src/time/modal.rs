@@ -278,9 +278,14 @@ pub(super) fn harmonic(
 }
 
 /// Samples `0..samples` (t = kΔt) of every row of `y_r(t) = Re Σ_j H_{rj} e^{s_j t}`, blocked:
-/// one matrix product per row over all blocks, rows in parallel (each value is computed the
-/// same way whatever the thread count).
-pub(super) fn evaluate(e: &Exponentials, dt: f64, samples: usize) -> Vec<Vec<f64>> {
+/// one matrix product per row and chunk of [`CHUNK`] blocks (then checked for finiteness while
+/// in cache), rows in parallel (each value is computed the same way whatever the thread
+/// count). Also returns per row the first non-finite sample.
+pub(super) fn evaluate(
+    e: &Exponentials,
+    dt: f64,
+    samples: usize,
+) -> (Vec<Vec<f64>>, Vec<Option<usize>>) {
     let j = e.s.len();
     let rows = e.h.nrows();
     let bl = if samples <= 2048 {
@@ -309,35 +314,55 @@ pub(super) fn evaluate(e: &Exponentials, dt: f64, samples: usize) -> Vec<Vec<f64
         .collect();
     let tt = MatRef::from_column_major_slice(&tt, bl, 2 * j);
     let mut out: Vec<Vec<f64>> = (0..rows).map(|_| vec![0.0; samples]).collect();
-    out.par_iter_mut().enumerate().for_each(|(r, y)| {
-        // G: 2j × nb, column jb = [Re(H p), −Im(H p)] per exponent.
-        let mut g = vec![0.0; 2 * j * nb];
-        for jb in 0..nb {
-            for q in 0..j {
-                let z = e.h[(r, q)] * p[jb * j + q];
-                g[jb * 2 * j + 2 * q] = z.re;
-                g[jb * 2 * j + 2 * q + 1] = -z.im;
+    let mut bad = vec![None; rows];
+    out.par_iter_mut()
+        .zip(bad.par_iter_mut())
+        .enumerate()
+        .for_each(|(r, (y, bad))| {
+            // G: 2j × nb, column jb = [Re(H p), −Im(H p)] per exponent.
+            let mut g = vec![0.0; 2 * j * nb];
+            for jb in 0..nb {
+                for q in 0..j {
+                    let z = e.h[(r, q)] * p[jb * j + q];
+                    g[jb * 2 * j + 2 * q] = z.re;
+                    g[jb * 2 * j + 2 * q + 1] = -z.im;
+                }
             }
-        }
-        let g = MatRef::from_column_major_slice(&g, 2 * j, nb);
-        if nfull > 0 {
-            let dst = MatMut::from_column_major_slice_mut(&mut y[..nfull * bl], bl, nfull);
-            matmul(dst, Accum::Replace, tt, g.subcols(0, nfull), 1.0, Par::Seq);
-        }
-        if rem > 0 {
-            let dst = MatMut::from_column_major_slice_mut(&mut y[nfull * bl..], rem, 1);
-            matmul(
-                dst,
-                Accum::Replace,
-                tt.subrows(0, rem),
-                g.subcols(nfull, 1),
-                1.0,
-                Par::Seq,
-            );
-        }
-    });
-    out
+            let g = MatRef::from_column_major_slice(&g, 2 * j, nb);
+            let mut c0 = 0;
+            while c0 < nfull {
+                let c1 = (c0 + CHUNK).min(nfull);
+                let part = &mut y[c0 * bl..c1 * bl];
+                let dst = MatMut::from_column_major_slice_mut(part, bl, c1 - c0);
+                matmul(
+                    dst,
+                    Accum::Replace,
+                    tt,
+                    g.subcols(c0, c1 - c0),
+                    1.0,
+                    Par::Seq,
+                );
+                super::dense::note_non_finite(&y[c0 * bl..c1 * bl], c0 * bl, bad);
+                c0 = c1;
+            }
+            if rem > 0 {
+                let dst = MatMut::from_column_major_slice_mut(&mut y[nfull * bl..], rem, 1);
+                matmul(
+                    dst,
+                    Accum::Replace,
+                    tt.subrows(0, rem),
+                    g.subcols(nfull, 1),
+                    1.0,
+                    Par::Seq,
+                );
+                super::dense::note_non_finite(&y[nfull * bl..], nfull * bl, bad);
+            }
+        });
+    (out, bad)
 }
+
+/// Blocks per matrix product in [`evaluate`]: 64 × 1024 samples = 512 KiB, checked while in L2.
+const CHUNK: usize = 64;
 
 /// Modal first-order-hold run from rest: `η_{k+1} = μ η_k + β₀ u_k + β₁ u_{k+1}` per
 /// representative mode, outputs `y = Re Σ w C v η + d u` by one matrix product per block.
@@ -349,7 +374,7 @@ pub(super) fn run_foh(
     c: &DMatrix<f64>,
     d: &[f64],
     u: &[f64],
-) -> Vec<Vec<f64>> {
+) -> (Vec<Vec<f64>>, Vec<Option<usize>>) {
     let n = basis.lam.len();
     let reps = basis.reps();
     let m = reps.len();
@@ -381,6 +406,7 @@ pub(super) fn run_foh(
     let mut series: Vec<Vec<f64>> = (0..ny).map(|_| Vec::with_capacity(samples)).collect();
     let mut buf = vec![0.0; nz * bl];
     let mut scratch = Vec::new();
+    let mut bad = vec![None; ny];
     let (mut re, mut im) = (vec![0.0; m], vec![0.0; m]);
     let arch = pulp::Arch::new();
     let mut k = 0;
@@ -405,8 +431,8 @@ pub(super) fn run_foh(
                 }
             },
         );
-        super::dense::emit_block(g_t, &buf, nz, len, &mut scratch, &mut series);
+        super::dense::emit_block(g_t, &buf, nz, len, &mut scratch, &mut series, &mut bad);
         k += len;
     }
-    series
+    (series, bad)
 }
