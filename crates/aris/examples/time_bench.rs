@@ -91,13 +91,12 @@ fn before(lm: &LinearModel, exc: &Excitation, opts: &TimeOptions) -> Vec<Vec<f64
     let phi = bounded_exp(&(&f * opts.dt), "before").unwrap();
     let mut z = DVector::zeros(na);
     z[n + 1] = 1.0;
-    let ny = ss.c.nrows();
-    let mut out = vec![Vec::with_capacity(steps + 1); ny];
+    let mut out = vec![Vec::with_capacity(steps + 1); ss.c.nrows()];
     let mut zn = DVector::zeros(na);
     for _ in 0..=steps {
         let x = z.rows(0, n);
-        for o in 0..ny {
-            out[o].push((ss.c.row(o) * x)[0]);
+        for (o, series) in out.iter_mut().enumerate() {
+            series.push((ss.c.row(o) * x)[0]);
         }
         phi.mul_to(&z, &mut zn);
         std::mem::swap(&mut z, &mut zn);

@@ -186,7 +186,7 @@ pub(super) fn basis(
             .map(|i| (pv[(i, k)] - mu * v[(i, k)]).norm_sqr())
             .sum::<f64>()
             .sqrt();
-        if !(r <= tol) {
+        if r.is_nan() || r > tol {
             return Err(format!(
                 "mode {k} (λ = {:.6e}) disagrees with the exact step by {r:.1e} (limit {tol:.1e})",
                 lam[k]
