@@ -173,16 +173,22 @@ fn main() {
         }
         worst
     };
+    if let Some(note) = &exact.stepping.note {
+        eprintln!("exact: dense because {note}");
+    }
+    if let Some(note) = &foh.stepping.note {
+        eprintln!("foh: dense because {note}");
+    }
     write_bin(&format!("{dir}/aris_foh{n_arg}.bin"), &foh.outputs);
     write_bin(&format!("{dir}/aris_exact{n_arg}.bin"), &exact.outputs);
     println!(
         "{{\"n\": {n}, \"steps\": {steps}, \"exact_auto_s\": {t_auto:.6}, \"exact_method\": \"{:?}\", \
          \"exact_dense_s\": {t_dense:.6}, \"foh_auto_s\": {t_foh:.6}, \"foh_method\": \"{:?}\", \
-         \"foh_dense_s\": {t_foh_dense:.6}, \"before_s\": {t_before:.6}, \"kappa\": {:?}, \
+         \"foh_dense_s\": {t_foh_dense:.6}, \"before_s\": {t_before:.6}, \"kappa\": {}, \
          \"exact_vs_dense\": {:.2e}, \"exact_vs_before\": {:.2e}, \"foh_vs_dense\": {:.2e}}}",
         exact.stepping.method,
         foh.stepping.method,
-        exact.stepping.eigenvector_condition,
+        exact.stepping.eigenvector_condition.map_or("null".to_string(), |k| format!("{k:.3e}")),
         rel(&exact.outputs, &dense.outputs),
         rel(&exact.outputs, &old),
         rel(&foh.outputs, &foh_dense.outputs),

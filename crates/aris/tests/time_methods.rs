@@ -515,3 +515,72 @@ fn auto_chooses_by_run_length() {
         assert!(rel_diff(&th.outputs[o], &reference[o]) < REL);
     }
 }
+
+/// Three identical damped absorbers on one mass: their antisymmetric motions share a double
+/// root (exactly, by symmetry), whose computed eigenvectors are nearly parallel. The modal
+/// path takes that root as a 2 × 2 block (an invariant subspace by inverse iteration) instead
+/// of refusing, and equals the reference stepping, from rest and on the steady state.
+#[test]
+fn repeated_roots_by_symmetry_are_taken_as_a_block() {
+    let mut lm = LinearModel::new();
+    let main = lm.coordinate("main");
+    lm.add(Element::new(
+        "M",
+        ElementKind::Inertia(10.0),
+        vec![(main, 1.0)],
+    ))
+    .unwrap();
+    lm.add(Element::new(
+        "K",
+        ElementKind::Spring(1e5),
+        vec![(main, 1.0)],
+    ))
+    .unwrap();
+    lm.add(Element::new(
+        "C",
+        ElementKind::Damper(20.0),
+        vec![(main, 1.0)],
+    ))
+    .unwrap();
+    for i in 0..3 {
+        let z = lm.coordinate(&format!("a{i}"));
+        for (name, kind, on) in [
+            ("m", ElementKind::Inertia(1.0), vec![(z, 1.0)]),
+            ("k", ElementKind::Spring(2e4), vec![(z, 1.0), (main, -1.0)]),
+            ("c", ElementKind::Damper(2.0), vec![(z, 1.0), (main, -1.0)]),
+        ] {
+            lm.add(Element::new(format!("{name}{i}"), kind, on))
+                .unwrap();
+        }
+    }
+    lm.add_input(Input {
+        name: "f".into(),
+        on: vec![(main, 1.0)],
+    })
+    .unwrap();
+    for (i, c) in ["main", "a0", "a1", "a2"].iter().enumerate() {
+        lm.add_output(Output::of(
+            *c,
+            "m/N",
+            Quantity::Displacement,
+            vec![(i, 1.0)],
+        ))
+        .unwrap();
+    }
+    let exc = Excitation::single(0, 15.0, 100.0);
+    for start in [Start::FromRest, Start::SteadyState] {
+        let opts = TimeOptions {
+            dt: 5e-4,
+            duration: 3.0,
+            start,
+        };
+        let th = simulate_with(&lm, &exc, &opts, TimeMethod::Auto).unwrap();
+        assert_eq!(th.stepping.method, TimeMethod::Modal, "{:?}", th.stepping);
+        assert!(th.stepping.eigenvector_condition.unwrap() < 1e3);
+        let (reference, terms) = reference_harmonic(&lm, &exc, &opts);
+        for o in 0..4 {
+            let d = rel_diff_t(&th.outputs[o], &reference[o], terms[o]);
+            assert!(d < REL, "{start:?} output {o}: {d:e}");
+        }
+    }
+}

@@ -656,7 +656,14 @@ pub fn simulate_sampled_with(
     let mut outputs = None;
     if method == TimeMethod::Modal || (method == TimeMethod::Auto && modal_worth_it(u.len(), n, n))
     {
-        match modal::basis(&ss.a, &phi, dt) {
+        let basis = modal::basis(&ss.a, &phi, dt).and_then(|b| {
+            if b.clusters.is_empty() {
+                Ok(b)
+            } else {
+                Err("repeated roots (the modal first-order hold takes simple roots only)".into())
+            }
+        });
+        match basis {
             Ok(basis) => {
                 kappa = Some(basis.kappa);
                 outputs = Some(modal::run_foh(&basis, dt, &gamma0, &gamma1, &ss.c, &d, u));

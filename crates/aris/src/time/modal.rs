@@ -51,6 +51,76 @@ pub(super) struct Basis {
     pub nr: usize,
     /// κ₁(V).
     pub kappa: f64,
+    /// Clusters of (nearly) repeated complex roots among the representatives: columns
+    /// `start..start + k` of V span an invariant subspace, `A W = W B` with B (k × k) dense.
+    pub clusters: Vec<Cluster>,
+}
+
+/// A block of the block-diagonal form: `A W = W B`, W = columns `start..start + k` of V.
+pub(super) struct Cluster {
+    pub start: usize,
+    pub b: DMatrix<C64>,
+}
+
+/// Relative distance below which roots are treated as one cluster (a block, not a diagonal):
+/// a root repeated by symmetry (six identical isolators) comes out split by rounding, its
+/// computed eigenvectors nearly parallel (κ(V) = 1e13 on the peers' 24-coordinate gearbox).
+const CLUSTER_REL: f64 = 1e-6;
+
+/// `e^M` of a small complex matrix through its real form `[[X, −Y], [Y, X]]`.
+pub(super) fn cexp(m: &DMatrix<C64>) -> DMatrix<C64> {
+    let k = m.nrows();
+    let r = DMatrix::from_fn(2 * k, 2 * k, |i, j| {
+        let z = m[(i % k, j % k)];
+        match (i < k, j < k) {
+            (true, true) | (false, false) => z.re,
+            (true, false) => -z.im,
+            (false, true) => z.im,
+        }
+    });
+    let e = r.exp();
+    DMatrix::from_fn(k, k, |i, j| C64::new(e[(i, j)], e[(i + k, j)]))
+}
+
+/// An orthonormal basis of the invariant subspace of the k roots nearest `sigma` by inverse
+/// subspace iteration, with `B = Wᴴ A W`; `None` unless `‖A W − W B‖ ≤ 1e-13·‖A‖₁` within 8
+/// iterations (a defective cluster never gets there).
+fn invariant_subspace(
+    a: &DMatrix<f64>,
+    sigma: C64,
+    k: usize,
+) -> Option<(DMatrix<C64>, DMatrix<C64>)> {
+    let n = a.nrows();
+    let ac = a.map(|x| C64::new(x, 0.0));
+    let anorm = norm1(&ac);
+    let shifted = DMatrix::from_fn(n, n, |i, j| {
+        ac[(i, j)] - if i == j { sigma } else { C64::new(0.0, 0.0) }
+    });
+    let lu = shifted.lu();
+    // A fixed pseudo-random start (deterministic), orthonormalised.
+    let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
+    let mut rnd = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let mut w = DMatrix::from_fn(n, k, |_, _| C64::new(rnd(), rnd()))
+        .qr()
+        .q();
+    for _ in 0..8 {
+        let z = lu.solve(&w)?;
+        if z.iter().any(|v| !(v.re.is_finite() && v.im.is_finite())) {
+            return None;
+        }
+        w = z.qr().q();
+        let b = w.adjoint() * &ac * &w;
+        let r = &ac * &w - &w * &b;
+        if norm1(&r) <= 1e-13 * anorm {
+            return Some((w, b));
+        }
+    }
+    None
 }
 
 impl Basis {
@@ -128,14 +198,54 @@ pub(super) fn basis(
         let nrm = x.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
         x.into_iter().map(|z| z / nrm).collect()
     };
-    for (k, &j) in pos.iter().enumerate() {
-        let x = unit(col(j));
-        lam[k] = C64::new(s[j].re, s[j].im);
-        lam[k + nc] = lam[k].conj();
-        for i in 0..n {
-            v[(i, k)] = x[i];
-            v[(i, k + nc)] = x[i].conj();
+    // Clusters of nearly equal roots above the axis (union of close pairs), in order.
+    let lam_of = |j: usize| C64::new(s[j].re, s[j].im);
+    let mut group: Vec<usize> = (0..pos.len()).collect();
+    for p in 0..pos.len() {
+        for q in 0..p {
+            let (lp, lq) = (lam_of(pos[p]), lam_of(pos[q]));
+            if (lp - lq).norm() <= CLUSTER_REL * lp.norm().max(lq.norm()) {
+                let (gp, gq) = (group[p], group[q]);
+                for g in group.iter_mut() {
+                    if *g == gp {
+                        *g = gq;
+                    }
+                }
+            }
         }
+    }
+    let mut order: Vec<usize> = (0..pos.len()).collect();
+    order.sort_by_key(|&p| (group[p], p));
+    let mut clusters = Vec::new();
+    let mut k = 0;
+    while k < order.len() {
+        let g = group[order[k]];
+        let len = order[k..].iter().take_while(|&&p| group[p] == g).count();
+        let members: Vec<usize> = order[k..k + len].iter().map(|&p| pos[p]).collect();
+        let cols: DMatrix<C64> = if len == 1 {
+            let x = unit(col(members[0]));
+            DMatrix::from_fn(n, 1, |i, _| x[i])
+        } else {
+            let sigma = members.iter().map(|&j| lam_of(j)).sum::<C64>() / len as f64;
+            let sigma = sigma + C64::new(1e-9, 1e-9) * sigma.norm();
+            let (w, b) = invariant_subspace(a, sigma, len).ok_or_else(|| {
+                format!(
+                    "{len} roots near {sigma:.6e} have no well-conditioned invariant subspace \
+                     (defective)"
+                )
+            })?;
+            clusters.push(Cluster { start: k, b });
+            w
+        };
+        for (m, &j) in members.iter().enumerate() {
+            lam[k + m] = lam_of(j);
+            lam[k + m + nc] = lam_of(j).conj();
+            for i in 0..n {
+                v[(i, k + m)] = cols[(i, m)];
+                v[(i, k + m + nc)] = cols[(i, m)].conj();
+            }
+        }
+        k += len;
     }
     for (k, &j) in real.iter().enumerate() {
         // A real root's vector is real up to a complex factor: remove it, keep the real part.
@@ -180,7 +290,29 @@ pub(super) fn basis(
     let tol = 1e-10 * adt.max(1.0);
     let phic = phi.map(|x| C64::new(x, 0.0));
     let pv = &phic * &v;
+    let in_cluster = |k: usize| {
+        let r = if k >= nc && k < 2 * nc { k - nc } else { k };
+        k < 2 * nc
+            && clusters
+                .iter()
+                .any(|c| r >= c.start && r < c.start + c.b.nrows())
+    };
+    for c in &clusters {
+        let kk = c.b.nrows();
+        let e = cexp(&(&c.b * C64::new(dt, 0.0)));
+        let w = v.columns(c.start, kk);
+        let r = pv.columns(c.start, kk) - w * &e;
+        let r = norm1(&r.into_owned());
+        if r.is_nan() || r > tol {
+            return Err(format!(
+                "a cluster of {kk} roots disagrees with the exact step by {r:.1e} (limit {tol:.1e})"
+            ));
+        }
+    }
     for k in 0..n {
+        if in_cluster(k) {
+            continue;
+        }
         let mu = (lam[k] * dt).exp();
         let r = (0..n)
             .map(|i| (pv[(i, k)] - mu * v[(i, k)]).norm_sqr())
@@ -200,6 +332,7 @@ pub(super) fn basis(
         nc,
         nr,
         kappa,
+        clusters,
     })
 }
 
@@ -208,6 +341,23 @@ pub(super) fn basis(
 pub(super) struct Exponentials {
     pub s: Vec<C64>,
     pub h: DMatrix<C64>,
+    /// Blocks: `y_r(t) += Re{g_r e^{Bt} c}` (g: rows × k, weight included).
+    pub blocks: Vec<BlockTerm>,
+}
+
+/// One cluster's term `Re{g e^{Bt} c}` of every row.
+pub(super) struct BlockTerm {
+    pub b: DMatrix<C64>,
+    pub c: Vec<C64>,
+    pub g: DMatrix<C64>,
+}
+
+impl Basis {
+    fn cluster_of(&self, k: usize) -> Option<&Cluster> {
+        self.clusters
+            .iter()
+            .find(|c| k >= c.start && k < c.start + c.b.nrows())
+    }
 }
 
 /// The exponentials of a harmonic run (see the module documentation). `harm`: (ω_h rad/s,
@@ -229,6 +379,7 @@ pub(super) fn harmonic(
     let mut s = Vec::new();
     let mut coef: Vec<Vec<C64>> = vec![vec![]; ny + 1];
     let mut xp0 = vec![0.0; n];
+    let mut ck_all: Vec<C64> = Vec::new();
     for (w, a, x) in harm {
         let iw = C64::new(0.0, *w);
         if from_rest {
@@ -260,7 +411,11 @@ pub(super) fn harmonic(
         // c = V⁻¹ (x(0) − x_p(0)), x(0) = 0.
         let ck = &basis.v_inv
             * nalgebra::DVector::from_iterator(n, xp0.iter().map(|&v| C64::new(-v, 0.0)));
+        ck_all = ck.iter().copied().collect();
         for &k in &reps {
+            if basis.cluster_of(k).is_some() {
+                continue;
+            }
             s.push(basis.lam[k]);
             let wk = basis.weight(k);
             for o in 0..ny {
@@ -269,12 +424,30 @@ pub(super) fn harmonic(
             coef[ny].push(C64::new(0.0, 0.0));
         }
     }
+    let mut blocks = Vec::new();
+    if from_rest {
+        for cl in &basis.clusters {
+            let kk = cl.b.nrows();
+            blocks.push(BlockTerm {
+                b: cl.b.clone(),
+                c: (0..kk).map(|m| ck_all[cl.start + m]).collect(),
+                g: DMatrix::from_fn(ny + 1, kk, |r, m| {
+                    if r < ny {
+                        cv[(r, cl.start + m)] * 2.0
+                    } else {
+                        C64::new(0.0, 0.0)
+                    }
+                }),
+            });
+        }
+    }
     let j = s.len();
     let h = DMatrix::from_fn(ny + 1, j, |r, q| coef[r][q]);
-    if h.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+    let finite = |z: &C64| z.re.is_finite() && z.im.is_finite();
+    if !h.iter().all(finite) || !blocks.iter().all(|b| b.c.iter().all(finite)) {
         return Err("a modal coefficient overflowed".into());
     }
-    Ok(Exponentials { s, h })
+    Ok(Exponentials { s, h, blocks })
 }
 
 /// Samples `0..samples` (t = kΔt) of every row of `y_r(t) = Re Σ_j H_{rj} e^{s_j t}`, blocked:
@@ -312,7 +485,45 @@ pub(super) fn evaluate(
             e.s.iter().map(move |&s| (s * t0).exp())
         })
         .collect();
-    let tt = MatRef::from_column_major_slice(&tt, bl, 2 * j);
+    // Blocks: table columns (e^{B iΔt} c)_m, block coefficients (g_r e^{B jb·bl·Δt})_m; the
+    // block factor formed exactly every 64 blocks and by products in between.
+    let kb: usize = e.blocks.iter().map(|b| b.c.len()).sum();
+    let jt = j + kb;
+    let mut tt_all = vec![0.0; bl * 2 * jt];
+    tt_all[..bl * 2 * j].copy_from_slice(&tt);
+    let mut pb = vec![C64::new(0.0, 0.0); nb * rows * kb.max(1)];
+    let mut off = 0;
+    for blk in &e.blocks {
+        let kk = blk.c.len();
+        let e1 = cexp(&(&blk.b * C64::new(dt, 0.0)));
+        let mut v = nalgebra::DVector::from_column_slice(&blk.c);
+        for i in 0..bl {
+            for m in 0..kk {
+                tt_all[2 * (j + off + m) * bl + i] = v[m].re;
+                tt_all[(2 * (j + off + m) + 1) * bl + i] = v[m].im;
+            }
+            v = &e1 * v;
+        }
+        let eb = cexp(&(&blk.b * C64::new(bl as f64 * dt, 0.0)));
+        let mut pj = DMatrix::<C64>::identity(kk, kk);
+        for jb in 0..nb {
+            if jb % 64 == 0 {
+                pj = cexp(&(&blk.b * C64::new((jb * bl) as f64 * dt, 0.0)));
+            } else {
+                pj = &pj * &eb;
+            }
+            let gp = &blk.g * &pj;
+            for r in 0..rows {
+                for m in 0..kk {
+                    pb[(jb * rows + r) * kb + off + m] = gp[(r, m)];
+                }
+            }
+        }
+        off += kk;
+    }
+    let j_single = j;
+    let j = jt;
+    let tt = MatRef::from_column_major_slice(&tt_all, bl, 2 * j);
     let mut out: Vec<Vec<f64>> = (0..rows).map(|_| vec![0.0; samples]).collect();
     let mut bad = vec![None; rows];
     out.par_iter_mut()
@@ -322,10 +533,15 @@ pub(super) fn evaluate(
             // G: 2j × nb, column jb = [Re(H p), −Im(H p)] per exponent.
             let mut g = vec![0.0; 2 * j * nb];
             for jb in 0..nb {
-                for q in 0..j {
-                    let z = e.h[(r, q)] * p[jb * j + q];
+                for q in 0..j_single {
+                    let z = e.h[(r, q)] * p[jb * j_single + q];
                     g[jb * 2 * j + 2 * q] = z.re;
                     g[jb * 2 * j + 2 * q + 1] = -z.im;
+                }
+                for m in 0..kb {
+                    let z = pb[(jb * rows + r) * kb + m];
+                    g[jb * 2 * j + 2 * (j_single + m)] = z.re;
+                    g[jb * 2 * j + 2 * (j_single + m) + 1] = -z.im;
                 }
             }
             let g = MatRef::from_column_major_slice(&g, 2 * j, nb);
