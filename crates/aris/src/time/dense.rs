@@ -1,8 +1,8 @@
 //! Dense exact stepping: `z_{k+1} = Φ z_k (+ γ₀ u_k + γ₁ u_{k+1})`, the step matrices formed once.
 //!
 //! Φ is stored column-major (column j contiguous), so one step is `na` axpys `z' += Φ[:, j] z_j`:
-//! contiguous, element-wise, vectorised by the compiler for the instruction set `pulp` detects at
-//! run time (no reassociation: the order of every sum is fixed, so results are deterministic).
+//! contiguous and element-wise, so the compiler vectorises it without reassociating (the order
+//! of every sum is fixed: results are deterministic).
 //! States are collected in blocks of [`BLOCK`] steps and all outputs of a block come from one
 //! matrix product `Y = Zᵀ Gᵀ` (faer), instead of one strided dot product per output and step.
 
@@ -28,6 +28,42 @@ fn step(phi_cm: &[f64], x: &[f64], g0: &[f64], g1: &[f64], u0: f64, u1: f64, out
         let col = &phi_cm[j * na..(j + 1) * na];
         for (o, &a) in out.iter_mut().zip(col) {
             *o += a * xj;
+        }
+    }
+}
+
+/// One block of states: stores each state (and `u_k` if `u_row`) into `buf` (column-major)
+/// and steps; `u` holds the block's samples and the next one (absent for the last block).
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn step_block(
+    phi_cm: &[f64],
+    g0: &[f64],
+    g1: &[f64],
+    u: &[f64],
+    last: bool,
+    u_row: bool,
+    x: &mut Vec<f64>,
+    next: &mut Vec<f64>,
+    buf: &mut [f64],
+) {
+    let na = x.len();
+    let nz = na + usize::from(u_row);
+    let len = buf.len() / nz;
+    for i in 0..len {
+        let col = &mut buf[i * nz..(i + 1) * nz];
+        col[..na].copy_from_slice(x);
+        if u_row {
+            col[na] = u[i];
+        }
+        if !(last && i + 1 == len) {
+            let (u0, u1) = if g0.is_empty() {
+                (0.0, 0.0)
+            } else {
+                (u[i], u[i + 1])
+            };
+            step(phi_cm, x, g0, g1, u0, u1, next);
+            std::mem::swap(x, next);
         }
     }
 }
@@ -96,30 +132,25 @@ pub(super) fn run(
     let mut bad = vec![None; rows];
     let mut x = z0.to_vec();
     let mut next = vec![0.0; na];
-    let arch = pulp::Arch::new();
     let mut k = 0;
     while k < samples {
         let len = BLOCK.min(samples - k);
-        arch.dispatch(
-            #[inline(always)]
-            || {
-                for i in 0..len {
-                    let col = &mut buf[i * nz..(i + 1) * nz];
-                    col[..na].copy_from_slice(&x);
-                    if u_row {
-                        col[na] = u[k + i];
-                    }
-                    if k + i + 1 < samples {
-                        let (u0, u1) = if g0.is_empty() {
-                            (0.0, 0.0)
-                        } else {
-                            (u[k + i], u[k + i + 1])
-                        };
-                        step(phi_cm, &x, g0, g1, u0, u1, &mut next);
-                        std::mem::swap(&mut x, &mut next);
-                    }
-                }
-            },
+        let last = k + len == samples;
+        let uk = if u.is_empty() {
+            &[][..]
+        } else {
+            &u[k..(k + len + 1).min(samples)]
+        };
+        step_block(
+            phi_cm,
+            g0,
+            g1,
+            uk,
+            last,
+            u_row,
+            &mut x,
+            &mut next,
+            &mut buf[..nz * len],
         );
         emit_block(g_t, &buf, nz, len, &mut scratch, &mut series, &mut bad);
         k += len;

@@ -623,7 +623,8 @@ pub fn simulate_sampled(
 }
 
 /// As [`simulate_sampled`], with the method chosen: dense `x_{k+1} = Φ x_k + γ₀ u_k +
-/// γ₁ u_{k+1}` (`γ₀ = Γ₁ − Γ₂`, `γ₁ = Γ₂` from [`foh_matrices`]) or its diagonal modal form.
+/// γ₁ u_{k+1}` (`γ₀ = Γ₁ − Γ₂`, `γ₁ = Γ₂` from [`foh_matrices`]; what `Auto` uses) or its
+/// diagonal modal form (simple roots only; an error otherwise).
 pub fn simulate_sampled_with(
     model: &LinearModel,
     input: usize,
@@ -654,8 +655,10 @@ pub fn simulate_sampled_with(
     let mut note = None;
     let mut kappa = None;
     let mut outputs = None;
-    if method == TimeMethod::Modal || (method == TimeMethod::Auto && modal_worth_it(u.len(), n, n))
-    {
+    // Auto steps a sampled input densely: the modal recursion, equal to it to 1e-9 in the
+    // tests, measured slower at 3 coordinates (0.73 s against 0.28 s for 1e6 samples, under
+    // load; not yet explained), and the 24-coordinate benchmark model has repeated roots.
+    if method == TimeMethod::Modal {
         let basis = modal::basis(&ss.a, &phi, dt).and_then(|b| {
             if b.clusters.is_empty() {
                 Ok(b)
@@ -677,10 +680,7 @@ pub fn simulate_sampled_with(
             Err(reason) => note = Some(reason),
         }
     } else if method == TimeMethod::Auto {
-        note = Some(format!(
-            "{} samples do not repay an eigendecomposition of {n} states",
-            u.len()
-        ));
+        note = Some("a sampled input is stepped densely under Auto".into());
     }
     let used = if outputs.is_some() {
         TimeMethod::Modal

@@ -580,6 +580,40 @@ pub(super) fn evaluate(
 /// Blocks per matrix product in [`evaluate`]: 64 × 1024 samples = 512 KiB, checked while in L2.
 const CHUNK: usize = 64;
 
+/// The diagonal update's coefficients, split into real and imaginary parts (one per mode).
+struct FohCoef<'a> {
+    mr: &'a [f64],
+    mi: &'a [f64],
+    b0r: &'a [f64],
+    b0i: &'a [f64],
+    b1r: &'a [f64],
+    b1i: &'a [f64],
+}
+
+/// One block of the diagonal first-order-hold recursion: stores `[Re η, Im η, u]` per sample
+/// into `buf` (column-major) and steps; `u` holds the block's samples and the next one (absent
+/// for the run's last block, which takes no step after its last sample).
+#[inline(never)]
+fn foh_block(c: &FohCoef, u: &[f64], last: bool, re: &mut [f64], im: &mut [f64], buf: &mut [f64]) {
+    let m = re.len();
+    let nz = 2 * m + 1;
+    let len = buf.len() / nz;
+    for i in 0..len {
+        let col = &mut buf[i * nz..(i + 1) * nz];
+        col[..m].copy_from_slice(re);
+        col[m..2 * m].copy_from_slice(im);
+        col[2 * m] = u[i];
+        if !(last && i + 1 == len) {
+            let (u0, u1) = (u[i], u[i + 1]);
+            for q in 0..m {
+                let (xr, xi) = (re[q], im[q]);
+                re[q] = c.mr[q] * xr - c.mi[q] * xi + (c.b0r[q] * u0 + c.b1r[q] * u1);
+                im[q] = c.mr[q] * xi + c.mi[q] * xr + (c.b0i[q] * u0 + c.b1i[q] * u1);
+            }
+        }
+    }
+}
+
 /// Modal first-order-hold run from rest: `η_{k+1} = μ η_k + β₀ u_k + β₁ u_{k+1}` per
 /// representative mode, outputs `y = Re Σ w C v η + d u` by one matrix product per block.
 pub(super) fn run_foh(
@@ -624,28 +658,25 @@ pub(super) fn run_foh(
     let mut scratch = Vec::new();
     let mut bad = vec![None; ny];
     let (mut re, mut im) = (vec![0.0; m], vec![0.0; m]);
-    let arch = pulp::Arch::new();
+    let coef = FohCoef {
+        mr: &mr,
+        mi: &mi,
+        b0r: &b0r,
+        b0i: &b0i,
+        b1r: &b1r,
+        b1i: &b1i,
+    };
     let mut k = 0;
     while k < samples {
         let len = bl.min(samples - k);
-        arch.dispatch(
-            #[inline(always)]
-            || {
-                for i in 0..len {
-                    let col = &mut buf[i * nz..(i + 1) * nz];
-                    col[..m].copy_from_slice(&re);
-                    col[m..2 * m].copy_from_slice(&im);
-                    col[2 * m] = u[k + i];
-                    if k + i + 1 < samples {
-                        let (u0, u1) = (u[k + i], u[k + i + 1]);
-                        for q in 0..m {
-                            let (xr, xi) = (re[q], im[q]);
-                            re[q] = mr[q] * xr - mi[q] * xi + (b0r[q] * u0 + b1r[q] * u1);
-                            im[q] = mr[q] * xi + mi[q] * xr + (b0i[q] * u0 + b1i[q] * u1);
-                        }
-                    }
-                }
-            },
+        let last = k + len == samples;
+        foh_block(
+            &coef,
+            &u[k..(k + len + 1).min(samples)],
+            last,
+            &mut re,
+            &mut im,
+            &mut buf[..nz * len],
         );
         super::dense::emit_block(g_t, &buf, nz, len, &mut scratch, &mut series, &mut bad);
         k += len;
