@@ -381,7 +381,23 @@ pub fn simulate_with(
                     })
             });
         match attempt {
-            Ok(e) => series = Some(modal::evaluate(&e, opts.dt, samples)),
+            Ok(e) => {
+                let (mut rows, bad) = modal::evaluate(&e, opts.dt, samples);
+                if from_rest {
+                    // At t = 0 the state is exactly 0 (the sums cancel there only to
+                    // rounding): y(0) = d u(0), u(0) = Σ A_k sin φ_k, as the dense path has it.
+                    let u0: f64 = exc
+                        .harmonics
+                        .iter()
+                        .map(|h| h.amplitude * h.phase_deg.to_radians().sin())
+                        .sum();
+                    let np = proper.len();
+                    for (r, row) in rows.iter_mut().enumerate() {
+                        row[0] = if r < np { d_p[r] * u0 } else { u0 };
+                    }
+                }
+                series = Some((rows, bad));
+            }
             Err(Fallback::Error(e)) => return Err(e),
             Err(Fallback::Reason(reason)) if method == TimeMethod::Modal => {
                 return Err(Error::Untrusted {
