@@ -1,0 +1,685 @@
+//! Modal (diagonal) form of the exact time response.
+//!
+//! With `A = V Λ V⁻¹` (faer's non-symmetric eigensolver; columns of V of unit length), the
+//! response of `ẋ = A x + b u` is a sum of exponentials:
+//!
+//! * **Harmonic input** `u = Σ_h Im{a_h e^{iω_h t}}`, `a_h = A_h e^{iφ_h}`: the steady state is
+//!   `x_p(t) = Σ_h Im{X_h e^{iω_h t}}`, `(iω_h I − A) X_h = b a_h` (solved directly, as the dense
+//!   path does for a steady start: a modal sum `V (iω − Λ)⁻¹ V⁻¹ b` loses digits to cancelling
+//!   residues of stiff modes, measured 1e-7 at κ(V) = 1e4); from rest the homogeneous part
+//!   `Σ_k v_k c_k e^{λ_k t}` cancels it at t = 0: `c = −V⁻¹ x_p(0)`, conjugate for conjugate
+//!   roots. Every output is then `y(t) = Re Σ_j H_j e^{s_j t}` over the
+//!   exponents `s_j ∈ {iω_h} ∪ {λ_k}` (one per conjugate pair, weight 2): the closed-form solution
+//!   of the same equation the dense exosystem steps, evaluated at each sample with no recursion.
+//!   At `t = (jB + i)Δt` the factor `e^{s t} = e^{s jBΔt} · e^{s iΔt}` is two exponentials from
+//!   tables, so an error does not accumulate over steps, and a block of B samples of every
+//!   output is one real matrix product `Tᵀ G` (T: the B × 2J table, G: each block's coefficients).
+//! * **Sampled input (first-order hold)**: `η_{k+1} = μ η_k + β₀ u_k + β₁ u_{k+1}` per mode,
+//!   `μ = e^{λΔt}`, `β = V⁻¹ γ` from the dense step's exact `γ₀ = Γ₁ − Γ₂`, `γ₁ = Γ₂`: a
+//!   diagonal complex update (one per conjugate pair) instead of a dense `na × na` one.
+//!
+//! Used only when it can be trusted: V has a condition number `κ₁(V) ≤` [`MAX_CONDITION`]
+//! (a defective or nearly defective A — rigid-body modes, repeated roots without a full set
+//! of vectors — is refused), the eigenvalues come in exact conjugate pairs, every column
+//! satisfies `‖Φ v − e^{λΔt} v‖ ≤ 1e-10·max(1, ‖AΔt‖₁)` against the dense step Φ, and (harmonic,
+//! from rest) no excitation frequency lies so close to a root that the particular and
+//! homogeneous parts cancel: `|iω − λ|·T ≥ 1e-3` over the run's duration T, which bounds the
+//! cancellation's rounding to `ε / 1e-3` of the channel's amplitude. Otherwise the reason is
+//! returned and the caller steps densely.
+
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+
+use crate::frf::C64;
+
+/// Largest accepted `κ₁(V) = ‖V‖₁‖V⁻¹‖₁` (unit columns). The modal sums lose about
+/// `κ·ε ≈ 1e-10` of the channel's scale at this bound, below the 1e-9 the paths agree to.
+pub const MAX_CONDITION: f64 = 1e6;
+
+/// Smallest accepted `|iω − λ|·T` for a run from rest (see the module documentation).
+const MIN_DETUNING_TIME: f64 = 1e-3;
+
+/// An eigendecomposition `A = V Λ V⁻¹`, columns ordered: `nc` complex representatives
+/// (Im λ > 0), their `nc` conjugates, `nr` real roots.
+pub(super) struct Basis {
+    pub lam: Vec<C64>,
+    pub v: DMatrix<C64>,
+    pub v_inv: DMatrix<C64>,
+    pub nc: usize,
+    pub nr: usize,
+    /// κ₁(V).
+    pub kappa: f64,
+    /// Clusters of (nearly) repeated complex roots among the representatives: columns
+    /// `start..start + k` of V span an invariant subspace, `A W = W B` with B (k × k) dense.
+    pub clusters: Vec<Cluster>,
+}
+
+/// A block of the block-diagonal form: `A W = W B`, W = columns `start..start + k` of V.
+pub(super) struct Cluster {
+    pub start: usize,
+    pub b: DMatrix<C64>,
+}
+
+/// Relative distance below which roots are treated as one cluster (a block, not a diagonal):
+/// a root repeated by symmetry (six identical isolators) comes out split by rounding, its
+/// computed eigenvectors nearly parallel (κ(V) = 1e13 on the peers' 24-coordinate gearbox).
+const CLUSTER_REL: f64 = 1e-6;
+
+/// `e^M` of a small complex matrix through its real form `[[X, −Y], [Y, X]]`.
+pub(super) fn cexp(m: &DMatrix<C64>) -> DMatrix<C64> {
+    let k = m.nrows();
+    let r = DMatrix::from_fn(2 * k, 2 * k, |i, j| {
+        let z = m[(i % k, j % k)];
+        match (i < k, j < k) {
+            (true, true) | (false, false) => z.re,
+            (true, false) => -z.im,
+            (false, true) => z.im,
+        }
+    });
+    let e = r.exp();
+    DMatrix::from_fn(k, k, |i, j| C64::new(e[(i, j)], e[(i + k, j)]))
+}
+
+/// An orthonormal basis of the invariant subspace of the k roots nearest `sigma` by inverse
+/// subspace iteration, with `B = Wᴴ A W`; `None` unless `‖A W − W B‖ ≤ 1e-13·‖A‖₁` within 8
+/// iterations (a defective cluster never gets there).
+fn invariant_subspace(
+    a: &DMatrix<f64>,
+    sigma: C64,
+    k: usize,
+) -> Option<(DMatrix<C64>, DMatrix<C64>)> {
+    let n = a.nrows();
+    let ac = a.map(|x| C64::new(x, 0.0));
+    let anorm = norm1(&ac);
+    let shifted = DMatrix::from_fn(n, n, |i, j| {
+        ac[(i, j)] - if i == j { sigma } else { C64::new(0.0, 0.0) }
+    });
+    let lu = shifted.lu();
+    // A fixed pseudo-random start (deterministic), orthonormalised.
+    let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
+    let mut rnd = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let mut w = DMatrix::from_fn(n, k, |_, _| C64::new(rnd(), rnd()))
+        .qr()
+        .q();
+    for _ in 0..8 {
+        let z = lu.solve(&w)?;
+        if z.iter().any(|v| !(v.re.is_finite() && v.im.is_finite())) {
+            return None;
+        }
+        w = z.qr().q();
+        let b = w.adjoint() * &ac * &w;
+        let r = &ac * &w - &w * &b;
+        if norm1(&r) <= 1e-13 * anorm {
+            return Some((w, b));
+        }
+    }
+    None
+}
+
+impl Basis {
+    /// Representatives: one per conjugate pair, then the real roots.
+    pub fn reps(&self) -> Vec<usize> {
+        (0..self.nc)
+            .chain(2 * self.nc..2 * self.nc + self.nr)
+            .collect()
+    }
+
+    /// 2 for a pair's representative (the pair's sum is twice its real part), 1 for a real root.
+    pub fn weight(&self, k: usize) -> f64 {
+        if k < self.nc {
+            2.0
+        } else {
+            1.0
+        }
+    }
+
+    /// `C V` (rows × nx).
+    pub fn cv(&self, c: &DMatrix<f64>) -> DMatrix<C64> {
+        c.map(|x| C64::new(x, 0.0)) * &self.v
+    }
+}
+
+fn norm1(m: &DMatrix<C64>) -> f64 {
+    (0..m.ncols())
+        .map(|j| m.column(j).iter().map(|z| z.norm()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// The modal basis of A, checked against the dense exact step `phi = e^{AΔt}`; `Err` gives the
+/// reason it cannot be used.
+pub(super) fn basis(
+    a: &DMatrix<f64>,
+    phi: &DMatrix<f64>,
+    dt: f64,
+) -> std::result::Result<Basis, String> {
+    let n = a.nrows();
+    if n == 0 {
+        return Err("the model has no dynamic state".into());
+    }
+    let fa = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    let evd = fa
+        .eigen()
+        .map_err(|e| format!("the eigensolver failed ({e:?})"))?;
+    let (s, u) = (evd.S(), evd.U());
+    let col = |j: usize| -> Vec<C64> {
+        (0..n)
+            .map(|i| C64::new(u[(i, j)].re, u[(i, j)].im))
+            .collect()
+    };
+    let (mut pos, mut neg, mut real) = (vec![], 0usize, vec![]);
+    for j in 0..n {
+        let l = C64::new(s[j].re, s[j].im);
+        if !(l.re.is_finite() && l.im.is_finite()) {
+            return Err("an eigenvalue is not finite".into());
+        }
+        match l.im.partial_cmp(&0.0) {
+            Some(std::cmp::Ordering::Greater) => pos.push(j),
+            Some(std::cmp::Ordering::Less) => neg += 1,
+            _ => real.push(j),
+        }
+    }
+    if pos.len() != neg {
+        return Err(format!(
+            "the eigenvalues are not in exact conjugate pairs ({} above the real axis, {neg} below)",
+            pos.len()
+        ));
+    }
+    let (nc, nr) = (pos.len(), real.len());
+    let mut lam = vec![C64::new(0.0, 0.0); n];
+    let mut v = DMatrix::<C64>::zeros(n, n);
+    let unit = |x: Vec<C64>| -> Vec<C64> {
+        let nrm = x.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+        x.into_iter().map(|z| z / nrm).collect()
+    };
+    // Clusters of nearly equal roots above the axis (union of close pairs), in order.
+    let lam_of = |j: usize| C64::new(s[j].re, s[j].im);
+    let mut group: Vec<usize> = (0..pos.len()).collect();
+    for p in 0..pos.len() {
+        for q in 0..p {
+            let (lp, lq) = (lam_of(pos[p]), lam_of(pos[q]));
+            if (lp - lq).norm() <= CLUSTER_REL * lp.norm().max(lq.norm()) {
+                let (gp, gq) = (group[p], group[q]);
+                for g in group.iter_mut() {
+                    if *g == gp {
+                        *g = gq;
+                    }
+                }
+            }
+        }
+    }
+    let mut order: Vec<usize> = (0..pos.len()).collect();
+    order.sort_by_key(|&p| (group[p], p));
+    let mut clusters = Vec::new();
+    let mut k = 0;
+    while k < order.len() {
+        let g = group[order[k]];
+        let len = order[k..].iter().take_while(|&&p| group[p] == g).count();
+        let members: Vec<usize> = order[k..k + len].iter().map(|&p| pos[p]).collect();
+        let cols: DMatrix<C64> = if len == 1 {
+            let x = unit(col(members[0]));
+            DMatrix::from_fn(n, 1, |i, _| x[i])
+        } else {
+            let sigma = members.iter().map(|&j| lam_of(j)).sum::<C64>() / len as f64;
+            let sigma = sigma + C64::new(1e-9, 1e-9) * sigma.norm();
+            let (w, b) = invariant_subspace(a, sigma, len).ok_or_else(|| {
+                format!(
+                    "{len} roots near {sigma:.6e} have no well-conditioned invariant subspace \
+                     (defective)"
+                )
+            })?;
+            clusters.push(Cluster { start: k, b });
+            w
+        };
+        for (m, &j) in members.iter().enumerate() {
+            lam[k + m] = lam_of(j);
+            lam[k + m + nc] = lam_of(j).conj();
+            for i in 0..n {
+                v[(i, k + m)] = cols[(i, m)];
+                v[(i, k + m + nc)] = cols[(i, m)].conj();
+            }
+        }
+        k += len;
+    }
+    for (k, &j) in real.iter().enumerate() {
+        // A real root's vector is real up to a complex factor: remove it, keep the real part.
+        let x = col(j);
+        let big = x
+            .iter()
+            .copied()
+            .max_by(|p, q| p.norm().total_cmp(&q.norm()))
+            .unwrap_or(C64::new(1.0, 0.0));
+        let ph = if big.norm() > 0.0 {
+            big / big.norm()
+        } else {
+            C64::new(1.0, 0.0)
+        };
+        let x = unit(x.into_iter().map(|z| C64::new((z / ph).re, 0.0)).collect());
+        lam[2 * nc + k] = C64::new(s[j].re, 0.0);
+        for i in 0..n {
+            v[(i, 2 * nc + k)] = x[i];
+        }
+    }
+    if v.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+        return Err("an eigenvector is not finite".into());
+    }
+    let v_inv = v
+        .clone()
+        .lu()
+        .try_inverse()
+        .ok_or_else(|| "the eigenvector matrix is singular (a defective root)".to_string())?;
+    let kappa = norm1(&v) * norm1(&v_inv);
+    if !(kappa.is_finite() && kappa <= MAX_CONDITION) {
+        return Err(format!(
+            "the eigenvector matrix has condition {kappa:.1e} (limit {MAX_CONDITION:.0e}): the \
+             state matrix is defective or nearly so (rigid-body motion, coincident roots)"
+        ));
+    }
+    // Each column against the dense exact step: ‖Φ v − e^{λΔt} v‖ (unit v).
+    let adt = a
+        .column_iter()
+        .map(|c| c.iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+        * dt;
+    let tol = 1e-10 * adt.max(1.0);
+    let phic = phi.map(|x| C64::new(x, 0.0));
+    let pv = &phic * &v;
+    let in_cluster = |k: usize| {
+        let r = if k >= nc && k < 2 * nc { k - nc } else { k };
+        k < 2 * nc
+            && clusters
+                .iter()
+                .any(|c| r >= c.start && r < c.start + c.b.nrows())
+    };
+    for c in &clusters {
+        let kk = c.b.nrows();
+        let e = cexp(&(&c.b * C64::new(dt, 0.0)));
+        let w = v.columns(c.start, kk);
+        let r = pv.columns(c.start, kk) - w * &e;
+        let r = norm1(&r.into_owned());
+        if r.is_nan() || r > tol {
+            return Err(format!(
+                "a cluster of {kk} roots disagrees with the exact step by {r:.1e} (limit {tol:.1e})"
+            ));
+        }
+    }
+    for k in 0..n {
+        if in_cluster(k) {
+            continue;
+        }
+        let mu = (lam[k] * dt).exp();
+        let r = (0..n)
+            .map(|i| (pv[(i, k)] - mu * v[(i, k)]).norm_sqr())
+            .sum::<f64>()
+            .sqrt();
+        if r.is_nan() || r > tol {
+            return Err(format!(
+                "mode {k} (λ = {:.6e}) disagrees with the exact step by {r:.1e} (limit {tol:.1e})",
+                lam[k]
+            ));
+        }
+    }
+    Ok(Basis {
+        lam,
+        v,
+        v_inv,
+        nc,
+        nr,
+        kappa,
+        clusters,
+    })
+}
+
+/// Harmonic excitation in modal form: the exponents `s_j` and, per output row, the
+/// coefficients `H_{rj}` of `y_r(t) = Re Σ_j H_{rj} e^{s_j t}`.
+pub(super) struct Exponentials {
+    pub s: Vec<C64>,
+    pub h: DMatrix<C64>,
+    /// Blocks: `y_r(t) += Re{g_r e^{Bt} c}` (g: rows × k, weight included).
+    pub blocks: Vec<BlockTerm>,
+}
+
+/// One cluster's term `Re{g e^{Bt} c}` of every row.
+pub(super) struct BlockTerm {
+    pub b: DMatrix<C64>,
+    pub c: Vec<C64>,
+    pub g: DMatrix<C64>,
+}
+
+impl Basis {
+    fn cluster_of(&self, k: usize) -> Option<&Cluster> {
+        self.clusters
+            .iter()
+            .find(|c| k >= c.start && k < c.start + c.b.nrows())
+    }
+}
+
+/// The exponentials of a harmonic run (see the module documentation). `harm`: (ω_h rad/s,
+/// a_h complex amplitude, X_h the complex steady-state amplitude of the state); rows of
+/// `c`/`d` are the outputs; the input itself is appended as the last row. `duration`: the
+/// run's length T, s.
+pub(super) fn harmonic(
+    basis: &Basis,
+    c: &DMatrix<f64>,
+    d: &[f64],
+    harm: &[(f64, C64, Vec<C64>)],
+    from_rest: bool,
+    duration: f64,
+) -> std::result::Result<Exponentials, String> {
+    let n = basis.lam.len();
+    let cv = basis.cv(c);
+    let ny = c.nrows();
+    let reps = basis.reps();
+    let mut s = Vec::new();
+    let mut coef: Vec<Vec<C64>> = vec![vec![]; ny + 1];
+    let mut xp0 = vec![0.0; n];
+    let mut ck_all: Vec<C64> = Vec::new();
+    for (w, a, x) in harm {
+        let iw = C64::new(0.0, *w);
+        if from_rest {
+            for k in 0..n {
+                let det = iw - basis.lam[k];
+                if det.norm() * duration < MIN_DETUNING_TIME {
+                    return Err(format!(
+                        "the excitation at {:.6e} Hz is within {:.1e} rad/s of the root {:.6e} \
+                         (over {duration:.3e} s the particular and transient parts would cancel)",
+                        w / (2.0 * std::f64::consts::PI),
+                        det.norm(),
+                        basis.lam[k]
+                    ));
+                }
+            }
+        }
+        s.push(iw);
+        for o in 0..ny {
+            let y: C64 = (0..n).map(|k| x[k] * c[(o, k)]).sum::<C64>() + d[o] * a;
+            // Im{Y e^{iωt}} = Re{−iY e^{iωt}}.
+            coef[o].push(C64::new(y.im, -y.re));
+        }
+        coef[ny].push(C64::new(a.im, -a.re));
+        for k in 0..n {
+            xp0[k] += x[k].im;
+        }
+    }
+    if from_rest {
+        // c = V⁻¹ (x(0) − x_p(0)), x(0) = 0.
+        let ck = &basis.v_inv
+            * nalgebra::DVector::from_iterator(n, xp0.iter().map(|&v| C64::new(-v, 0.0)));
+        ck_all = ck.iter().copied().collect();
+        for &k in &reps {
+            if basis.cluster_of(k).is_some() {
+                continue;
+            }
+            s.push(basis.lam[k]);
+            let wk = basis.weight(k);
+            for o in 0..ny {
+                coef[o].push(cv[(o, k)] * ck[k] * wk);
+            }
+            coef[ny].push(C64::new(0.0, 0.0));
+        }
+    }
+    let mut blocks = Vec::new();
+    if from_rest {
+        for cl in &basis.clusters {
+            let kk = cl.b.nrows();
+            blocks.push(BlockTerm {
+                b: cl.b.clone(),
+                c: (0..kk).map(|m| ck_all[cl.start + m]).collect(),
+                g: DMatrix::from_fn(ny + 1, kk, |r, m| {
+                    if r < ny {
+                        cv[(r, cl.start + m)] * 2.0
+                    } else {
+                        C64::new(0.0, 0.0)
+                    }
+                }),
+            });
+        }
+    }
+    let j = s.len();
+    let h = DMatrix::from_fn(ny + 1, j, |r, q| coef[r][q]);
+    let finite = |z: &C64| z.re.is_finite() && z.im.is_finite();
+    if !h.iter().all(finite) || !blocks.iter().all(|b| b.c.iter().all(finite)) {
+        return Err("a modal coefficient overflowed".into());
+    }
+    Ok(Exponentials { s, h, blocks })
+}
+
+/// Samples `0..samples` (t = kΔt) of every row of `y_r(t) = Re Σ_j H_{rj} e^{s_j t}`, blocked:
+/// one matrix product per row and chunk of [`CHUNK`] blocks (then checked for finiteness while
+/// in cache), rows in parallel (each value is computed the same way whatever the thread
+/// count). Also returns per row the first non-finite sample.
+pub(super) fn evaluate(
+    e: &Exponentials,
+    dt: f64,
+    samples: usize,
+) -> (Vec<Vec<f64>>, Vec<Option<usize>>) {
+    let j = e.s.len();
+    let rows = e.h.nrows();
+    let bl = if samples <= 2048 {
+        samples.max(1)
+    } else {
+        1024
+    };
+    let nb = samples.div_ceil(bl);
+    let nfull = samples / bl;
+    let rem = samples - nfull * bl;
+    // Tᵀ: bl × 2j column-major: column 2q = Re e^{s_q iΔt}, 2q+1 = Im.
+    let mut tt = vec![0.0; bl * 2 * j];
+    for (q, &s) in e.s.iter().enumerate() {
+        for i in 0..bl {
+            let z = (s * (i as f64 * dt)).exp();
+            tt[2 * q * bl + i] = z.re;
+            tt[(2 * q + 1) * bl + i] = z.im;
+        }
+    }
+    // P: e^{s_q · jb·bl·Δt}, nb × j.
+    let p: Vec<C64> = (0..nb)
+        .flat_map(|jb| {
+            let t0 = (jb * bl) as f64 * dt;
+            e.s.iter().map(move |&s| (s * t0).exp())
+        })
+        .collect();
+    // Blocks: table columns (e^{B iΔt} c)_m, block coefficients (g_r e^{B jb·bl·Δt})_m; the
+    // block factor formed exactly every 64 blocks and by products in between.
+    let kb: usize = e.blocks.iter().map(|b| b.c.len()).sum();
+    let jt = j + kb;
+    let mut tt_all = vec![0.0; bl * 2 * jt];
+    tt_all[..bl * 2 * j].copy_from_slice(&tt);
+    let mut pb = vec![C64::new(0.0, 0.0); nb * rows * kb.max(1)];
+    let mut off = 0;
+    for blk in &e.blocks {
+        let kk = blk.c.len();
+        let e1 = cexp(&(&blk.b * C64::new(dt, 0.0)));
+        let mut v = nalgebra::DVector::from_column_slice(&blk.c);
+        for i in 0..bl {
+            for m in 0..kk {
+                tt_all[2 * (j + off + m) * bl + i] = v[m].re;
+                tt_all[(2 * (j + off + m) + 1) * bl + i] = v[m].im;
+            }
+            v = &e1 * v;
+        }
+        let eb = cexp(&(&blk.b * C64::new(bl as f64 * dt, 0.0)));
+        let mut pj = DMatrix::<C64>::identity(kk, kk);
+        for jb in 0..nb {
+            if jb % 64 == 0 {
+                pj = cexp(&(&blk.b * C64::new((jb * bl) as f64 * dt, 0.0)));
+            } else {
+                pj = &pj * &eb;
+            }
+            let gp = &blk.g * &pj;
+            for r in 0..rows {
+                for m in 0..kk {
+                    pb[(jb * rows + r) * kb + off + m] = gp[(r, m)];
+                }
+            }
+        }
+        off += kk;
+    }
+    let j_single = j;
+    let j = jt;
+    let tt = MatRef::from_column_major_slice(&tt_all, bl, 2 * j);
+    let mut out: Vec<Vec<f64>> = (0..rows).map(|_| vec![0.0; samples]).collect();
+    let mut bad = vec![None; rows];
+    out.par_iter_mut()
+        .zip(bad.par_iter_mut())
+        .enumerate()
+        .for_each(|(r, (y, bad))| {
+            // G: 2j × nb, column jb = [Re(H p), −Im(H p)] per exponent.
+            let mut g = vec![0.0; 2 * j * nb];
+            for jb in 0..nb {
+                for q in 0..j_single {
+                    let z = e.h[(r, q)] * p[jb * j_single + q];
+                    g[jb * 2 * j + 2 * q] = z.re;
+                    g[jb * 2 * j + 2 * q + 1] = -z.im;
+                }
+                for m in 0..kb {
+                    let z = pb[(jb * rows + r) * kb + m];
+                    g[jb * 2 * j + 2 * (j_single + m)] = z.re;
+                    g[jb * 2 * j + 2 * (j_single + m) + 1] = -z.im;
+                }
+            }
+            let g = MatRef::from_column_major_slice(&g, 2 * j, nb);
+            let mut c0 = 0;
+            while c0 < nfull {
+                let c1 = (c0 + CHUNK).min(nfull);
+                let part = &mut y[c0 * bl..c1 * bl];
+                let dst = MatMut::from_column_major_slice_mut(part, bl, c1 - c0);
+                matmul(
+                    dst,
+                    Accum::Replace,
+                    tt,
+                    g.subcols(c0, c1 - c0),
+                    1.0,
+                    Par::Seq,
+                );
+                super::dense::note_non_finite(&y[c0 * bl..c1 * bl], c0 * bl, bad);
+                c0 = c1;
+            }
+            if rem > 0 {
+                let dst = MatMut::from_column_major_slice_mut(&mut y[nfull * bl..], rem, 1);
+                matmul(
+                    dst,
+                    Accum::Replace,
+                    tt.subrows(0, rem),
+                    g.subcols(nfull, 1),
+                    1.0,
+                    Par::Seq,
+                );
+                super::dense::note_non_finite(&y[nfull * bl..], nfull * bl, bad);
+            }
+        });
+    (out, bad)
+}
+
+/// Blocks per matrix product in [`evaluate`]: 64 × 1024 samples = 512 KiB, checked while in L2.
+const CHUNK: usize = 64;
+
+/// The diagonal update's coefficients, split into real and imaginary parts (one per mode).
+struct FohCoef<'a> {
+    mr: &'a [f64],
+    mi: &'a [f64],
+    b0r: &'a [f64],
+    b0i: &'a [f64],
+    b1r: &'a [f64],
+    b1i: &'a [f64],
+}
+
+/// One block of the diagonal first-order-hold recursion: stores `[Re η, Im η, u]` per sample
+/// into `buf` (column-major) and steps; `u` holds the block's samples and the next one (absent
+/// for the run's last block, which takes no step after its last sample).
+#[inline(never)]
+fn foh_block(c: &FohCoef, u: &[f64], last: bool, re: &mut [f64], im: &mut [f64], buf: &mut [f64]) {
+    let m = re.len();
+    let nz = 2 * m + 1;
+    let len = buf.len() / nz;
+    for i in 0..len {
+        let col = &mut buf[i * nz..(i + 1) * nz];
+        col[..m].copy_from_slice(re);
+        col[m..2 * m].copy_from_slice(im);
+        col[2 * m] = u[i];
+        if !(last && i + 1 == len) {
+            let (u0, u1) = (u[i], u[i + 1]);
+            for q in 0..m {
+                let (xr, xi) = (re[q], im[q]);
+                re[q] = c.mr[q] * xr - c.mi[q] * xi + (c.b0r[q] * u0 + c.b1r[q] * u1);
+                im[q] = c.mr[q] * xi + c.mi[q] * xr + (c.b0i[q] * u0 + c.b1i[q] * u1);
+            }
+        }
+    }
+}
+
+/// Modal first-order-hold run from rest: `η_{k+1} = μ η_k + β₀ u_k + β₁ u_{k+1}` per
+/// representative mode, outputs `y = Re Σ w C v η + d u` by one matrix product per block.
+pub(super) fn run_foh(
+    basis: &Basis,
+    dt: f64,
+    gamma0: &[f64],
+    gamma1: &[f64],
+    c: &DMatrix<f64>,
+    d: &[f64],
+    u: &[f64],
+) -> (Vec<Vec<f64>>, Vec<Option<usize>>) {
+    let n = basis.lam.len();
+    let reps = basis.reps();
+    let m = reps.len();
+    let to_c = |g: &[f64]| nalgebra::DVector::from_iterator(n, g.iter().map(|&x| C64::new(x, 0.0)));
+    let b0 = &basis.v_inv * to_c(gamma0);
+    let b1 = &basis.v_inv * to_c(gamma1);
+    let split = |f: &dyn Fn(usize) -> C64| -> (Vec<f64>, Vec<f64>) {
+        reps.iter().map(|&k| (f(k).re, f(k).im)).unzip()
+    };
+    let (mr, mi) = split(&|k| (basis.lam[k] * dt).exp());
+    let (b0r, b0i) = split(&|k| b0[k]);
+    let (b1r, b1i) = split(&|k| b1[k]);
+    let cv = basis.cv(c);
+    let ny = c.nrows();
+    let nz = 2 * m + 1;
+    let g = DMatrix::from_fn(ny, nz, |o, q| {
+        if q < m {
+            basis.weight(reps[q]) * cv[(o, reps[q])].re
+        } else if q < 2 * m {
+            -basis.weight(reps[q - m]) * cv[(o, reps[q - m])].im
+        } else {
+            d[o]
+        }
+    });
+    let g_t = g.transpose();
+    let g_t = MatRef::from_column_major_slice(g_t.as_slice(), nz, ny);
+    let samples = u.len();
+    let bl = super::dense::BLOCK;
+    let mut series: Vec<Vec<f64>> = (0..ny).map(|_| Vec::with_capacity(samples)).collect();
+    let mut buf = vec![0.0; nz * bl];
+    let mut scratch = Vec::new();
+    let mut bad = vec![None; ny];
+    let (mut re, mut im) = (vec![0.0; m], vec![0.0; m]);
+    let coef = FohCoef {
+        mr: &mr,
+        mi: &mi,
+        b0r: &b0r,
+        b0i: &b0i,
+        b1r: &b1r,
+        b1i: &b1i,
+    };
+    let mut k = 0;
+    while k < samples {
+        let len = bl.min(samples - k);
+        let last = k + len == samples;
+        foh_block(
+            &coef,
+            &u[k..(k + len + 1).min(samples)],
+            last,
+            &mut re,
+            &mut im,
+            &mut buf[..nz * len],
+        );
+        super::dense::emit_block(g_t, &buf, nz, len, &mut scratch, &mut series, &mut bad);
+        k += len;
+    }
+    (series, bad)
+}
