@@ -19,7 +19,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result};
 use crate::frf::C64;
-use crate::statespace::StateSpace;
+use crate::statespace::{SecondOrder, StateSpace};
 use crate::system::LinearModel;
 
 /// One damped mode.
@@ -46,27 +46,108 @@ pub struct Modes {
     pub modes: Vec<Mode>,
     /// Rigid-body mode shapes (largest entry 1), one per zero-stiffness direction.
     pub rigid_body: Vec<Vec<f64>>,
+    /// Which eigenproblem produced the modes.
+    pub method: ModesPath,
 }
 
-/// Damped modes of a model.
+/// Which eigenproblem is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ModesMethod {
+    /// [`ModesMethod::Symmetric`] when the model has no first-order states and its damping
+    /// is proportional (checked), else [`ModesMethod::General`].
+    #[default]
+    Auto,
+    /// The non-symmetric eigenproblem of the balanced first-order matrix A (any model).
+    General,
+    /// The symmetric generalized problem `K̃ φ = ω² M φ` by Cholesky of M, with the modal
+    /// damping `φᵀ C φ` (which must come out diagonal): only for undamped or
+    /// proportionally damped models without first-order (massless, damped) states;
+    /// otherwise [`Error::Untrusted`].
+    Symmetric,
+}
+
+/// The path that produced a [`Modes`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModesPath {
+    /// faer's non-symmetric `eigen` of the balanced first-order matrix.
+    General,
+    /// faer's self-adjoint eigen of `L⁻¹ K̃ L⁻ᵀ`, `M = L Lᵀ` (undamped or proportional).
+    Symmetric,
+}
+
+/// What [`modes_with`] computes and how.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ModesOptions {
+    /// Compute mode shapes (`false`: every [`Mode::shape`] is empty; eigenvalues only,
+    /// about a third of the work on the general path).
+    pub vectors: bool,
+    /// The eigenproblem.
+    pub method: ModesMethod,
+}
+
+impl Default for ModesOptions {
+    fn default() -> Self {
+        Self {
+            vectors: true,
+            method: ModesMethod::Auto,
+        }
+    }
+}
+
+/// Damped modes of a model, with shapes, by the automatic method.
 pub fn modes(model: &LinearModel) -> Result<Modes> {
+    modes_with(model, &ModesOptions::default())
+}
+
+/// Damped modes of a model as `options` ask.
+///
+/// Both paths return the same roots `λ` of `det(λ² M + λ C + K) = 0` (on the reduced,
+/// condensed coordinates) and pass them through the same guards and listing; the symmetric
+/// path solves `s² + d_i s + ω_i² = 0` per mode, `d_i = φ_iᵀ C φ_i` (mass-normalised φ).
+pub fn modes_with(model: &LinearModel, options: &ModesOptions) -> Result<Modes> {
     let r = model.reduce()?;
     let ss = StateSpace::from_reduced(model, &r)?;
     let n = ss.n_states();
-    let a = faer::Mat::<f64>::from_fn(n, n, |i, j| ss.a[(i, j)]);
-    let evd = a.eigen().map_err(|e| Error::Eigen {
-        what: format!("damped modes of a {n}-state system: {e:?}"),
-    })?;
-    let s = evd.S();
-    let u = evd.U();
-    let lams: Vec<C64> = (0..n).map(|i| C64::new(s[i].re, s[i].im)).collect();
+    let symmetric = match (options.method, &ss.second_order) {
+        (ModesMethod::General, _) => None,
+        (_, Some(so)) if so.m.nrows() > 0 => match symmetric_roots(so, options.vectors)? {
+            Some(sym) => Some(sym),
+            None if options.method == ModesMethod::Symmetric => {
+                return Err(not_proportional());
+            }
+            None => None,
+        },
+        (ModesMethod::Symmetric, _) => return Err(not_proportional()),
+        _ => None,
+    };
+    let (lams, shapes, method) = match symmetric {
+        Some((lams, shapes)) => {
+            let shapes = if options.vectors {
+                Shapes::Symmetric(shapes)
+            } else {
+                Shapes::None
+            };
+            (lams, shapes, ModesPath::Symmetric)
+        }
+        None => {
+            let a = crate::psd::to_faer(&ss.a);
+            if options.vectors {
+                let evd = a.eigen().map_err(|e| Error::Eigen {
+                    what: format!("damped modes of a {n}-state system: {e:?}"),
+                })?;
+                let s = evd.S();
+                let lams: Vec<C64> = (0..n).map(|i| C64::new(s[i].re, s[i].im)).collect();
+                (lams, Shapes::General(evd), ModesPath::General)
+            } else {
+                let lams = a.eigenvalues().map_err(|e| Error::Eigen {
+                    what: format!("damped modes of a {n}-state system: {e:?}"),
+                })?;
+                let lams = lams.iter().map(|z| C64::new(z.re, z.im)).collect();
+                (lams, Shapes::None, ModesPath::General)
+            }
+        }
+    };
     let wmax = lams.iter().map(|z| z.norm()).fold(0.0_f64, f64::max);
-    // Rigid-body roots: counted from the structure, not guessed from their size. Each
-    // rigid-body direction of K that no damper touches gives a double root at 0, which the
-    // eigensolver returns anywhere up to ~√ε·max|λ| (so a size threshold would hide genuine
-    // low modes of a very stiff model): the 2·n_rigid roots nearest 0 are removed. If a
-    // damper does act on a rigid direction, its roots are split (0 and −c/m) and the
-    // threshold 1e-6·max|λ| is used instead.
     let rigid_dirs = r.rigid_body_directions();
     let rigid = rigid_body_shapes(&rigid_dirs, &r.basis);
     // Roots at the origin: two per rigid-body direction that no damper touches, one per
@@ -90,7 +171,8 @@ pub fn modes(model: &LinearModel) -> Result<Modes> {
         drop[i] = true;
     }
     check_eigenvalues(&lams, &drop, wmax, n)?;
-    let mut out = Vec::new();
+    // The roots listed: not dropped, not 0, upper half-plane or real.
+    let mut kept: Vec<(usize, C64)> = Vec::new();
     for (j, &lam) in lams.iter().enumerate() {
         let r_abs = lam.norm();
         if drop[j] || r_abs == 0.0 {
@@ -110,16 +192,17 @@ pub fn modes(model: &LinearModel) -> Result<Modes> {
         } else {
             lam
         };
-        let nz = ss.z_of_x.nrows();
-        let mut shape: Vec<C64> = (0..nz)
-            .map(|i| {
-                let mut acc = C64::new(0.0, 0.0);
-                for k in 0..n {
-                    acc += C64::new(u[(k, j)].re, u[(k, j)].im) * ss.z_of_x[(i, k)];
-                }
-                acc
-            })
-            .collect();
+        kept.push((j, lam));
+    }
+    let cols: Vec<usize> = kept.iter().map(|k| k.0).collect();
+    let mut shapes = shapes.on_coordinates(&ss, &cols);
+    let mut out = Vec::with_capacity(kept.len());
+    for (x, &(_, lam)) in kept.iter().enumerate() {
+        let r_abs = lam.norm();
+        let mut shape = shapes
+            .as_mut()
+            .map(|s| std::mem::take(&mut s[x]))
+            .unwrap_or_default();
         normalize(&mut shape);
         out.push(Mode {
             eigenvalue: lam,
@@ -135,7 +218,171 @@ pub fn modes(model: &LinearModel) -> Result<Modes> {
         coordinates: model.coordinates().to_vec(),
         modes: out,
         rigid_body: rigid,
+        method,
     })
+}
+
+fn not_proportional() -> Error {
+    Error::Untrusted {
+        what: "the symmetric modes".into(),
+        condition: "the model has first-order (massless, damped) states or its damping is not \
+                    proportional (φᵀCφ is not diagonal on the undamped modes): use the general \
+                    method"
+            .into(),
+    }
+}
+
+/// The eigenvectors behind the roots, by path.
+enum Shapes {
+    /// None asked for.
+    None,
+    /// The general path's eigenvectors of A (state coordinates, balanced).
+    General(faer::linalg::solvers::Eigen<f64>),
+    /// The symmetric path: per root, its real shape on the massive directions w
+    /// (nm × 2nm, column j for root j; both roots of a mode share it).
+    Symmetric(DMatrix<f64>),
+}
+
+impl Shapes {
+    /// The shapes of roots `cols` on the original coordinates, one `Vec` per root.
+    fn on_coordinates(&self, ss: &StateSpace, cols: &[usize]) -> Option<Vec<Vec<C64>>> {
+        let nz = ss.z_of_x.nrows();
+        match self {
+            Shapes::None => None,
+            Shapes::General(evd) => {
+                let u = evd.U();
+                let nx = u.nrows();
+                let re = DMatrix::from_fn(nx, cols.len(), |i, j| u[(i, cols[j])].re);
+                let im = DMatrix::from_fn(nx, cols.len(), |i, j| u[(i, cols[j])].im);
+                let (zr, zi) = (z_times(&ss.z_of_x, &re), z_times(&ss.z_of_x, &im));
+                Some(
+                    (0..cols.len())
+                        .map(|j| (0..nz).map(|i| C64::new(zr[(i, j)], zi[(i, j)])).collect())
+                        .collect(),
+                )
+            }
+            Shapes::Symmetric(phi) => {
+                let so = ss.second_order.as_ref().expect("symmetric path has it");
+                let sel = DMatrix::from_fn(phi.nrows(), cols.len(), |i, j| phi[(i, cols[j])]);
+                let z = z_times(&so.z_of_w, &sel);
+                Some(
+                    (0..cols.len())
+                        .map(|j| (0..nz).map(|i| C64::new(z[(i, j)], 0.0)).collect())
+                        .collect(),
+                )
+            }
+        }
+    }
+}
+
+/// `Z X` for the map to the original coordinates: by its nonzeros when sparse (a model
+/// without massless coordinates or rigid links: a scaled selection), else a blocked product.
+fn z_times(z: &DMatrix<f64>, x: &DMatrix<f64>) -> DMatrix<f64> {
+    let nnz = z.iter().filter(|v| **v != 0.0).count();
+    if nnz * 8 > z.len() {
+        return crate::psd::mul(z, x);
+    }
+    let mut out = DMatrix::zeros(z.nrows(), x.ncols());
+    for k in 0..z.ncols() {
+        for i in 0..z.nrows() {
+            let v = z[(i, k)];
+            if v != 0.0 {
+                for j in 0..x.ncols() {
+                    out[(i, j)] += v * x[(k, j)];
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The symmetric path: `M = S⁻¹ L̂ L̂ᵀ S⁻¹` (Jacobi-scaled Cholesky), the self-adjoint eigen of
+/// `K' = L⁻¹ K̃ L⁻ᵀ = Ψ Λ Ψᵀ` (mass-normalised shapes `Φ = L⁻ᵀ Ψ`), and the modal damping
+/// `D = Ψᵀ C' Ψ`, `C' = L⁻¹ C L⁻ᵀ`. `None` if D is not diagonal: M⁻¹C does not commute with
+/// M⁻¹K̃ (non-proportional damping), or to within what would move a shape by 1e-10 relative
+/// (`|D_ij|·max(ω, D_ii, D_jj) ≤ 1e-10 |ω_i² − ω_j²|`, or below the rounding floor
+/// 1e-14·max|D_kk| of D). Repeated frequencies with damping inside their cluster (several
+/// rigid-body directions, one of them damped) therefore take the general path.
+///
+/// Returns the 2 nm roots (per mode the roots of `s² + D_ii s + Λ_i`) and, if asked, the
+/// shape of each root on w (nm × 2nm).
+fn symmetric_roots(so: &SecondOrder, vectors: bool) -> Result<Option<(Vec<C64>, DMatrix<f64>)>> {
+    use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
+    let nm = so.m.nrows();
+    if (0..nm).any(|i| so.m[(i, i)].is_nan() || so.m[(i, i)] <= 0.0) {
+        return Ok(None);
+    }
+    let sc: Vec<f64> = (0..nm).map(|i| 1.0 / so.m[(i, i)].sqrt()).collect();
+    let scaled = |a: &DMatrix<f64>| {
+        faer::Mat::<f64>::from_fn(nm, nm, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]) * sc[i] * sc[j])
+    };
+    let Ok(llt) = scaled(&so.m).llt(faer::Side::Lower) else {
+        return Ok(None);
+    };
+    let l = llt.L();
+    let par = faer::Par::Seq;
+    // X' = L̂⁻¹ X̂ L̂⁻ᵀ for symmetric X̂: Y = L̂⁻¹ X̂, then L̂⁻¹ Yᵀ.
+    let congruence = |x: faer::Mat<f64>| {
+        let mut y = x;
+        solve_lower_triangular_in_place(l, y.as_mut(), par);
+        let mut z = y.transpose().to_owned();
+        solve_lower_triangular_in_place(l, z.as_mut(), par);
+        faer::Mat::<f64>::from_fn(nm, nm, |i, j| 0.5 * (z[(i, j)] + z[(j, i)]))
+    };
+    let kp = congruence(scaled(&so.k));
+    let cp = congruence(scaled(&so.c));
+    let evd = kp
+        .self_adjoint_eigen(faer::Side::Lower)
+        .map_err(|e| Error::Eigen {
+            what: format!("undamped modes of a {nm}-coordinate system: {e:?}"),
+        })?;
+    let psi = evd.U();
+    let lam: Vec<f64> = (0..nm).map(|i| evd.S()[i]).collect();
+    let dmat = psi.transpose() * (&cp * psi);
+    let dmax = (0..nm).map(|i| dmat[(i, i)].abs()).fold(0.0_f64, f64::max);
+    let om: Vec<f64> = lam.iter().map(|&l| l.max(0.0).sqrt()).collect();
+    for j in 0..nm {
+        for i in 0..j {
+            let dij = 0.5 * (dmat[(i, j)] + dmat[(j, i)]).abs();
+            let floor = 1e-14 * dmax;
+            // The roots' size: ω, or the damping rate of an overdamped or rigid-body mode.
+            let size = om[i]
+                .max(om[j])
+                .max(dmat[(i, i)].abs())
+                .max(dmat[(j, j)].abs());
+            let coupled = dij * size > 1e-10 * (lam[i] - lam[j]).abs();
+            if dij > floor && coupled {
+                return Ok(None);
+            }
+        }
+    }
+    let mut roots = Vec::with_capacity(2 * nm);
+    for i in 0..nm {
+        let (d, w2) = (dmat[(i, i)].max(0.0), lam[i]);
+        let disc = d * d - 4.0 * w2;
+        if disc < 0.0 {
+            let im = 0.5 * (-disc).sqrt();
+            roots.push(C64::new(-0.5 * d, im));
+            roots.push(C64::new(-0.5 * d, -im));
+        } else {
+            // Real roots, the smaller one from the product w2 (no cancellation).
+            let q = -0.5 * (d + disc.sqrt());
+            roots.push(C64::new(q, 0.0));
+            roots.push(C64::new(if q != 0.0 { w2 / q } else { 0.0 }, 0.0));
+        }
+    }
+    if !vectors {
+        return Ok(Some((roots, DMatrix::zeros(nm, 0))));
+    }
+    // Φ = S L̂⁻ᵀ Ψ (mass-normalised shapes on w).
+    let mut phi = psi.to_owned();
+    faer::linalg::triangular_solve::solve_upper_triangular_in_place(
+        l.transpose(),
+        phi.as_mut(),
+        par,
+    );
+    let shapes = DMatrix::from_fn(nm, 2 * nm, |i, j| phi[(i, j / 2)] * sc[i]);
+    Ok(Some((roots, shapes)))
 }
 
 fn normalize(shape: &mut [C64]) {

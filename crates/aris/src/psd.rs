@@ -67,13 +67,15 @@ pub(crate) fn psd_split_scaled(p: &DMatrix<f64>, scale: Option<f64>) -> PsdSplit
     let s: Vec<f64> = live.iter().map(|&i| 1.0 / p[(i, i)].sqrt()).collect();
     let m = live.len();
     let mut a = DMatrix::from_fn(m, m, |i, j| p[(live[i], live[j])] * s[i] * s[j]);
-    // Diagonally pivoted Cholesky, in place on the permuted order `perm`.
+    // Diagonally pivoted Cholesky, in place; rows and columns are swapped physically (the
+    // same pivots and arithmetic as an index permutation, but the Schur update runs over
+    // contiguous columns). `perm[k]`: the live index now at position k.
     let mut perm: Vec<usize> = (0..m).collect();
     let mut rank = 0;
     while rank < m {
         let (mut best, mut bv) = (rank, f64::NEG_INFINITY);
         for k in rank..m {
-            let v = a[(perm[k], perm[k])];
+            let v = a[(k, k)];
             if v > bv {
                 (best, bv) = (k, v);
             }
@@ -81,19 +83,24 @@ pub(crate) fn psd_split_scaled(p: &DMatrix<f64>, scale: Option<f64>) -> PsdSplit
         if bv.is_nan() || bv <= REL {
             break;
         }
-        perm.swap(rank, best);
-        let piv = perm[rank];
-        let d = bv.sqrt();
-        // Column of L: l_k = a[k, piv] / d for the remaining k; Schur update.
-        let col: Vec<f64> = (rank + 1..m).map(|k| a[(perm[k], piv)] / d).collect();
-        a[(piv, piv)] = d;
-        for (x, k) in (rank + 1..m).enumerate() {
-            a[(perm[k], piv)] = col[x];
+        if best != rank {
+            a.swap_rows(rank, best);
+            a.swap_columns(rank, best);
+            perm.swap(rank, best);
         }
+        let d = bv.sqrt();
+        // Column of L: l_k = a[k, rank] / d for the remaining k; Schur update.
+        let col: Vec<f64> = (rank + 1..m).map(|k| a[(k, rank)] / d).collect();
+        a[(rank, rank)] = d;
         for (x, k) in (rank + 1..m).enumerate() {
-            for (y, l) in (rank + 1..m).enumerate() {
-                let (pk, pl) = (perm[k], perm[l]);
-                a[(pk, pl)] -= col[x] * col[y];
+            a[(k, rank)] = col[x];
+        }
+        for (y, l) in (rank + 1..m).enumerate() {
+            let cy = col[y];
+            let mut dst = a.column_mut(l);
+            let dst = &mut dst.as_mut_slice()[rank + 1..m];
+            for (t, &cx) in dst.iter_mut().zip(&col) {
+                *t -= cx * cy;
             }
         }
         rank += 1;
@@ -102,17 +109,18 @@ pub(crate) fn psd_split_scaled(p: &DMatrix<f64>, scale: Option<f64>) -> PsdSplit
     // Null vectors: for each non-pivot live coordinate j, x_piv = −L₁⁻ᵀ l₂(j), x_j = 1, then
     // unscaled by S; for each dead coordinate, its unit vector.
     let mut cols: Vec<Vec<f64>> = Vec::new();
-    for &kj in &perm[rank..] {
+    for pj in rank..m {
+        let kj = perm[pj];
         // l₂(j): the row of L for j over the pivot columns.
-        let l2: Vec<f64> = (0..rank).map(|c| a[(kj, perm[c])]).collect();
-        // Solve L₁ᵀ y = l₂ (L₁ lower triangular: L₁[r][c] = a[perm[r], perm[c]] for r ≥ c).
+        let l2: Vec<f64> = (0..rank).map(|c| a[(pj, c)]).collect();
+        // Solve L₁ᵀ y = l₂ (L₁ lower triangular: L₁[r][c] = a[r, c] for r ≥ c).
         let mut y = vec![0.0; rank];
         for r in (0..rank).rev() {
             let mut acc = l2[r];
             for q in r + 1..rank {
-                acc -= a[(perm[q], perm[r])] * y[q];
+                acc -= a[(q, r)] * y[q];
             }
-            y[r] = acc / a[(perm[r], perm[r])];
+            y[r] = acc / a[(r, r)];
         }
         let mut v = vec![0.0; n];
         for r in 0..rank {
@@ -122,8 +130,12 @@ pub(crate) fn psd_split_scaled(p: &DMatrix<f64>, scale: Option<f64>) -> PsdSplit
         v[live[kj]] = s[kj];
         cols.push(v);
     }
+    let mut is_live = vec![false; n];
+    for &i in &live {
+        is_live[i] = true;
+    }
     for i in 0..n {
-        if !live.contains(&i) {
+        if !is_live[i] {
             let mut v = vec![0.0; n];
             v[i] = 1.0;
             cols.push(v);
@@ -159,19 +171,40 @@ pub(crate) fn spd_inverse(p: &DMatrix<f64>) -> Option<DMatrix<f64>> {
         return None;
     }
     let s: Vec<f64> = (0..n).map(|i| 1.0 / p[(i, i)].sqrt()).collect();
-    let a = DMatrix::from_fn(n, n, |i, j| p[(i, j)] * s[i] * s[j]);
-    let a = (&a + a.transpose()) * 0.5;
-    let eig = a.clone().symmetric_eigen();
-    let (lo, hi) = eig
-        .eigenvalues
+    // The scaled, symmetrised matrix in faer (its self-adjoint eigenvalues and Cholesky are
+    // blocked: O(n³) at matrix-product speed).
+    let a = faer::Mat::<f64>::from_fn(n, n, |i, j| 0.5 * (p[(i, j)] + p[(j, i)]) * s[i] * s[j]);
+    let ev = a.self_adjoint_eigenvalues(faer::Side::Lower).ok()?;
+    let (lo, hi) = ev
         .iter()
         .fold((f64::INFINITY, 0.0_f64), |(l, h), &v| (l.min(v), h.max(v)));
     if !(lo > 0.0 && hi / lo < 1e13) {
         return None;
     }
-    let inv = a.cholesky()?.inverse();
+    use faer::linalg::solvers::DenseSolveCore;
+    let inv = a.llt(faer::Side::Lower).ok()?.inverse();
     let out = DMatrix::from_fn(n, n, |i, j| inv[(i, j)] * s[i] * s[j]);
     out.iter().all(|x| x.is_finite()).then_some(out)
+}
+
+/// A copy of a nalgebra matrix as a faer one (both column-major).
+pub(crate) fn to_faer(a: &DMatrix<f64>) -> faer::Mat<f64> {
+    faer::Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)])
+}
+
+/// A copy of a faer matrix as a nalgebra one.
+pub(crate) fn from_faer(a: faer::MatRef<'_, f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)])
+}
+
+/// `a · b` by faer's blocked product (nalgebra's is several times slower from n ≈ 100).
+pub(crate) fn mul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    assert_eq!(a.ncols(), b.nrows(), "mul: shapes");
+    if a.nrows() * a.ncols() * b.ncols() < 32 * 32 * 32 {
+        return a * b;
+    }
+    let p = to_faer(a) * to_faer(b);
+    from_faer(p.as_ref())
 }
 
 #[cfg(test)]

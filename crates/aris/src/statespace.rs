@@ -24,7 +24,7 @@ use nalgebra::{DMatrix, RowDVector};
 
 use crate::error::{Error, Result};
 use crate::frf::C64;
-use crate::psd::{psd_split, psd_split_scaled, spd_inverse, unit_columns};
+use crate::psd::{mul, psd_split, psd_split_scaled, spd_inverse, unit_columns};
 use crate::system::{symmetrize, LinearModel, Reduced};
 
 fn sub(a: &DMatrix<f64>, l: &DMatrix<f64>, r: &DMatrix<f64>) -> DMatrix<f64> {
@@ -39,30 +39,55 @@ fn sub(a: &DMatrix<f64>, l: &DMatrix<f64>, r: &DMatrix<f64>) -> DMatrix<f64> {
 /// identically zero comes out as noise of that size from either path).
 fn direct_at_s(r: &Reduced, s: C64) -> Option<(DMatrix<C64>, DMatrix<f64>)> {
     let n = r.m.nrows();
-    let z = DMatrix::from_fn(n, n, |i, j| {
+    let z = faer::Mat::<C64>::from_fn(n, n, |i, j| {
         s * s * r.m[(i, j)] + s * r.c[(i, j)] + r.k[(i, j)]
     });
-    let x = z.lu().solve(&r.b.map(|x| C64::new(x, 0.0)))?;
+    let rhs = faer::Mat::<C64>::from_fn(n, r.b.ncols(), |i, j| C64::new(r.b[(i, j)], 0.0));
+    let x = csolve(&z, rhs)?;
     let ny = r.outputs.len();
     let mut h = DMatrix::zeros(ny, r.b.ncols());
     let mut terms = DMatrix::zeros(ny, r.b.ncols());
+    let xnorm: Vec<f64> = (0..r.b.ncols())
+        .map(|i| (0..n).map(|k| x[(k, i)].norm_sqr()).sum::<f64>().sqrt())
+        .collect();
     for (o, out) in r.outputs.iter().enumerate() {
-        let y: Vec<C64> = (0..n)
-            .map(|k| out.displacement[k] + s * out.velocity[k] + s * s * out.acceleration[k])
+        let y: Vec<(usize, C64)> = (0..n)
+            .map(|k| {
+                (
+                    k,
+                    out.displacement[k] + s * out.velocity[k] + s * s * out.acceleration[k],
+                )
+            })
+            .filter(|t| t.1 != C64::new(0.0, 0.0))
             .collect();
-        let ynorm = y.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
+        let ynorm = y.iter().map(|v| v.1.norm_sqr()).sum::<f64>().sqrt();
         for i in 0..r.b.ncols() {
             let mut acc = C64::new(0.0, 0.0);
-            for k in 0..n {
-                acc += y[k] * x[(k, i)];
+            for &(k, yk) in &y {
+                acc += yk * x[(k, i)];
             }
             h[(o, i)] = acc;
-            terms[(o, i)] = ynorm * x.column(i).norm();
+            terms[(o, i)] = ynorm * xnorm[i];
         }
     }
     let ok = h.iter().all(|z| z.re.is_finite() && z.im.is_finite())
         && terms.iter().all(|t| t.is_finite());
     ok.then_some((h, terms))
+}
+
+/// `M⁻¹ rhs` by faer's partially pivoted LU; `None` if the result is not finite (a singular
+/// matrix).
+pub(crate) fn csolve(m: &faer::Mat<C64>, rhs: faer::Mat<C64>) -> Option<faer::Mat<C64>> {
+    use faer::linalg::solvers::Solve;
+    if m.nrows() == 0 {
+        return Some(rhs);
+    }
+    let lu = m.partial_piv_lu();
+    let mut x = rhs;
+    lu.solve_in_place(x.as_mut());
+    let ok = (0..x.ncols())
+        .all(|j| (0..x.nrows()).all(|i| x[(i, j)].re.is_finite() && x[(i, j)].im.is_finite()));
+    ok.then_some(x)
 }
 
 /// `ẋ = A x + B u`, `y = C x + D u`, plus the map from the state to the original coordinates.
@@ -87,6 +112,91 @@ pub struct StateSpace {
     pub n_massive: usize,
     /// Number of massless damped directions (first-order).
     pub n_damped: usize,
+    /// The condensed second-order form, when there are no first-order states (`n_damped =
+    /// 0`): the symmetric path of [`crate::modes`] works on it.
+    pub(crate) second_order: Option<SecondOrder>,
+}
+
+/// The condensed second-order system on the massive directions w (no first-order states):
+/// `M ẅ + C ẇ + K̃ w = …`, all symmetric, and the original coordinates `z = Z_w w + …`.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct SecondOrder {
+    /// M on the massive directions (SPD).
+    pub m: DMatrix<f64>,
+    /// C on them.
+    pub c: DMatrix<f64>,
+    /// The statically condensed stiffness K̃ (symmetrised).
+    pub k: DMatrix<f64>,
+    /// `Z_w` (n × n_massive).
+    pub z_of_w: DMatrix<f64>,
+}
+
+/// Directions on q: the unit vectors `e_p` (p in `sel`), then `dense`'s columns.
+struct Dirs<'a> {
+    sel: &'a [usize],
+    dense: &'a DMatrix<f64>,
+}
+
+impl Dirs<'_> {
+    fn len(&self) -> usize {
+        self.sel.len() + self.dense.ncols()
+    }
+
+    /// `A U` (A's selected columns, then A times the dense ones).
+    fn right(&self, a: &DMatrix<f64>) -> DMatrix<f64> {
+        let mut out = DMatrix::zeros(a.nrows(), self.len());
+        for (j, &p) in self.sel.iter().enumerate() {
+            out.set_column(j, &a.column(p));
+        }
+        if self.dense.ncols() > 0 {
+            out.columns_mut(self.sel.len(), self.dense.ncols())
+                .copy_from(&mul(a, self.dense));
+        }
+        out
+    }
+
+    /// `Uᵀ A`.
+    fn left_t(&self, a: &DMatrix<f64>) -> DMatrix<f64> {
+        let mut out = DMatrix::zeros(self.len(), a.ncols());
+        for (j, &p) in self.sel.iter().enumerate() {
+            out.set_row(j, &a.row(p));
+        }
+        if self.dense.ncols() > 0 {
+            out.rows_mut(self.sel.len(), self.dense.ncols())
+                .copy_from(&mul(&self.dense.transpose(), a));
+        }
+        out
+    }
+
+    /// U itself (n × len).
+    fn dense_matrix(&self, n: usize) -> DMatrix<f64> {
+        let mut out = DMatrix::zeros(n, self.len());
+        for (j, &p) in self.sel.iter().enumerate() {
+            out[(p, j)] = 1.0;
+        }
+        if self.dense.ncols() > 0 {
+            out.columns_mut(self.sel.len(), self.dense.ncols())
+                .copy_from(self.dense);
+        }
+        out
+    }
+}
+
+/// `S M` for a sparse S (the constraint basis: unit columns outside constraint groups),
+/// `O(nnz(S)·cols)`.
+fn sparse_left(s: &DMatrix<f64>, m: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut out = DMatrix::zeros(s.nrows(), m.ncols());
+    for k in 0..s.ncols() {
+        for i in 0..s.nrows() {
+            let v = s[(i, k)];
+            if v != 0.0 {
+                for j in 0..m.ncols() {
+                    out[(i, j)] += v * m[(k, j)];
+                }
+            }
+        }
+    }
+    out
 }
 
 impl StateSpace {
@@ -122,7 +232,6 @@ impl StateSpace {
         if ms.pivots.is_empty() {
             return Err(Error::NoInertia);
         }
-        let um = unit_columns(n, &ms.pivots);
         let n0 = ms.null;
         // On N0: damped (pivots of N0ᵀ C N0) and algebraic (its null space) directions. Zero
         // is decided against the scale of the whole C, not of the projection.
@@ -130,7 +239,7 @@ impl StateSpace {
         let cs = psd_split_scaled(&c00, Some(max_diag(&r.c_pattern).max(1.0)));
         let ud = &n0 * unit_columns(n0.ncols(), &cs.pivots);
         let ua = &n0 * &cs.null;
-        let (nm, nd) = (um.ncols(), ud.ncols());
+        let (nm, nd) = (ms.pivots.len(), ud.ncols());
         let unrestrained = |cols: &DMatrix<f64>| {
             // Name the original coordinates that the singular directions move most.
             let z = &r.basis * cols;
@@ -148,13 +257,22 @@ impl StateSpace {
                 coordinates: names.join(", "),
             }
         };
-        // w = [y_m, y_d] directions, and the algebraic ones.
-        let mut uw = DMatrix::zeros(n, nm + nd);
-        uw.columns_mut(0, nm).copy_from(&um);
-        uw.columns_mut(nm, nd).copy_from(&ud);
-        let nw = nm + nd;
+        // w = [y_m, y_d] directions (pivot unit vectors of M, then the dense damped ones),
+        // and the algebraic ones (dense). Products with unit vectors are selections: a model
+        // without massless coordinates costs no congruence at all.
+        let uw = Dirs {
+            sel: &ms.pivots,
+            dense: &ud,
+        };
+        let none = DMatrix::zeros(n, 0);
+        let ua_d = Dirs {
+            sel: &[],
+            dense: &ua,
+        };
+        let na = ua.ncols();
         // Static condensation of y_a: K_aa y_a = B_a u − K_aw w, so y_a = −G w + H u.
-        let kaa = symmetrize(sub(&r.k, &ua, &ua));
+        let kua = ua_d.right(&r.k); // K ua, n × na
+        let kaa = symmetrize(ua_d.left_t(&kua));
         let kaa_inv = spd_inverse(&kaa).ok_or_else(|| {
             // Name the algebraic directions the stiffness does not hold.
             let kp = symmetrize(sub(&r.k_pattern, &ua, &ua));
@@ -170,16 +288,20 @@ impl StateSpace {
                 }
             }
         })?;
-        let kaw = sub(&r.k, &ua, &uw);
+        let kaw = uw.left_t(&kua).transpose(); // uaᵀ K uw, na × nw
         let ba = ua.transpose() * &r.b;
         let g = &kaa_inv * &kaw; // na × nw
         let h = &kaa_inv * &ba; // na × nu
-        let kww = sub(&r.k, &uw, &uw);
+        let kww = uw.left_t(&uw.right(&r.k));
         let kwa = kaw.transpose();
-        let kt = &kww - &kwa * &g; // condensed stiffness
-        let bt = uw.transpose() * &r.b - &kwa * &h; // condensed input
-        let mmm = symmetrize(sub(&r.m, &um, &um));
-        let cww = symmetrize(sub(&r.c, &uw, &uw));
+        let kt = if na == 0 { kww } else { &kww - mul(&kwa, &g) }; // condensed stiffness
+        let bt = uw.left_t(&r.b) - &kwa * &h; // condensed input
+        let um = Dirs {
+            sel: &ms.pivots,
+            dense: &none,
+        };
+        let mmm = symmetrize(um.left_t(&um.right(&r.m)));
+        let cww = symmetrize(uw.left_t(&uw.right(&r.c)));
         let mmm_inv = spd_inverse(&mmm).ok_or_else(|| Error::Untrusted {
             what: "the mass matrix".into(),
             condition: "its massive part is singular to working precision after scaling \
@@ -192,58 +314,113 @@ impl StateSpace {
         let cmd = cww.view((0, nm), (nm, nd)).into_owned();
         let cdm = cww.view((nm, 0), (nd, nm)).into_owned();
         let nx = 2 * nm + nd;
-        // Selections: x = [y_m (0..nm), v (nm..2nm), y_d (2nm..nx)].
-        let mut sw = DMatrix::zeros(nw, nx); // w from x
-        for j in 0..nm {
-            sw[(j, j)] = 1.0;
-        }
-        for j in 0..nd {
-            sw[(nm + j, 2 * nm + j)] = 1.0;
-        }
-        let mut sv = DMatrix::zeros(nm, nx);
-        for j in 0..nm {
-            sv[(j, nm + j)] = 1.0;
-        }
+        // x = [y_m (0..nm), v (nm..2nm), y_d (2nm..nx)]; w = Sw x, v = Sv x are selections,
+        // so `K̃ Sw + C Sv` is K̃'s and C's columns placed into x's order.
+        let place = |kt_rows: &DMatrix<f64>, c_rows: &DMatrix<f64>| {
+            let mut t = DMatrix::zeros(kt_rows.nrows(), nx);
+            t.columns_mut(0, nm).copy_from(&kt_rows.columns(0, nm));
+            t.columns_mut(nm, nm).copy_from(c_rows);
+            t.columns_mut(2 * nm, nd)
+                .copy_from(&kt_rows.columns(nm, nd));
+            t
+        };
         let ktm = kt.rows(0, nm).into_owned();
         let ktd = kt.rows(nm, nd).into_owned();
         let btm = bt.rows(0, nm).into_owned();
         let btd = bt.rows(nm, nd).into_owned();
         // ẏ_d = C_dd⁻¹ (B̃_d u − K̃_d w − C_dm v)
-        let rd = -(&cdd_inv * (&ktd * &sw + &cdm * &sv));
+        let rd = -mul(&cdd_inv, &place(&ktd, &cdm));
         let rd_u = &cdd_inv * &btd;
         // v̇ = M_mm⁻¹ (B̃_m u − K̃_m w − C_mm v − C_md ẏ_d)
-        let rv = -(&mmm_inv * (&ktm * &sw + &cmm * &sv + &cmd * &rd));
+        let mut tm = place(&ktm, &cmm);
+        if nd > 0 {
+            tm += mul(&cmd, &rd);
+        }
+        let rv = -mul(&mmm_inv, &tm);
         let rv_u = &mmm_inv * (&btm - &cmd * &rd_u);
         let mut a = DMatrix::zeros(nx, nx);
         let mut b = DMatrix::zeros(nx, nu);
-        a.rows_mut(0, nm).copy_from(&sv);
+        for j in 0..nm {
+            a[(j, nm + j)] = 1.0;
+        }
         a.rows_mut(nm, nm).copy_from(&rv);
         b.rows_mut(nm, nm).copy_from(&rv_u);
         a.rows_mut(2 * nm, nd).copy_from(&rd);
         b.rows_mut(2 * nm, nd).copy_from(&rd_u);
-        // q = W y,  y = [w; y_a],  w = Sw x,  y_a = −G w + H u.
-        let pq = &uw * &sw - &ua * (&g * &sw); // n × nx
+        // q = W y,  y = [w; y_a],  w = Sw x,  y_a = −G w + H u:  q = Pq x + Pu u with
+        // Pw = uw − ua G (n × nw) placed into x's order (no column for v).
+        let mut pw = uw.dense_matrix(n);
+        if na > 0 {
+            pw -= mul(&ua, &g);
+        }
+        let mut pq = DMatrix::zeros(n, nx); // n × nx
+        pq.columns_mut(0, nm).copy_from(&pw.columns(0, nm));
+        pq.columns_mut(2 * nm, nd).copy_from(&pw.columns(nm, nd));
         let pu = &ua * &h; // n × nu
-        let vq = &pq * &a;
+                           // q̇ = Pq ẋ + Pu u̇ and q̈ = Pq Ẍ: the velocity and acceleration rows are formed as
+                           // (row·Pq)·A and ((row·Pq)·A)·A for the outputs that have them (never Pq·A, n × nx²).
+        let ab_ = &a * &b; // A B, nx × nu
         let vu = &pq * &b;
-        let aq = &vq * &a;
-        let au = &vq * &b;
+        let au = &pq * &ab_;
         let ny = r.outputs.len();
         let mut c = DMatrix::zeros(ny, nx);
         let mut d = DMatrix::zeros(ny, nu);
         let mut proper = vec![true; ny];
+        // `row·m[:, j]` is significant against the size of its terms.
         let tiny = |row: &RowDVector<f64>, m: &DMatrix<f64>, j: usize| {
-            let s = (row * m.column(j))[0];
-            let scale = row.abs() * m.column(j).abs();
-            s.abs() > 1e-10 * scale[0] && scale[0] > 0.0
+            let (mut s, mut scale) = (0.0, 0.0);
+            for k in 0..row.len() {
+                if row[k] != 0.0 {
+                    s += row[k] * m[(k, j)];
+                    scale += row[k].abs() * m[(k, j)].abs();
+                }
+            }
+            s.abs() > 1e-10 * scale && scale > 0.0
         };
+        // Sparse row times matrix: Σ_k row[k]·m[k, :].
+        let row_times = |row: &RowDVector<f64>, m: &DMatrix<f64>| {
+            let mut out = RowDVector::zeros(m.ncols());
+            for k in 0..row.len() {
+                if row[k] != 0.0 {
+                    for j in 0..m.ncols() {
+                        out[j] += row[k] * m[(k, j)];
+                    }
+                }
+            }
+            out
+        };
+        let is_zero = |row: &RowDVector<f64>| row.iter().all(|&x| x == 0.0);
+        // Rows needing ·A (velocity part + acceleration part·A) collected, multiplied once.
+        let mut needs_a: Vec<usize> = Vec::new();
+        let mut rows_v: Vec<RowDVector<f64>> = Vec::new();
+        let mut rows_a: Vec<RowDVector<f64>> = Vec::new();
         for (o, out) in r.outputs.iter().enumerate() {
             let (rdisp, rvel, racc) = (&out.displacement, &out.velocity, &out.acceleration);
             proper[o] =
                 (0..nu).all(|j| !(tiny(rvel, &pu, j) || tiny(racc, &pu, j) || tiny(racc, &vu, j)));
             if proper[o] {
-                c.set_row(o, &(rdisp * &pq + rvel * &vq + racc * &aq));
-                d.set_row(o, &(rdisp * &pu + rvel * &vu + racc * &au));
+                c.set_row(o, &row_times(rdisp, &pq));
+                d.set_row(
+                    o,
+                    &(row_times(rdisp, &pu) + row_times(rvel, &vu) + row_times(racc, &au)),
+                );
+                if !(is_zero(rvel) && is_zero(racc)) {
+                    needs_a.push(o);
+                    rows_v.push(row_times(rvel, &pq));
+                    rows_a.push(row_times(racc, &pq));
+                }
+            }
+        }
+        if !needs_a.is_empty() {
+            let k = needs_a.len();
+            let pv = DMatrix::from_fn(k, nx, |i, j| rows_v[i][j]);
+            let pa = DMatrix::from_fn(k, nx, |i, j| rows_a[i][j]);
+            let any_acc = rows_a.iter().any(|r| !is_zero(r));
+            let inner = if any_acc { pv + mul(&pa, &a) } else { pv };
+            let extra = mul(&inner, &a);
+            for (i, &o) in needs_a.iter().enumerate() {
+                let mut row = c.row_mut(o);
+                row += extra.row(i);
             }
         }
         if !(finite(&a) && finite(&b) && finite(&c) && finite(&d)) {
@@ -256,32 +433,41 @@ impl StateSpace {
         }
         // Balance: A ← D⁻¹ A D.
         let scale = balance(&a);
-        let mut ab = a.clone();
-        for i in 0..nx {
-            for j in 0..nx {
-                ab[(i, j)] = a[(i, j)] * scale[j] / scale[i];
+        let mut ab = a;
+        for j in 0..nx {
+            for i in 0..nx {
+                ab[(i, j)] = ab[(i, j)] * scale[j] / scale[i];
             }
         }
-        let mut bb = b.clone();
+        let mut bb = b;
         for i in 0..nx {
             bb.row_mut(i).scale_mut(1.0 / scale[i]);
         }
-        let mut cb = c.clone();
-        let mut zx = &r.basis * &pq;
+        let mut cb = c;
+        let basis_times = |m: &DMatrix<f64>| sparse_left(&r.basis, m);
+        let z_of_w = basis_times(&pw);
+        let mut zx = basis_times(&pq);
         for j in 0..nx {
             cb.column_mut(j).scale_mut(scale[j]);
             zx.column_mut(j).scale_mut(scale[j]);
         }
+        let second_order = (nd == 0).then(|| SecondOrder {
+            m: mmm.clone(),
+            c: cmm.clone(),
+            k: symmetrize(kt.clone()),
+            z_of_w,
+        });
         let ss = StateSpace {
             a: ab,
             b: bb,
             c: cb,
             d,
             z_of_x: zx,
-            z_of_u: &r.basis * &pu,
+            z_of_u: basis_times(&pu),
             proper,
             n_massive: nm,
             n_damped: nd,
+            second_order,
         };
         ss.check_against_direct(r, &mmm, &kt)?;
         Ok(ss)
@@ -362,15 +548,67 @@ impl StateSpace {
     }
 
     /// `C (sI − A)⁻¹ B + D` at a complex `s` (all outputs × inputs).
+    ///
+    /// The first `n_m` rows of A are `ẏ_m = v` (one entry each, balanced) and B is zero
+    /// there, so `v = s y_m / t` is substituted and the rest solved as an
+    /// `(n_m + n_d)`-square complex system — the same equations as the full `2n_m + n_d` LU,
+    /// an eighth of its work. The full LU is used if A does not have that form.
     fn transfer_matrix_at_s(&self, s: C64) -> Option<DMatrix<C64>> {
         let n = self.n_states();
-        let m = DMatrix::from_fn(n, n, |r, c| {
-            let d = if r == c { s } else { C64::new(0.0, 0.0) };
-            d - C64::new(self.a[(r, c)], 0.0)
+        let (nm, nd) = (self.n_massive, self.n_damped);
+        let nu = self.b.ncols();
+        let structured = nm > 0
+            && (0..nm).all(|i| {
+                (0..n).all(|j| (self.a[(i, j)] != 0.0) == (j == nm + i))
+                    && (0..nu).all(|j| self.b[(i, j)] == 0.0)
+            });
+        let x = if structured {
+            // Unknowns y = [x_0..x_nm, x_2nm..n]; x_{nm+i} = (s / t_i) x_i.
+            let ny = nm + nd;
+            let col = |c: usize| if c < nm { c } else { c + nm };
+            let row = |r: usize| r + nm;
+            let sa = |r: usize, c: usize| {
+                let d = if r == c { s } else { C64::new(0.0, 0.0) };
+                d - self.a[(r, c)]
+            };
+            let f: Vec<C64> = (0..nm).map(|i| s / self.a[(i, nm + i)]).collect();
+            let m = faer::Mat::<C64>::from_fn(ny, ny, |r, c| {
+                let (rr, cc) = (row(r), col(c));
+                if c < nm {
+                    sa(rr, cc) + sa(rr, nm + c) * f[c]
+                } else {
+                    sa(rr, cc)
+                }
+            });
+            let rhs = faer::Mat::<C64>::from_fn(ny, nu, |r, j| C64::new(self.b[(row(r), j)], 0.0));
+            let y = csolve(&m, rhs)?;
+            faer::Mat::<C64>::from_fn(n, nu, |k, j| {
+                if k < nm {
+                    y[(k, j)]
+                } else if k < 2 * nm {
+                    y[(k - nm, j)] * f[k - nm]
+                } else {
+                    y[(k - nm, j)]
+                }
+            })
+        } else {
+            let m = faer::Mat::<C64>::from_fn(n, n, |r, c| {
+                let d = if r == c { s } else { C64::new(0.0, 0.0) };
+                d - self.a[(r, c)]
+            });
+            let rhs = faer::Mat::<C64>::from_fn(n, nu, |i, j| C64::new(self.b[(i, j)], 0.0));
+            csolve(&m, rhs)?
+        };
+        let h = DMatrix::from_fn(self.c.nrows(), nu, |o, j| {
+            let mut acc = C64::new(self.d[(o, j)], 0.0);
+            for k in 0..n {
+                let c = self.c[(o, k)];
+                if c != 0.0 {
+                    acc += x[(k, j)] * c;
+                }
+            }
+            acc
         });
-        let rhs = self.b.map(|x| C64::new(x, 0.0));
-        let x = m.lu().solve(&rhs)?;
-        let h = self.c.map(|x| C64::new(x, 0.0)) * x + self.d.map(|x| C64::new(x, 0.0));
         h.iter()
             .all(|z| z.re.is_finite() && z.im.is_finite())
             .then_some(h)

@@ -157,6 +157,66 @@ pub struct Assembled {
     pub g: DMatrix<f64>,
 }
 
+/// A combination with repeated coordinates summed (in order of appearance, as [`dense`]
+/// does), each coordinate once.
+fn merged(on: &Combination) -> Combination {
+    let mut out: Combination = Vec::with_capacity(on.len());
+    for &(i, a) in on {
+        match out.iter_mut().find(|t| t.0 == i) {
+            Some(t) => t.1 += a,
+            None => out.push((i, 0.0 + a)),
+        }
+    }
+    out
+}
+
+/// `A += v·(a aᵀ)` on the entries the combination touches (`(aᵢ aⱼ)·v` per entry, as the
+/// dense outer product scaled by v computes it).
+fn add_rank_one(m: &mut DMatrix<f64>, a: &Combination, v: f64) {
+    for &(j, aj) in a {
+        for &(i, ai) in a {
+            m[(i, j)] += (ai * aj) * v;
+        }
+    }
+}
+
+/// The nonzero pattern of a matrix' columns, for products with a sparse basis N.
+struct SparseCols {
+    /// Per column: (row, value) of its nonzero entries.
+    cols: Vec<Vec<(usize, f64)>>,
+}
+
+impl SparseCols {
+    fn of(a: &DMatrix<f64>) -> Self {
+        let cols = (0..a.ncols())
+            .map(|j| {
+                (0..a.nrows())
+                    .filter(|&i| a[(i, j)] != 0.0)
+                    .map(|i| (i, a[(i, j)]))
+                    .collect()
+            })
+            .collect();
+        Self { cols }
+    }
+
+    /// `Nᵀ A N` for this N: `(A N)[:, j] = Σ A[:, i] N[i, j]`, then
+    /// `(Nᵀ A N)[l, j] = Σ N[i, l] (A N)[i, j]`, in `O(n·nnz(N))`.
+    fn congruence(&self, a: &DMatrix<f64>) -> DMatrix<f64> {
+        let n = a.nrows();
+        let r = self.cols.len();
+        let mut an = DMatrix::zeros(n, r);
+        for (j, col) in self.cols.iter().enumerate() {
+            let mut out = an.column_mut(j);
+            for &(i, v) in col {
+                out.axpy(v, &a.column(i), 1.0);
+            }
+        }
+        DMatrix::from_fn(r, r, |l, j| {
+            self.cols[l].iter().map(|&(i, v)| v * an[(i, j)]).sum()
+        })
+    }
+}
+
 fn dense(n: usize, on: &Combination) -> DVector<f64> {
     let mut v = DVector::zeros(n);
     for &(i, a) in on {
@@ -338,6 +398,10 @@ impl LinearModel {
 
     /// Assembles M, C, K and the constraint rows G on the original coordinates:
     /// `M = Σ mᵢ aᵢ aᵢᵀ`, `C = Σ cᵢ aᵢ aᵢᵀ`, `K = Σ kᵢ aᵢ aᵢᵀ`, `G = [aⱼᵀ]` for rigid j.
+    ///
+    /// Each rank-one term is added only on the coordinates its combination touches
+    /// (`O(|a|²)` per element, not `O(n²)`); entry by entry the same sums as the dense outer
+    /// products `v·(a aᵀ)`, in the same order, so the result is identical to them.
     pub fn assemble(&self) -> Assembled {
         let n = self.coordinates.len();
         let mut m = DMatrix::zeros(n, n);
@@ -345,13 +409,12 @@ impl LinearModel {
         let mut k = DMatrix::zeros(n, n);
         let mut rows = Vec::new();
         for e in &self.elements {
-            let a = dense(n, &e.on);
-            let outer = &a * a.transpose();
+            let a = merged(&e.on);
             match e.kind {
-                ElementKind::Inertia(v) => m += outer * v,
-                ElementKind::Spring(v) => k += outer * v,
-                ElementKind::Damper(v) => c += outer * v,
-                ElementKind::Rigid => rows.push(a.normalize()),
+                ElementKind::Inertia(v) => add_rank_one(&mut m, &a, v),
+                ElementKind::Spring(v) => add_rank_one(&mut k, &a, v),
+                ElementKind::Damper(v) => add_rank_one(&mut c, &a, v),
+                ElementKind::Rigid => rows.push(dense(n, &e.on).normalize()),
             }
         }
         let mut g = DMatrix::zeros(rows.len(), n);
@@ -359,6 +422,32 @@ impl LinearModel {
             g.set_row(r, &a.transpose());
         }
         Assembled { m, c, k, g }
+    }
+
+    /// The unit-weight patterns `Σ âᵢ âᵢᵀ` (`âᵢ = aᵢ/|aᵢ|`) of the inertias, dampers and
+    /// springs with a nonzero value, on the original coordinates (see [`Reduced::m_pattern`]).
+    fn patterns(&self) -> [DMatrix<f64>; 3] {
+        let n = self.coordinates.len();
+        let mut pat = [
+            DMatrix::zeros(n, n),
+            DMatrix::zeros(n, n),
+            DMatrix::zeros(n, n),
+        ];
+        for e in &self.elements {
+            let slot = match e.kind {
+                ElementKind::Inertia(v) if v > 0.0 => 0,
+                ElementKind::Damper(v) if v > 0.0 => 1,
+                ElementKind::Spring(v) if v > 0.0 => 2,
+                _ => continue,
+            };
+            let mut a = merged(&e.on);
+            let norm = a.iter().map(|t| t.1 * t.1).sum::<f64>().sqrt();
+            for t in &mut a {
+                t.1 /= norm;
+            }
+            add_rank_one(&mut pat[slot], &a, 1.0);
+        }
+        pat
     }
 
     /// Eliminates the constraints exactly and returns the reduced system on `q`, `z = N q`.
@@ -378,32 +467,31 @@ impl LinearModel {
                 span: None,
             });
         }
-        let nt = basis.transpose();
-        let m = &nt * &asm.m * &basis;
-        let c = &nt * &asm.c * &basis;
-        let k = &nt * &asm.k * &basis;
-        // Unit-weight patterns: the same null spaces as M, C, K, decided by geometry alone.
-        let mut pat = [
-            DMatrix::zeros(n, n),
-            DMatrix::zeros(n, n),
-            DMatrix::zeros(n, n),
-        ];
-        for e in &self.elements {
-            let slot = match e.kind {
-                ElementKind::Inertia(v) if v > 0.0 => 0,
-                ElementKind::Damper(v) if v > 0.0 => 1,
-                ElementKind::Spring(v) if v > 0.0 => 2,
-                _ => continue,
-            };
-            let a = dense(n, &e.on).normalize();
-            pat[slot] += &a * a.transpose();
-        }
-        let [mp, cp, kp] = pat.map(|p| symmetrize(&nt * p * &basis));
+        // Without rigid links N = I and the congruences are the matrices themselves (the
+        // sparse assembly is exactly symmetric); otherwise NᵀAN by N's sparsity (identity
+        // columns for the untouched coordinates, dense ones only within a constraint group).
+        let identity = asm.g.nrows() == 0;
+        let sparse = (!identity).then(|| SparseCols::of(&basis));
+        let congruence = |a: DMatrix<f64>| match &sparse {
+            None => a,
+            Some(sp) => symmetrize(sp.congruence(&a)),
+        };
+        let [mp, cp, kp] = self.patterns().map(congruence);
+        let (m, c, k) = (congruence(asm.m), congruence(asm.c), congruence(asm.k));
+        // Rows on q: aᵀ N = Σ aᵢ N[i, :] over the combination's entries.
+        let row = |on: &Combination| {
+            let mut r = nalgebra::RowDVector::<f64>::zeros(basis.ncols());
+            for &(i, a) in on {
+                for j in 0..r.len() {
+                    r[j] += a * basis[(i, j)];
+                }
+            }
+            r
+        };
         let mut b = DMatrix::zeros(basis.ncols(), self.inputs.len());
         for (j, input) in self.inputs.iter().enumerate() {
-            b.set_column(j, &(&nt * dense(n, &input.on)));
+            b.set_column(j, &row(&input.on).transpose());
         }
-        let row = |on: &Combination| dense(n, on).transpose() * &basis;
         let outputs = self
             .outputs
             .iter()
@@ -415,9 +503,9 @@ impl LinearModel {
             .collect();
         Ok(Reduced {
             basis,
-            m: symmetrize(m),
-            c: symmetrize(c),
-            k: symmetrize(k),
+            m,
+            c,
+            k,
             m_pattern: mp,
             c_pattern: cp,
             k_pattern: kp,

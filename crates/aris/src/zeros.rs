@@ -187,58 +187,88 @@ pub fn path_zeros(model: &LinearModel, output: usize, input: usize) -> Result<Pa
 /// zeros span many decades (a bearing antiresonance at 10⁷ rad/s beside a tuning at 30), the
 /// lowest can lose digits; the second-order solve does not. The step is kept only if it stays
 /// within 1e-3 of the start and reduces |H|.
-fn refine(r: &Reduced, output: usize, input: usize, s0: C64) -> Refined {
+fn refine(r: &Reduced, output: usize, input: usize, s0: C64, early_exit: bool) -> Refined {
     let out = &r.outputs[output];
     let n = r.m.nrows();
-    let eval = |s: C64| -> Option<(C64, C64)> {
-        let z = DMatrix::from_fn(n, n, |i, j| {
+    // (H, H', |y|·|x|: the size of the terms H is summed from).
+    let eval = |s: C64| -> Option<(C64, C64, f64)> {
+        let z = faer::Mat::<C64>::from_fn(n, n, |i, j| {
             s * s * r.m[(i, j)] + s * r.c[(i, j)] + C64::new(r.k[(i, j)], 0.0)
         });
-        let dz = DMatrix::from_fn(n, n, |i, j| {
-            s * 2.0 * r.m[(i, j)] + C64::new(r.c[(i, j)], 0.0)
+        let y: Vec<C64> = (0..n)
+            .map(|k| {
+                C64::new(out.displacement[k], 0.0)
+                    + s * out.velocity[k]
+                    + s * s * out.acceleration[k]
+            })
+            .collect();
+        let dy: Vec<C64> = (0..n)
+            .map(|k| C64::new(out.velocity[k], 0.0) + s * 2.0 * out.acceleration[k])
+            .collect();
+        // Z is complex symmetric (Zᵀ = Z), so Z⁻ᵀ y = Z⁻¹ y: one LU, two right-hand sides.
+        let rhs = faer::Mat::<C64>::from_fn(n, 2, |k, j| {
+            if j == 0 {
+                C64::new(r.b[(k, input)], 0.0)
+            } else {
+                y[k]
+            }
         });
-        let y = DVector::from_fn(n, |k, _| {
-            C64::new(out.displacement[k], 0.0) + s * out.velocity[k] + s * s * out.acceleration[k]
-        });
-        let dy = DVector::from_fn(n, |k, _| {
-            C64::new(out.velocity[k], 0.0) + s * 2.0 * out.acceleration[k]
-        });
-        let b = DVector::from_fn(n, |k, _| C64::new(r.b[(k, input)], 0.0));
-        let lu = z.clone().lu();
-        let x = lu.solve(&b)?;
-        // Z is complex symmetric (Zᵀ = Z), so Z⁻ᵀ y = Z⁻¹ y.
-        let w = lu.solve(&y)?;
-        let h = y.dot(&x);
-        let dh = dy.dot(&x) - w.dot(&(dz * &x));
-        Some((h, dh))
+        let xw = crate::statespace::csolve(&z, rhs)?;
+        let (mut h, mut dh) = (C64::new(0.0, 0.0), C64::new(0.0, 0.0));
+        for k in 0..n {
+            h += y[k] * xw[(k, 0)];
+            dh += dy[k] * xw[(k, 0)];
+        }
+        // − wᵀ (2 s M + C) x
+        for j in 0..n {
+            let xj = xw[(j, 0)];
+            if xj == C64::new(0.0, 0.0) {
+                continue;
+            }
+            let mut col = C64::new(0.0, 0.0);
+            for i in 0..n {
+                let dz = s * 2.0 * r.m[(i, j)] + r.c[(i, j)];
+                col += xw[(i, 1)] * dz;
+            }
+            dh -= col * xj;
+        }
+        let ynorm = y.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
+        let xnorm = (0..n).map(|k| xw[(k, 0)].norm_sqr()).sum::<f64>().sqrt();
+        Some((h, dh, ynorm * xnorm))
     };
-    let Some((h0, _)) = eval(s0) else {
+    let Some((h0, dh0, _)) = eval(s0) else {
         return Refined::Kept(s0);
     };
-    let mut s = s0;
+    // A first Newton step below 1e-13 of |s| (a simple zero the eigensolver already has to
+    // ~1e-13) would not move it: one LU instead of a Newton run. A multiple zero, where
+    // the step is half the distance or more, is iterated.
+    if early_exit && (h0 / dh0).norm() <= 1e-13 * s0.norm() {
+        return Refined::Kept(s0);
+    }
+    let (mut s, mut h, mut dh) = (s0, h0, dh0);
     for _ in 0..40 {
-        let Some((h, dh)) = eval(s) else {
-            break;
-        };
         if dh.norm() == 0.0 || !dh.re.is_finite() {
             break;
         }
         let step = h / dh;
-        s -= step;
         if step.norm() <= 1e-15 * s.norm() {
             break;
         }
+        let next = s - step;
+        let Some((hn, dhn, _)) = eval(next) else {
+            break;
+        };
+        (s, h, dh) = (next, hn, dhn);
     }
     // A zero at the origin draws Newton towards 0 (linearly for a multiple zero): one that
     // has shrunk a thousandfold is at the origin; a genuine zero stays where it was.
     if s.norm() <= 1e-3 * s0.norm() {
         return Refined::Origin;
     }
-    match eval(s) {
-        Some((h, _)) if (s - s0).norm() <= 1e-3 * s0.norm() && h.norm() <= h0.norm() => {
-            Refined::Polished(s)
-        }
-        _ => Refined::Kept(s0),
+    if (s - s0).norm() <= 1e-3 * s0.norm() && h.norm() <= h0.norm() {
+        Refined::Polished(s)
+    } else {
+        Refined::Kept(s0)
     }
 }
 
@@ -259,6 +289,61 @@ pub fn path_zeros_ss(
     ss: &StateSpace,
     output: usize,
     input: usize,
+) -> Result<PathZeros> {
+    zeros_impl(model, r, ss, output, input, false)
+}
+
+/// The reference for tests: as [`path_zeros`], but Newton's method on the second-order
+/// transfer function runs for every candidate zero, also when its residual is already at
+/// the rounding level (the routine before that early exit).
+#[doc(hidden)]
+pub fn path_zeros_polish_all(
+    model: &LinearModel,
+    output: usize,
+    input: usize,
+) -> Result<PathZeros> {
+    let out = &model.outputs()[output];
+    let only = |v: &crate::system::Combination| v.iter().any(|t| t.1 != 0.0);
+    let (d, v, a) = (
+        only(&out.displacement),
+        only(&out.velocity),
+        only(&out.acceleration),
+    );
+    let strip = match (d, v, a) {
+        (false, true, false) => Some((out.velocity.clone(), 1)),
+        (false, false, true) => Some((out.acceleration.clone(), 2)),
+        _ => None,
+    };
+    let mut m = model.clone();
+    let k = match strip {
+        Some((on, k)) => {
+            m.replace_output(
+                output,
+                crate::system::Output::of(
+                    out.name.clone(),
+                    out.unit.clone(),
+                    crate::system::Quantity::Displacement,
+                    on,
+                ),
+            );
+            k
+        }
+        None => 0,
+    };
+    let r = m.reduce()?;
+    let ss = StateSpace::from_reduced(&m, &r)?;
+    let mut z = zeros_impl(&m, &r, &ss, output, input, true)?;
+    z.at_origin += k;
+    Ok(z)
+}
+
+fn zeros_impl(
+    model: &LinearModel,
+    r: &Reduced,
+    ss: &StateSpace,
+    output: usize,
+    input: usize,
+    polish_all: bool,
 ) -> Result<PathZeros> {
     let oname = model.outputs()[output].name.clone();
     let iname = model.inputs()[input].name.clone();
@@ -310,7 +395,9 @@ pub fn path_zeros_ss(
         let refined = if z.norm() <= origin_tol || (n_rigid > 0 && z.norm() <= debris_tol) {
             Refined::Origin
         } else {
-            refine(r, output, input, z)
+            // Every zero is checked on the second-order form: one LU when its residual is
+            // already at rounding level, Newton's method otherwise.
+            refine(r, output, input, z, !polish_all)
         };
         let z = match refined {
             Refined::Origin => {
