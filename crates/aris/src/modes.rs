@@ -301,8 +301,10 @@ fn z_times(z: &DMatrix<f64>, x: &DMatrix<f64>) -> DMatrix<f64> {
 /// `D = Ψᵀ C' Ψ`, `C' = L⁻¹ C L⁻ᵀ`. `None` if D is not diagonal: M⁻¹C does not commute with
 /// M⁻¹K̃ (non-proportional damping), or to within what would move a shape by 1e-10 relative
 /// (`|D_ij|·max(ω, D_ii, D_jj) ≤ 1e-10 |ω_i² − ω_j²|`, or below the rounding floor
-/// 1e-14·max|D_kk| of D). Repeated frequencies with damping inside their cluster (several
-/// rigid-body directions, one of them damped) therefore take the general path.
+/// 1e-12·max|D_kk| of D: inside a cluster of repeated frequencies — identical isolators —
+/// proportional damping is a multiple of the identity in any basis, and what is left is the
+/// congruences' rounding). Repeated frequencies with damping that differs inside their
+/// cluster (several rigid-body directions, one of them damped) take the general path.
 ///
 /// Returns the 2 nm roots (per mode the roots of `s² + D_ii s + Λ_i`) and, if asked, the
 /// shape of each root on w (nm × 2nm).
@@ -344,7 +346,7 @@ fn symmetric_roots(so: &SecondOrder, vectors: bool) -> Result<Option<(Vec<C64>, 
     for j in 0..nm {
         for i in 0..j {
             let dij = 0.5 * (dmat[(i, j)] + dmat[(j, i)]).abs();
-            let floor = 1e-14 * dmax;
+            let floor = 1e-12 * dmax;
             // The roots' size: ω, or the damping rate of an overdamped or rigid-body mode.
             let size = om[i]
                 .max(om[j])

@@ -267,6 +267,35 @@ fn timings() {
             z.map(|z| z.antiresonances.len())
         );
         std::hint::black_box(asm);
+        // The same model with C = 1e-4·K + 0.5·M: the symmetric path, against the general.
+        let lp = gearbox(n, Some((0.5, 1e-4)));
+        let t = std::time::Instant::now();
+        let sym = modes_with(&lp, &ModesOptions::default()).unwrap();
+        let t_sym = secs(t);
+        let t = std::time::Instant::now();
+        let gen = modes_with(
+            &lp,
+            &ModesOptions {
+                vectors: true,
+                method: ModesMethod::General,
+            },
+        )
+        .unwrap();
+        let t_gen = secs(t);
+        let t = std::time::Instant::now();
+        let novec = modes_with(
+            &lm,
+            &ModesOptions {
+                vectors: false,
+                method: ModesMethod::General,
+            },
+        )
+        .unwrap();
+        let t_novec = secs(t);
+        println!(
+            "n={n}: proportional model: {:?} path {t_sym:.3} s, general path {t_gen:.3} s ({} / {} modes); general model without vectors {t_novec:.3} s ({} modes)",
+            sym.method, sym.modes.len(), gen.modes.len(), novec.modes.len()
+        );
         if let Ok(path) = std::env::var("ARIS_DUMP") {
             let bytes: Vec<u8> = (0..nx)
                 .flat_map(|j| (0..nx).map(move |i| (i, j)))
