@@ -299,9 +299,10 @@ fn z_times(z: &DMatrix<f64>, x: &DMatrix<f64>) -> DMatrix<f64> {
 /// The symmetric path: `M = S⁻¹ L̂ L̂ᵀ S⁻¹` (Jacobi-scaled Cholesky), the self-adjoint eigen of
 /// `K' = L⁻¹ K̃ L⁻ᵀ = Ψ Λ Ψᵀ` (mass-normalised shapes `Φ = L⁻ᵀ Ψ`), and the modal damping
 /// `D = Ψᵀ C' Ψ`, `C' = L⁻¹ C L⁻ᵀ`. `None` if D is not diagonal: M⁻¹C does not commute with
-/// M⁻¹K̃ (non-proportional damping), or to within what would move a shape by 1e-10 relative
-/// (`|D_ij|·max(ω, D_ii, D_jj) ≤ 1e-10 |ω_i² − ω_j²|`, or below the rounding floor
-/// 1e-12·max|D_kk| of D: inside a cluster of repeated frequencies — identical isolators —
+/// M⁻¹K̃ (non-proportional damping), or to within what would move a shape by 1e-9 relative
+/// (`|D_ij|·max(ω, D_ii, D_jj) ≤ 1e-9 |ω_i² − ω_j²|`, or below the rounding floor
+/// 1e-10·max|D_kk| of D — the congruence `L⁻¹CL⁻ᵀ` rounds at ε·κ(M)·‖C'‖, 2e-11 relative
+/// on the peers' gearbox model: inside a cluster of repeated frequencies — identical isolators —
 /// proportional damping is a multiple of the identity in any basis, and what is left is the
 /// congruences' rounding). Repeated frequencies with damping that differs inside their
 /// cluster (several rigid-body directions, one of them damped) take the general path.
@@ -346,13 +347,13 @@ fn symmetric_roots(so: &SecondOrder, vectors: bool) -> Result<Option<(Vec<C64>, 
     for j in 0..nm {
         for i in 0..j {
             let dij = 0.5 * (dmat[(i, j)] + dmat[(j, i)]).abs();
-            let floor = 1e-12 * dmax;
+            let floor = 1e-10 * dmax;
             // The roots' size: ω, or the damping rate of an overdamped or rigid-body mode.
             let size = om[i]
                 .max(om[j])
                 .max(dmat[(i, i)].abs())
                 .max(dmat[(j, j)].abs());
-            let coupled = dij * size > 1e-10 * (lam[i] - lam[j]).abs();
+            let coupled = dij * size > 1e-9 * (lam[i] - lam[j]).abs();
             if dij > floor && coupled {
                 return Ok(None);
             }
