@@ -356,7 +356,11 @@ fn examples_every_path_equals_the_reference() {
             continue;
         }
         let src = std::fs::read_to_string(&path).unwrap();
-        let model = aris::config::Model::from_toml(&src).unwrap();
+        let model = aris::config::Model::from_toml_with(&src, &|name: &str| {
+            // Files a model names (`modes_from`) are read relative to it, as the CLI does.
+            std::fs::read(path.parent().unwrap().join(name)).map_err(|e| e.to_string())
+        })
+        .unwrap();
         let lm = &model.linear;
         let pairs: Vec<(usize, usize)> = (0..lm.outputs().len())
             .flat_map(|o| (0..lm.inputs().len()).map(move |i| (o, i)))

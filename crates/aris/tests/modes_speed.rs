@@ -749,7 +749,11 @@ fn zeros_equal_the_polish_everything_reference() {
             continue;
         }
         let text = std::fs::read_to_string(&path).unwrap();
-        let model = aris::config::Model::from_toml(&text).unwrap();
+        let model = aris::config::Model::from_toml_with(&text, &|name: &str| {
+            // Files a model names (`modes_from`) are read relative to it, as the CLI does.
+            std::fs::read(path.parent().unwrap().join(name)).map_err(|e| e.to_string())
+        })
+        .unwrap();
         let lm = &model.linear;
         for o in 0..lm.outputs().len() {
             for i in 0..lm.inputs().len() {
