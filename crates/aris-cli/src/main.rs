@@ -14,9 +14,10 @@ mod out;
 mod plot;
 mod report;
 mod report_system;
-mod uff_out;
 mod study_cmd;
 mod study_plot;
+mod study_report;
+mod uff_out;
 mod write;
 
 use std::io::Write as _;

@@ -121,7 +121,7 @@ fn each_study_kind_runs_from_its_example() {
     let sweep = json(&["study", &hyd, &ex("studies/sweep-pendulum-mass.toml")]);
     assert_eq!(sweep["rows"].as_array().unwrap().len(), 9);
     let grid = json(&["study", &hyd, &ex("studies/sweep-grid.toml")]);
-    assert_eq!(grid["rows"].as_array().unwrap().len(), 12);
+    assert_eq!(grid["rows"].as_array().unwrap().len(), 63);
     let mc = json(&["study", &hyd, &ex("studies/monte-carlo-tolerances.toml")]);
     let y = mc["yield"].as_f64().unwrap();
     assert!((0.0..=1.0).contains(&y));
@@ -360,4 +360,219 @@ fn sensitivity_study_ranks_the_parameters_and_refuses_inexact_metrics() {
         &["study", &ex("braun1980-hydraulic.toml"), &st],
         &["study.toml:2:", "metrics[2]", "no exact sensitivity"],
     );
+}
+
+/// The page's number format (crate::report::g): 5 decimals, trailing zeros trimmed, in
+/// 1e-3..1e5; else 4-digit scientific.
+fn g(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if (1e-3..1e5).contains(&v.abs()) {
+        let s = format!("{v:.5}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        format!("{v:.4e}")
+    }
+}
+
+/// Runs with `--report DIR`, checks the directory's files and returns the page; its
+/// summary.json must equal the `--json` output of the same run.
+fn report(args: &[&str], dir: &Path, files: &[&str]) -> (String, Value) {
+    let v = json(args);
+    aris()
+        .args(args)
+        .args(["--report", dir.to_str().unwrap()])
+        .assert()
+        .success();
+    for f in files.iter().chain(&["index.html", "summary.json"]) {
+        let p = dir.join(f);
+        assert!(
+            p.metadata().map(|m| m.len() > 0).unwrap_or(false),
+            "{} missing",
+            p.display()
+        );
+    }
+    let page = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(page.contains("<svg") && page.contains("@media print"));
+    assert!(
+        !page.contains("<script") && !page.contains("src=\"http") && !page.contains("href=\"http")
+    );
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary, v, "summary.json is the --json output");
+    (page, v)
+}
+
+#[test]
+fn report_of_each_study_kind_has_its_page_figures_and_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let hyd = ex("braun1980-hydraulic.toml");
+    // A one-parameter sweep from the flags: every design's metric is on the page.
+    let (page, v) = report(
+        &[
+            "sweep",
+            &hyd,
+            "--param",
+            "isolator.m_d",
+            "--from",
+            "1.2",
+            "--to",
+            "1.5",
+            "--points",
+            "4",
+            "--metric",
+            "antiresonance_hz",
+        ],
+        &dir.path().join("sweep"),
+        &["sweep.png", "designs.csv"],
+    );
+    for row in v["rows"].as_array().unwrap() {
+        let fa = row["metrics"][0].as_f64().unwrap();
+        assert!(page.contains(&format!(">{}<", g(fa))), "{fa} on the page");
+    }
+    assert!(page.contains("aris sweep"), "the command line is shown");
+    // A two-parameter sweep with a requirement: the heat map and the requirement's count.
+    let (page, v) = report(
+        &["study", &hyd, &ex("studies/sweep-grid.toml")],
+        &dir.path().join("grid"),
+        &["sweep.png", "designs.csv"],
+    );
+    let req = v["requirements"][0].as_str().unwrap().to_string();
+    assert!(page.contains(&req), "{req}");
+    assert!(
+        page.contains("kind = &quot;sweep&quot;"),
+        "the study file is shown"
+    );
+    // Monte Carlo: statistics, yield and failing designs.
+    let (page, v) = report(
+        &["study", &hyd, &ex("studies/monte-carlo-tolerances.toml")],
+        &dir.path().join("mc"),
+        &["histograms.png", "samples.csv"],
+    );
+    let m = &v["metrics"][0];
+    assert!(page.contains(&format!(">{}<", g(m["mean"].as_f64().unwrap()))));
+    assert!(page.contains(&format!(">{}<", g(m["std"].as_f64().unwrap()))));
+    let y = format!("{:.2} %", 100.0 * v["yield"].as_f64().unwrap());
+    assert!(page.contains(&y), "yield {y}");
+    if let Some(f) = v["failures"].as_array().unwrap().first() {
+        assert!(
+            page.contains(&format!(">{}<", f["sample"])),
+            "failing sample"
+        );
+    }
+    // Sensitivity: the ranked values.
+    let (page, v) = report(
+        &["study", &hyd, &ex("studies/sensitivity.toml")],
+        &dir.path().join("sens"),
+        &["tornado.png", "sensitivities.csv"],
+    );
+    for s in v["metrics"][0]["sensitivities"].as_array().unwrap() {
+        let x = s["sensitivity"].as_f64().unwrap();
+        assert!(page.contains(&format!("{x:+.6}")), "{x}");
+    }
+    // Rotor-speed robustness: worst case and bandwidth per harmonic.
+    let (page, v) = report(
+        &[
+            "study",
+            &ex("five-axis-system.toml"),
+            &ex("studies/rpm-robustness.toml"),
+        ],
+        &dir.path().join("rpm"),
+        &["isolation_over_rpm.png", "rpm.csv"],
+    );
+    for h in v["harmonics"].as_array().unwrap() {
+        let w = h["worst"]["isolation_efficiency"].as_f64().unwrap();
+        assert!(page.contains(&format!(">{}<", g(w))), "worst {w}");
+        if let Some(b) = h["bandwidth_rpm"]["width"].as_f64() {
+            assert!(page.contains(&format!("{b:.3}")), "bandwidth {b}");
+        }
+    }
+    // A rerun replaces the earlier report; a file in the way is refused and nothing written.
+    aris()
+        .args(["study", &hyd, &ex("studies/sensitivity.toml")])
+        .args(["--report", dir.path().join("sens").to_str().unwrap()])
+        .assert()
+        .success();
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let out = aris()
+        .args(["study", &hyd, &ex("studies/sensitivity.toml")])
+        .args(["--report", file.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with(".aris"))
+        .collect();
+    assert!(left.is_empty(), "no temporary directory left: {left:?}");
+}
+
+#[test]
+fn second_parameter_takes_a_range_or_a_list_and_plots_a_heat_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let hyd = ex("braun1980-hydraulic.toml");
+    let base = [
+        "sweep",
+        hyd.as_str(),
+        "--param",
+        "isolator.m_d",
+        "--from",
+        "1.2",
+        "--to",
+        "1.5",
+        "--points",
+        "3",
+        "--metric",
+        "antiresonance_hz",
+        "--param2",
+        "isolator.k_v",
+    ];
+    let ranged: Vec<&str> = base
+        .iter()
+        .copied()
+        .chain(["--from2", "2e7", "--to2", "2e8", "--points2", "4", "--log2"])
+        .collect();
+    let listed: Vec<&str> = base
+        .iter()
+        .copied()
+        .chain([
+            "--values2",
+            "2e7,4.308869380063768e7,9.283177667225554e7,2e8",
+        ])
+        .collect();
+    let a = json(&ranged);
+    let b = json(&listed);
+    assert_eq!(a["rows"].as_array().unwrap().len(), 12);
+    for (x, y) in a["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(b["rows"].as_array().unwrap())
+    {
+        let (p, q) = (
+            x["parameters"][1].as_f64().unwrap(),
+            y["parameters"][1].as_f64().unwrap(),
+        );
+        assert!((p - q).abs() <= 1e-12 * q, "log spacing {p} vs {q}");
+        let (p, q) = (
+            x["metrics"][0].as_f64().unwrap(),
+            y["metrics"][0].as_f64().unwrap(),
+        );
+        assert!((p - q).abs() <= 1e-9 * q, "{p} vs {q}");
+    }
+    let svg = dir.path().join("grid.svg");
+    let mut args = ranged.clone();
+    args.extend(["--plot", svg.to_str().unwrap()]);
+    aris().args(&args).assert().success();
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("<svg") && text.contains("<rect"));
+    // Half a range, or none at all, is one clear error.
+    let mut half = base.to_vec();
+    half.extend(["--from2", "2e7"]);
+    let out = aris().args(&half).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    bad(&base, &["--param2", "--from2", "--values2"]);
 }

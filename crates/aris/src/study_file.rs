@@ -110,6 +110,9 @@ pub enum Plan {
         axes: Vec<Axis>,
         /// The metrics.
         metrics: Vec<Metric>,
+        /// Requirements (`metric >= limit`): a two-parameter sweep's plot marks where each
+        /// flips. Their metrics are among `metrics` (appended if the file did not list them).
+        requirements: Vec<Requirement>,
     },
     /// A tolerance Monte Carlo.
     MonteCarlo {
@@ -202,7 +205,13 @@ impl StudyFile {
             only(self.samples.is_some(), "samples", "monte_carlo")?;
             only(self.seed.is_some(), "seed", "monte_carlo")?;
             only(self.sampling.is_some(), "sampling", "monte_carlo")?;
-            only(self.requirements.is_some(), "requirements", "monte_carlo")?;
+        }
+        if kind != "monte_carlo" && kind != "sweep" {
+            only(
+                self.requirements.is_some(),
+                "requirements",
+                "monte_carlo or sweep",
+            )?;
         }
         if kind != "rpm" {
             only(self.rpm.is_some(), "rpm", "rpm")?;
@@ -237,7 +246,18 @@ impl StudyFile {
                 for (k, p) in list.iter().enumerate() {
                     axes.push(self.axis(p, k, space)?);
                 }
-                Ok(Plan::Sweep { axes, metrics })
+                let requirements = self.requirements(space)?;
+                let mut metrics = metrics;
+                for r in &requirements {
+                    if !metrics.iter().any(|m| m.name() == r.metric.name()) {
+                        metrics.push(r.metric.clone());
+                    }
+                }
+                Ok(Plan::Sweep {
+                    axes,
+                    metrics,
+                    requirements,
+                })
             }
             other => Err(at(
                 &self.kind,
@@ -247,18 +267,20 @@ impl StudyFile {
         }
     }
 
-    fn monte_carlo(&self, space: &ParameterSpace, metrics: Vec<Metric>) -> Result<Plan> {
-        let base = space.base();
-        let requirements = self
-            .requirements
+    fn requirements(&self, space: &ParameterSpace) -> Result<Vec<Requirement>> {
+        self.requirements
             .iter()
             .flat_map(|r| r.get_ref())
             .enumerate()
             .map(|(k, r)| {
-                Requirement::parse(r.get_ref(), base)
+                Requirement::parse(r.get_ref(), space.base())
                     .map_err(|e| at(r, &format!("requirements[{}]", k + 1), e))
             })
-            .collect::<Result<Vec<_>>>()?;
+            .collect()
+    }
+
+    fn monte_carlo(&self, space: &ParameterSpace, metrics: Vec<Metric>) -> Result<Plan> {
+        let requirements = self.requirements(space)?;
         if metrics.is_empty() && requirements.is_empty() {
             return Err(at(
                 &self.kind,

@@ -305,3 +305,40 @@ fn the_pendulum_mass_moves_the_tuning_as_its_inverse_square_root() {
         );
     }
 }
+
+#[test]
+fn a_sweep_file_takes_requirements_and_sweeps_their_metrics() {
+    use aris::study_file::{Plan, StudyFile};
+    let space = ParameterSpace::from_toml(&example("braun1980-hydraulic.toml"))
+        .unwrap()
+        .with_rotor_if_missing(4, 383.0)
+        .unwrap();
+    let sf = StudyFile::from_toml(
+        "kind = \"sweep\"\nmetrics = [\"antiresonance_hz\"]\nrequirements = [\"isolation_efficiency.4P >= 0.95\"]\n\
+         [[parameter]]\npath = \"isolator.m_d\"\nvalues = [1.3, 1.4]\n",
+    )
+    .unwrap();
+    match sf.plan(&space).unwrap() {
+        Plan::Sweep {
+            metrics,
+            requirements,
+            ..
+        } => {
+            let names: Vec<String> = metrics.iter().map(|m| m.name()).collect();
+            assert_eq!(names, ["antiresonance_hz", "isolation_efficiency.4P"]);
+            assert_eq!(requirements.len(), 1);
+            assert!(requirements[0].at_least && requirements[0].limit == 0.95);
+        }
+        other => panic!("not a sweep: {other:?}"),
+    }
+    // Still refused where it has no meaning.
+    let sf = StudyFile::from_toml(
+        "kind = \"sensitivity\"\nmetrics = [\"antiresonance_undamped_hz\"]\nrequirements = [\"antiresonance_hz >= 1\"]\n",
+    )
+    .unwrap();
+    let e = sf.plan(&space).unwrap_err().to_string();
+    assert!(
+        e.contains("requirements") && e.contains("monte_carlo or sweep"),
+        "{e}"
+    );
+}
