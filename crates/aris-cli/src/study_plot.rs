@@ -445,18 +445,13 @@ impl Figure for HeatMap {
             .map_err(err)?;
             if let Some((text, level)) = &p.requirement {
                 let segs = level_line(&self.x, &self.y, &p.z, *level);
-                let style = WHITE.stroke_width(3);
+                let style = BLACK.stroke_width(3);
                 ch.draw_series(segs.iter().map(|s| PathElement::new(vec![s.0, s.1], style)))
                     .map_err(err)?
                     .label(format!("{text} (limit line)"))
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 22, y)], BLACK.stroke_width(3))
                     });
-                ch.draw_series(
-                    segs.iter()
-                        .map(|s| PathElement::new(vec![s.0, s.1], BLACK.stroke_width(1))),
-                )
-                .map_err(err)?;
                 ch.configure_series_labels()
                     .background_style(WHITE.mix(0.9))
                     .border_style(RGBColor(180, 180, 180))
