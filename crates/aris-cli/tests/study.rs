@@ -437,8 +437,22 @@ fn report_of_each_study_kind_has_its_page_figures_and_numbers() {
         &dir.path().join("grid"),
         &["sweep.png", "designs.csv"],
     );
-    let req = v["requirements"][0].as_str().unwrap().to_string();
+    let req = v["requirements"][0].as_str().unwrap().replace('>', "&gt;");
     assert!(page.contains(&req), "{req}");
+    // The count of designs meeting it, from the --json rows (η at 4Ω is the second metric).
+    let rows = v["rows"].as_array().unwrap();
+    let met = rows
+        .iter()
+        .filter(|r| r["metrics"][1].as_f64().is_some_and(|e| e >= 0.95))
+        .count();
+    assert!(
+        met > 0 && met < rows.len(),
+        "the limit line crosses the grid"
+    );
+    assert!(
+        page.contains(&format!("met by {met} of {} designs", rows.len())),
+        "{met}"
+    );
     assert!(
         page.contains("kind = &quot;sweep&quot;"),
         "the study file is shown"
