@@ -1038,8 +1038,12 @@ fn present_rpm(ctx: &Ctx, r: &RpmRobustness) -> Result<()> {
                 .harmonics
                 .iter()
                 .map(|h| {
+                    // An end at the band's edge means "at least" this width.
+                    let (first, last) = (r.rpm[0], r.rpm[r.rpm.len() - 1]);
+                    let edge = matches!(h.bandwidth_rpm, Some((a, b)) if a <= first || b >= last);
                     format!(
-                        "<div><b>{} rpm</b><span>isolation bandwidth at {}P (η ≥ {})</span></div>",
+                        "<div><b>{}{} rpm</b><span>isolation bandwidth at {}P (η ≥ {})</span></div>",
+                        if edge { "≥ " } else { "" },
                         band(h).1,
                         h.multiple,
                         r.requirement
