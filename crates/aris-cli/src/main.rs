@@ -18,6 +18,7 @@ mod report;
 mod report_system;
 mod study_cmd;
 mod study_plot;
+mod study_report;
 mod uff_out;
 mod write;
 
