@@ -8,15 +8,16 @@
 //! temporary files.
 
 mod commands;
+mod fit_cmd;
 mod limits;
 mod load;
 mod out;
 mod plot;
 mod report;
 mod report_system;
-mod uff_out;
 mod study_cmd;
 mod study_plot;
+mod uff_out;
 mod write;
 
 use std::io::Write as _;
@@ -89,6 +90,45 @@ pub enum Command {
         /// Write the channels as UFF 58 datasets (double precision ASCII) to this file.
         #[arg(long)]
         uff: Option<PathBuf>,
+    },
+    /// Fit the model's parameters to a measured FRF (UFF 58 or CSV) by Levenberg–Marquardt on
+    /// log-magnitude and phase residuals: fitted values, standard errors, correlations.
+    Fit {
+        /// The model file (TOML).
+        file: PathBuf,
+        /// The measured FRF: .uff/.unv (dataset 58) or .csv (`freq_hz` and `re`,`im` or
+        /// `mag`,`phase_deg`; optional `weight`).
+        measured: PathBuf,
+        /// A parameter path to fit (see `aris params`); repeat for several.
+        #[arg(long = "param", required = true)]
+        params: Vec<String>,
+        /// The output (channel) the measurement is of. Default: `transmissibility` for a rig.
+        #[arg(long)]
+        channel: Option<String>,
+        /// The input by name. Default: the model's first input.
+        #[arg(long)]
+        input: Option<String>,
+        /// Fit only between LO and HI Hz.
+        #[arg(long, num_args = 2, value_names = ["LO", "HI"], allow_negative_numbers = true)]
+        band: Vec<f64>,
+        /// The UFF 58 dataset to fit, 1-based among the file's 58 sets.
+        #[arg(long)]
+        dataset: Option<usize>,
+        /// Pick the UFF 58 set by response DOF, NODE or NODE:DIRECTION.
+        #[arg(long)]
+        response: Option<String>,
+        /// Pick the UFF 58 set by reference DOF, NODE or NODE:DIRECTION.
+        #[arg(long)]
+        reference: Option<String>,
+        /// The most residual evaluations of the minimiser.
+        #[arg(long, default_value_t = 200)]
+        max_evaluations: usize,
+        /// Write the measured-vs-model overlay (amplitude and phase) to this file (.svg, .png).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Write the fitted model (the input file with the fitted values) to this file.
+        #[arg(long)]
+        write: Option<PathBuf>,
     },
     /// Time history under sinusoidal or rotor-harmonic excitation; by default the isolation
     /// case (a sinusoid at the model's antiresonance), started on the steady state.
@@ -182,6 +222,7 @@ impl Command {
             Command::Tune { file, .. }
             | Command::Modes { file, .. }
             | Command::Frf { file, .. }
+            | Command::Fit { file, .. }
             | Command::Time { file, .. }
             | Command::Report { file, .. }
             | Command::Zeros { file, .. }

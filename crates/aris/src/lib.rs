@@ -51,6 +51,7 @@
 
 pub mod config;
 pub mod error;
+pub mod fit;
 pub mod frf;
 pub mod fuselage_modes;
 pub mod isolation;
