@@ -234,7 +234,11 @@ pub fn write_fitted(source: &str, r: &FitResult) -> Result<String> {
         let old = item
             .as_value()
             .ok_or_else(|| anyhow!("--write: `{}` is not a value", p.path))?;
-        let was = old.to_string().trim().to_string();
+        let was = {
+            let mut bare = old.clone();
+            bare.decor_mut().clear();
+            bare.to_string().trim().to_string()
+        };
         let comment = old
             .decor()
             .suffix()
@@ -412,7 +416,7 @@ fn parse_dof(s: &str, flag: &str) -> Result<(i64, Option<i32>)> {
 fn read_uff(a: &FitArgs, bytes: &[u8], channel: Option<&str>) -> Result<Measured> {
     let shown = a.measured.display().to_string();
     let file = uff::read(bytes).map_err(|e| usage(format!("{shown}: {e}")))?;
-    let sets: Vec<(usize, &uff::d58::Uff58)> = file
+    let sets: Vec<(usize, &uff::Uff58)> = file
         .entries
         .iter()
         .filter_map(|e| match &e.dataset {
@@ -457,7 +461,7 @@ fn read_uff(a: &FitArgs, bytes: &[u8], channel: Option<&str>) -> Result<Measured
             .reference
             .map(|s| parse_dof(s, "--reference"))
             .transpose()?;
-        let hit = |d: &uff::d58::Dof, want: Option<(i64, Option<i32>)>| {
+        let hit = |d: &uff::Dof, want: Option<(i64, Option<i32>)>| {
             want.is_none_or(|(n, dir)| d.node == n && dir.is_none_or(|x| x == d.direction))
         };
         let found: Vec<usize> = (0..sets.len())

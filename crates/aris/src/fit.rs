@@ -961,12 +961,12 @@ mod tests {
 
     #[test]
     fn a_parameter_the_data_cannot_see_is_named() {
-        // k_v = 5e7 N/m is in series with k_z = 800 N/m: k_z k_v/(k_z + k_v) moves by
-        // (k_z/k_v) ≈ 1.6e-5 of a relative change of k_v, far below k_d's effect.
+        // k_z = 800 N/m beside k_d = 1.55e6 N/m: its effect on the transmissibility is
+        // about 1e-5 of k_d's (singular values 2e-3 against 2e2).
         let (space, _) = case(HYD);
         let freqs = log_freqs(5.0, 80.0, 60);
         let d = synthetic(&space, &freqs);
-        let paths = vec!["isolator.k_d".to_string(), "isolator.k_v".to_string()];
+        let paths = vec!["isolator.k_d".to_string(), "isolator.k_z".to_string()];
         let r = fit(
             &space,
             &paths,
@@ -975,6 +975,6 @@ mod tests {
         )
         .unwrap();
         let w = r.identifiability_warning.expect("a warning");
-        assert!(w.contains("ln isolator.k_v"), "{w}");
+        assert!(w.contains("ln isolator.k_z"), "{w}");
     }
 }
