@@ -409,7 +409,7 @@ pub fn fit(
     let mut hi = Vec::new();
     for (&i, &p0) in index.iter().zip(&start) {
         let par = &params[i];
-        if !(p0 > 0.0) {
+        if p0.is_nan() || p0 <= 0.0 {
             return Err(Error::InvalidArgument {
                 what: format!("parameter {} = {p0}", par.path),
                 expected: "a positive start value: the fit works on ln p (write a positive value in the file)".into(),
