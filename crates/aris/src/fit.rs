@@ -880,17 +880,10 @@ mod tests {
     }
 
     #[test]
-    fn noisy_fits_cover_the_truth_and_standard_errors_match_the_spread() {
-        // 40 trials: the spread of 40 samples is itself uncertain by about 1/√80 ≈ 11 %, so
-        // the 30 % agreement holds with margin; coverage of 3 σ is 99.7 %.
-        let (cover, ratio) = monte_carlo(40);
-        assert!(cover >= 0.95, "coverage {cover}");
-        assert!((ratio - 1.0).abs() < 0.3, "se/spread {ratio}");
-    }
-
-    #[test]
-    #[ignore = "200 trials of both isolators take minutes in a debug build; run with --release --ignored"]
-    fn two_hundred_noisy_trials() {
+    fn two_hundred_noisy_trials_cover_the_truth_and_standard_errors_match_the_spread() {
+        // 1 % relative complex noise, 200 seeds per isolator (about 5 s in a debug build).
+        // Coverage of 3 standard errors is 99.7 % in theory (≥ 95 % asked); the spread of 200
+        // samples is itself uncertain by about 1/√400 = 5 %, far inside the 30 % asked.
         let (cover, ratio) = monte_carlo(200);
         assert!(cover >= 0.95, "coverage {cover}");
         assert!((ratio - 1.0).abs() < 0.3, "se/spread {ratio}");
