@@ -132,3 +132,48 @@ fn write_round_trip_keeps_comments_and_tunes() {
     assert!(text.contains("# Braun (1980), Table 2"), "comments kept");
     aris().arg("tune").arg(&out).assert().success();
 }
+
+#[test]
+fn uff_dataset_choice_and_a_short_budget() {
+    let d = tempfile::tempdir().unwrap();
+    let m = ex("braun1980-hydraulic.toml");
+    let uff = d.path().join("m.uff");
+    aris()
+        .args([
+            "frf",
+            m.to_str().unwrap(),
+            "--from",
+            "5",
+            "--to",
+            "80",
+            "--points",
+            "60",
+            "--log",
+            "--uff",
+        ])
+        .arg(&uff)
+        .assert()
+        .success();
+    let (m, u) = (m.to_str().unwrap(), uff.to_str().unwrap());
+    fails(
+        &["fit", m, u, "--param", "isolator.k_d", "--dataset", "3"],
+        "--dataset 3",
+    );
+    let src = std::fs::read_to_string(ex("braun1980-hydraulic.toml")).unwrap();
+    let sp = d.path().join("start.toml");
+    std::fs::write(&sp, src.replace("m_d = 1.27 ", "m_d = 1.9  ")).unwrap();
+    let o = aris()
+        .args([
+            "fit",
+            sp.to_str().unwrap(),
+            u,
+            "--param",
+            "isolator.m_d",
+            "--max-evaluations",
+            "1",
+        ])
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("NOT CONVERGED"), "{out}");
+}
