@@ -156,10 +156,7 @@ pub fn run(cli: &Cli) -> Result<()> {
             check_outputs(csv.as_deref(), plot.as_deref())?;
             let freqs = sweep(*from, *to, *points, *log)?;
             if let Some(u) = uff {
-                let others = [csv.as_deref(), plot.as_deref()];
-                crate::uff_out::frf(
-                    file, &model, &freqs, input, &outs, *log, u, &others, cli.json,
-                )?;
+                crate::uff_out::check_path(u, &[csv.as_deref(), plot.as_deref()])?;
             }
             cmd_frf(
                 file,
@@ -172,6 +169,7 @@ pub fn run(cli: &Cli) -> Result<()> {
                 plot.as_deref(),
                 cli.json,
                 (*method).into(),
+                uff.as_deref(),
             )
         }
         Command::Fit {
@@ -592,6 +590,7 @@ fn cmd_frf(
     plot_path: Option<&Path>,
     json_out: bool,
     method: aris::frf::Method,
+    uff_path: Option<&Path>,
 ) -> Result<()> {
     let lm = &model.linear;
     let pairs: Vec<(usize, usize)> = outs.iter().map(|&o| (o, input)).collect();
@@ -600,6 +599,11 @@ fn cmd_frf(
         ..FrfOptions::default()
     };
     let frf = frequency_response_with(lm, &pairs, freqs, &opts)?;
+    // The UFF file holds the same response the other outputs are written from (computed once,
+    // by the method asked for).
+    if let Some(u) = uff_path {
+        crate::uff_out::frf(file, model, &frf, input, outs, log, u, json_out)?;
+    }
     let mags: Vec<Vec<f64>> = frf.channels.iter().map(|c| c.magnitude()).collect();
     let phases: Vec<Vec<f64>> = frf.channels.iter().map(|c| c.phase_deg()).collect();
     let mut written = Vec::new();

@@ -16,7 +16,7 @@ use std::path::Path;
 
 use anyhow::Result;
 use aris::config::Model;
-use aris::frf::{frequency_response, C64};
+use aris::frf::{FrequencyResponse, C64};
 use aris::uff::{
     self, Abscissa, Analysis55, Axis, Dataset, Dof, NodeValues, Ordinate, Precision, Uff151,
     Uff164, Uff55, Uff58,
@@ -103,7 +103,7 @@ fn save(path: &Path, sets: &[Dataset]) -> Result<()> {
 }
 
 /// Checks `path` may be written and differs from the run's other outputs.
-fn check_path(path: &Path, others: &[Option<&Path>]) -> Result<()> {
+pub fn check_path(path: &Path, others: &[Option<&Path>]) -> Result<()> {
     crate::write::resolve(path)?;
     for o in others.iter().flatten() {
         crate::write::distinct(o, path)?;
@@ -116,18 +116,15 @@ fn check_path(path: &Path, others: &[Option<&Path>]) -> Result<()> {
 pub fn frf(
     file: &Path,
     model: &Model,
-    freqs: &[f64],
+    frf: &FrequencyResponse,
     input: usize,
     outs: &[usize],
     log: bool,
     path: &Path,
-    others: &[Option<&Path>],
     json: bool,
 ) -> Result<()> {
-    check_path(path, others)?;
     let lm = &model.linear;
-    let pairs: Vec<(usize, usize)> = outs.iter().map(|&o| (o, input)).collect();
-    let frf = frequency_response(lm, &pairs, freqs)?;
+    let freqs = &frf.frequencies_hz[..];
     let input_name = &lm.inputs()[input].name;
     let n = freqs.len();
     let abscissa = if log {
