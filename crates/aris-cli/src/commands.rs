@@ -244,9 +244,18 @@ pub fn run(cli: &Cli) -> Result<()> {
             let (input, outs) = resolve(&model, channels, input.as_deref())?;
             cmd_zeros(file, &model, input, &outs, cli.json)
         }
-        Command::Export { file, matrices } => {
+        Command::Export {
+            file,
+            matrices,
+            state_space,
+            inputs,
+            outputs,
+        } => {
             let args = crate::export::ExportArgs {
                 matrices: matrices.as_deref(),
+                state_space: state_space.as_deref(),
+                inputs,
+                outputs,
             };
             crate::export::run(file, &args, cli.json)
         }

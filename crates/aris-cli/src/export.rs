@@ -14,8 +14,8 @@
 //! rows G (G z = 0) for a tool that wants to do its own elimination. Matrices are arrays of
 //! rows. Without rigid links N is the identity and the reduced system is the original one.
 //!
-//! The subcommand grows by flags: each is one more output file (`--matrices` now; a
-//! first-order `--state-space` form is the next).
+//! The subcommand grows by flags, each one more output file: `--state-space OUT.{json,npz,mat}`
+//! writes the first-order form A, B, C, D ([`crate::export_ss`]).
 
 use std::path::Path;
 
@@ -29,37 +29,107 @@ use serde::Serialize;
 pub struct ExportArgs<'a> {
     /// `--matrices OUT.json`.
     pub matrices: Option<&'a Path>,
+    /// `--state-space OUT.{json,npz,mat}`.
+    pub state_space: Option<&'a Path>,
+    /// `--input NAME` (repeatable; empty: every input), for `--state-space`.
+    pub inputs: &'a [String],
+    /// `--output NAME` (repeatable; empty: every output with a state-space form).
+    pub outputs: &'a [String],
 }
 
 /// Runs `aris export`.
 pub fn run(file: &Path, args: &ExportArgs, json_out: bool) -> Result<()> {
-    let Some(path) = args.matrices else {
+    if args.matrices.is_none() && args.state_space.is_none() {
         bail!(crate::commands::UsageError(
-            "nothing to export: give --matrices OUT.json".into()
+            "nothing to export: give --matrices OUT.json and/or --state-space \
+             OUT.{json,npz,mat}"
+                .into()
         ));
-    };
-    crate::write::resolve(path)?;
-    let model = crate::load::load(file)?;
-    let doc = matrices(file, &model)?;
-    crate::write::stream(path, |w| {
-        serde_json::to_writer(&mut *w, &doc).map_err(std::io::Error::from)?;
-        w.write_all(b"\n")?;
-        Ok(())
-    })?;
-    let shown = path.display().to_string();
-    if json_out {
-        return crate::out::json(&serde_json::json!({
-            "file": file.display().to_string(),
-            "written": [shown],
-        }));
     }
-    crate::outln!(
-        "wrote {shown}: {} coordinates ({} after eliminating the rigid links), {} inputs, {} outputs",
-        doc.coordinates.len(),
-        doc.reduced.m.0.ncols(),
-        doc.inputs.len(),
-        doc.outputs.len()
-    );
+    if args.state_space.is_none() && !(args.inputs.is_empty() && args.outputs.is_empty()) {
+        bail!(crate::commands::UsageError(
+            "--input and --output choose the state-space system's channels: give \
+             --state-space OUT.{json,npz,mat}"
+                .into()
+        ));
+    }
+    let format = args
+        .state_space
+        .map(crate::export_ss::Format::of)
+        .transpose()?;
+    for p in [args.matrices, args.state_space].into_iter().flatten() {
+        crate::write::resolve(p)?;
+    }
+    if let (Some(a), Some(b)) = (args.matrices, args.state_space) {
+        crate::write::distinct(a, b)?;
+    }
+    let model = crate::load::load(file)?;
+    // Everything is computed before anything is written: a model without a state-space
+    // form leaves no matrices file behind either.
+    let doc = args.matrices.map(|_| matrices(file, &model)).transpose()?;
+    let ss = match (args.state_space, format) {
+        (Some(_), Some(f)) => {
+            let d = crate::export_ss::build(file, &model, args.inputs, args.outputs)?;
+            let bytes = crate::export_ss::encode(&d, f)?;
+            Some((d, bytes))
+        }
+        _ => None,
+    };
+    let mut written = Vec::new();
+    let mut lines = Vec::new();
+    if let (Some(path), Some(doc)) = (args.matrices, &doc) {
+        crate::write::stream(path, |w| {
+            serde_json::to_writer(&mut *w, doc).map_err(std::io::Error::from)?;
+            w.write_all(b"\n")?;
+            Ok(())
+        })?;
+        let shown = path.display().to_string();
+        lines.push(format!(
+            "wrote {shown}: {} coordinates ({} after eliminating the rigid links), {} inputs, \
+             {} outputs",
+            doc.coordinates.len(),
+            doc.reduced.m.0.ncols(),
+            doc.inputs.len(),
+            doc.outputs.len()
+        ));
+        written.push(shown);
+    }
+    if let (Some(path), Some((d, bytes))) = (args.state_space, &ss) {
+        crate::write::atomic(path, bytes)?;
+        let shown = path.display().to_string();
+        let mut line = format!(
+            "wrote {shown}: {} states, {} inputs, {} outputs",
+            d.states.len(),
+            d.inputs.len(),
+            d.outputs.len()
+        );
+        if !d.omitted_outputs.is_empty() {
+            line.push_str(&format!(
+                " (left out, no state-space form: {})",
+                d.omitted_outputs.join(", ")
+            ));
+        }
+        lines.push(line);
+        written.push(shown);
+    }
+    if json_out {
+        let mut v = serde_json::json!({
+            "file": file.display().to_string(),
+            "written": written,
+        });
+        if let Some((d, _)) = &ss {
+            v["state_space"] = serde_json::json!({
+                "states": d.states.len(),
+                "inputs": d.inputs,
+                "outputs": d.outputs,
+                "omitted_outputs": d.omitted_outputs,
+            });
+        }
+        return crate::out::json(&v);
+    }
+    for l in lines {
+        crate::outln!("{l}");
+    }
     Ok(())
 }
 

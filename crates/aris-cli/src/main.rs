@@ -10,9 +10,11 @@
 mod commands;
 mod emit;
 mod export;
+mod export_ss;
 mod fit_cmd;
 mod limits;
 mod load;
+mod mat5;
 mod out;
 mod plot;
 mod report;
@@ -224,7 +226,8 @@ pub enum Command {
         #[command(flatten)]
         out: study_cmd::OutArgs,
     },
-    /// Export the model's linear system (M, C, K, B, output rows, names) for other tools.
+    /// Export the model's linear system for other tools: the matrices M, C, K, B and output
+    /// rows (JSON), or the state-space form A, B, C, D (JSON, numpy .npz, MATLAB .mat).
     Export {
         /// The model file (TOML).
         file: PathBuf,
@@ -232,6 +235,17 @@ pub enum Command {
         /// constraints) as JSON to this file.
         #[arg(long)]
         matrices: Option<PathBuf>,
+        /// Write the first-order system A, B, C, D (physical states, input, output and state
+        /// names) to this file: .json, .npz (numpy) or .mat (MATLAB/Octave), by the extension.
+        #[arg(long = "state-space")]
+        state_space: Option<PathBuf>,
+        /// An input of the state-space system by name; repeat for several. Default: all.
+        #[arg(long = "input")]
+        inputs: Vec<String>,
+        /// An output of the state-space system by name; repeat for several. Default: every
+        /// output that has a state-space form.
+        #[arg(long = "output")]
+        outputs: Vec<String>,
     },
 }
 

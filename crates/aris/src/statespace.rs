@@ -112,9 +112,29 @@ pub struct StateSpace {
     pub n_massive: usize,
     /// Number of massless damped directions (first-order).
     pub n_damped: usize,
+    /// The balancing scale: the physical state (displacements `y_m`, velocities `ẏ_m`, first-order
+    /// `y_d`, in the model's units) is `x_phys = diag(balance) x`. Every entry is a power of
+    /// two, so [`StateSpace::physical`] undoes the balancing exactly.
+    pub balance: Vec<f64>,
     /// The condensed second-order form, when there are no first-order states (`n_damped =
     /// 0`): the symmetric path of [`crate::modes`] works on it.
     pub(crate) second_order: Option<SecondOrder>,
+}
+
+/// [`StateSpace`] on the physical state (see [`StateSpace::physical`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhysicalStateSpace {
+    /// System matrix (nx × nx).
+    pub a: DMatrix<f64>,
+    /// Input matrix (nx × nu).
+    pub b: DMatrix<f64>,
+    /// Output matrix (ny × nx).
+    pub c: DMatrix<f64>,
+    /// Feedthrough (ny × nu).
+    pub d: DMatrix<f64>,
+    /// `Z` of `z = Z x + Z_u u` on the physical state (n × nx); `Z_u` is
+    /// [`StateSpace::z_of_u`].
+    pub z_of_x: DMatrix<f64>,
 }
 
 /// The condensed second-order system on the massive directions w (no first-order states):
@@ -467,6 +487,7 @@ impl StateSpace {
             proper,
             n_massive: nm,
             n_damped: nd,
+            balance: scale,
             second_order,
         };
         ss.check_against_direct(r, &mmm, &kt)?;
@@ -612,6 +633,28 @@ impl StateSpace {
         h.iter()
             .all(|z| z.re.is_finite() && z.im.is_finite())
             .then_some(h)
+    }
+
+    /// The same system on the physical (unbalanced) state `x_phys = diag(balance) x`:
+    /// `(A_p, B_p, C_p, Z_p) = (S A S⁻¹, S B, C S⁻¹, Z S⁻¹)` with `S = diag(balance)`, so that
+    /// the first `n_m` states are displacements, the next `n_m` their velocities
+    /// (`ẋ_j = x_{n_m+j}`, a 1 in A) and the last `n_d` the first-order (massless, damped)
+    /// directions. D is unchanged. Exact (the scales are powers of two) unless an entry
+    /// leaves the normal range (every scale itself lies within 1e±150).
+    pub fn physical(&self) -> PhysicalStateSpace {
+        let s = &self.balance;
+        let n = self.n_states();
+        let a = DMatrix::from_fn(n, n, |i, j| self.a[(i, j)] * s[i] / s[j]);
+        let b = DMatrix::from_fn(n, self.b.ncols(), |i, j| self.b[(i, j)] * s[i]);
+        let c = DMatrix::from_fn(self.c.nrows(), n, |i, j| self.c[(i, j)] / s[j]);
+        let z = DMatrix::from_fn(self.z_of_x.nrows(), n, |i, j| self.z_of_x[(i, j)] / s[j]);
+        PhysicalStateSpace {
+            a,
+            b,
+            c,
+            d: self.d.clone(),
+            z_of_x: z,
+        }
     }
 
     /// Number of states.
