@@ -10,9 +10,9 @@
 //! At 50 log-spaced frequencies of each example's band (the band its README example uses)
 //! and every input × exported output, the error is at most 1e-9 of the channel's largest
 //! |H| over the band. That tolerance is the issue's; what it leaves is the rounding of the
-//! first-order form itself (A holds M⁻¹K̃: for the five-axis system's stiff quasi-hinges,
-//! 7e9 against unit masses, about 1e-10 measured in these bands; it grows towards the rigid-body
-//! modes, see `five_axis_elastic_below_its_band`).
+//! first-order form itself (A holds M⁻¹K̃, solved, not formed by an inverse: for the five-axis
+//! elastic example's quasi-hinges, 1.15e9 N/m against κ(M) ≈ 2e5, the worst measured in its
+//! band is 3.4e-10; it grows towards the rigid-body modes, 1.4e-9 over 0.5–100 Hz).
 
 use std::path::{Path, PathBuf};
 use std::process::Command as Proc;

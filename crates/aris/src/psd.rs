@@ -187,6 +187,55 @@ pub(crate) fn spd_inverse(p: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     out.iter().all(|x| x.is_finite()).then_some(out)
 }
 
+/// A symmetric positive-definite matrix factored by Jacobi-scaled Cholesky, for solves
+/// `P⁻¹ R` without forming `P⁻¹` (the explicit inverse times R loses up to κ(P)·ε more:
+/// measured 100× on the five-axis elastic example's M⁻¹K, κ(M) ≈ 2e5).
+pub(crate) struct SpdSolver {
+    llt: Option<faer::linalg::solvers::Llt<f64>>,
+    s: Vec<f64>,
+}
+
+impl SpdSolver {
+    /// Factors `p`; `None` as for [`spd_inverse`] (not positive definite to working precision:
+    /// scaled condition beyond 1e13).
+    pub(crate) fn new(p: &DMatrix<f64>) -> Option<Self> {
+        let n = p.nrows();
+        if n == 0 {
+            return Some(Self {
+                llt: None,
+                s: Vec::new(),
+            });
+        }
+        if (0..n).any(|i| !(p[(i, i)].is_finite() && p[(i, i)] > 0.0)) {
+            return None;
+        }
+        let s: Vec<f64> = (0..n).map(|i| 1.0 / p[(i, i)].sqrt()).collect();
+        let a = faer::Mat::<f64>::from_fn(n, n, |i, j| 0.5 * (p[(i, j)] + p[(j, i)]) * s[i] * s[j]);
+        let ev = a.self_adjoint_eigenvalues(faer::Side::Lower).ok()?;
+        let (lo, hi) = ev
+            .iter()
+            .fold((f64::INFINITY, 0.0_f64), |(l, h), &v| (l.min(v), h.max(v)));
+        if !(lo > 0.0 && hi / lo < 1e13) {
+            return None;
+        }
+        let llt = a.llt(faer::Side::Lower).ok()?;
+        Some(Self { llt: Some(llt), s })
+    }
+
+    /// `P⁻¹ r` = `S (S P S)⁻¹ S r`; `None` if the result is not finite.
+    pub(crate) fn solve(&self, r: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+        use faer::linalg::solvers::Solve;
+        let Some(llt) = &self.llt else {
+            return Some(r.clone());
+        };
+        let s = &self.s;
+        let mut x = faer::Mat::<f64>::from_fn(r.nrows(), r.ncols(), |i, j| r[(i, j)] * s[i]);
+        llt.solve_in_place(x.as_mut());
+        let out = DMatrix::from_fn(r.nrows(), r.ncols(), |i, j| x[(i, j)] * s[i]);
+        out.iter().all(|v| v.is_finite()).then_some(out)
+    }
+}
+
 /// A copy of a nalgebra matrix as a faer one (both column-major).
 pub(crate) fn to_faer(a: &DMatrix<f64>) -> faer::Mat<f64> {
     faer::Mat::from_fn(a.nrows(), a.ncols(), |i, j| a[(i, j)])

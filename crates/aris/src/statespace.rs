@@ -24,7 +24,7 @@ use nalgebra::{DMatrix, RowDVector};
 
 use crate::error::{Error, Result};
 use crate::frf::C64;
-use crate::psd::{mul, psd_split, psd_split_scaled, spd_inverse, unit_columns};
+use crate::psd::{mul, psd_split, psd_split_scaled, spd_inverse, unit_columns, SpdSolver};
 use crate::system::{symmetrize, LinearModel, Reduced};
 
 fn sub(a: &DMatrix<f64>, l: &DMatrix<f64>, r: &DMatrix<f64>) -> DMatrix<f64> {
@@ -322,14 +322,14 @@ impl StateSpace {
         };
         let mmm = symmetrize(um.left_t(&um.right(&r.m)));
         let cww = symmetrize(uw.left_t(&uw.right(&r.c)));
-        let mmm_inv = spd_inverse(&mmm).ok_or_else(|| Error::Untrusted {
+        let mmm_inv = SpdSolver::new(&mmm).ok_or_else(|| Error::Untrusted {
             what: "the mass matrix".into(),
             condition: "its massive part is singular to working precision after scaling \
                         (inertias on nearly dependent combinations)"
                 .into(),
         })?;
         let cdd = cww.view((nm, nm), (nd, nd)).into_owned();
-        let cdd_inv = spd_inverse(&cdd).ok_or_else(|| unrestrained(&ud))?;
+        let cdd_inv = SpdSolver::new(&cdd).ok_or_else(|| unrestrained(&ud))?;
         let cmm = cww.view((0, 0), (nm, nm)).into_owned();
         let cmd = cww.view((0, nm), (nm, nd)).into_owned();
         let cdm = cww.view((nm, 0), (nd, nm)).into_owned();
@@ -348,16 +348,21 @@ impl StateSpace {
         let ktd = kt.rows(nm, nd).into_owned();
         let btm = bt.rows(0, nm).into_owned();
         let btd = bt.rows(nm, nd).into_owned();
+        // Solves, not products with explicit inverses (see `SpdSolver`).
+        let singular = || Error::Untrusted {
+            what: "the state-space form".into(),
+            condition: "a solve with the mass or damping matrix overflowed".into(),
+        };
         // ẏ_d = C_dd⁻¹ (B̃_d u − K̃_d w − C_dm v)
-        let rd = -mul(&cdd_inv, &place(&ktd, &cdm));
-        let rd_u = &cdd_inv * &btd;
+        let rd = -cdd_inv.solve(&place(&ktd, &cdm)).ok_or_else(singular)?;
+        let rd_u = cdd_inv.solve(&btd).ok_or_else(singular)?;
         // v̇ = M_mm⁻¹ (B̃_m u − K̃_m w − C_mm v − C_md ẏ_d)
         let mut tm = place(&ktm, &cmm);
         if nd > 0 {
             tm += mul(&cmd, &rd);
         }
-        let rv = -mul(&mmm_inv, &tm);
-        let rv_u = &mmm_inv * (&btm - &cmd * &rd_u);
+        let rv = -mmm_inv.solve(&tm).ok_or_else(singular)?;
+        let rv_u = mmm_inv.solve(&(&btm - &cmd * &rd_u)).ok_or_else(singular)?;
         let mut a = DMatrix::zeros(nx, nx);
         let mut b = DMatrix::zeros(nx, nu);
         for j in 0..nm {
