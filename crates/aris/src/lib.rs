@@ -51,6 +51,8 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod config;
+pub mod design;
+pub mod design_file;
 pub mod error;
 pub mod fit;
 pub mod frf;
