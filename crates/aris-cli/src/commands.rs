@@ -200,6 +200,20 @@ pub fn run(cli: &Cli) -> Result<()> {
             write: write.as_deref(),
             json: cli.json,
         }),
+        Command::Design {
+            file,
+            design,
+            out,
+            seed,
+            starts,
+        } => crate::design_cmd::run(&crate::design_cmd::DesignArgs {
+            file,
+            design,
+            out: out.as_deref(),
+            json: cli.json,
+            seed: *seed,
+            starts: *starts,
+        }),
         Command::Time {
             file,
             freq,

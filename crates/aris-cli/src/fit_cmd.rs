@@ -224,61 +224,12 @@ fn plot(space: &ParameterSpace, r: &FitResult, m: &Measured, path: &Path) -> Res
 /// The input file's text with the fitted values set, each commented `# fitted: was OLD`
 /// ahead of the line's own comment; everything else (comments, layout) kept.
 pub fn write_fitted(source: &str, r: &FitResult) -> Result<String> {
-    let mut doc: toml_edit::DocumentMut = source
-        .parse()
-        .context("cannot re-read the model file for --write")?;
-    for p in &r.parameters {
-        let parts: Vec<&str> = p.path.split('.').collect();
-        let item = locate(&mut doc, &parts)
-            .ok_or_else(|| anyhow!("--write cannot place `{}` in the file (only `table.key` and `table.NAME.key` paths are written)", p.path))?;
-        let old = item
-            .as_value()
-            .ok_or_else(|| anyhow!("--write: `{}` is not a value", p.path))?;
-        let was = {
-            let mut bare = old.clone();
-            bare.decor_mut().clear();
-            bare.to_string().trim().to_string()
-        };
-        let comment = old
-            .decor()
-            .suffix()
-            .and_then(|s| s.as_str())
-            .map(|s| s.trim().trim_start_matches('#').trim().to_string())
-            .unwrap_or_default();
-        let mut v = toml_edit::Value::from(p.value);
-        let suffix = if comment.is_empty() {
-            format!("  # fitted: was {was}")
-        } else {
-            format!("  # fitted: was {was}; {comment}")
-        };
-        v.decor_mut().set_prefix(" ");
-        v.decor_mut().set_suffix(suffix);
-        *item = toml_edit::Item::Value(v);
-    }
-    Ok(doc.to_string())
-}
-
-/// The item at a parameter path: `table.key`, or `table.NAME.key` for an array of tables whose
-/// entry has `name = NAME` (or is the N-th, for `tableN`/`table.N`).
-fn locate<'d>(
-    doc: &'d mut toml_edit::DocumentMut,
-    parts: &[&str],
-) -> Option<&'d mut toml_edit::Item> {
-    match parts {
-        [t, k] => doc.get_mut(t)?.as_table_like_mut()?.get_mut(k),
-        [t, name, k] => {
-            let arr = doc.get_mut(t)?.as_array_of_tables_mut()?;
-            let idx = match arr
-                .iter()
-                .position(|e| e.get("name").and_then(|n| n.as_str()) == Some(name))
-            {
-                Some(i) => i,
-                None => name.parse::<usize>().ok()?.checked_sub(1)?,
-            };
-            arr.get_mut(idx)?.get_mut(k)
-        }
-        _ => None,
-    }
+    let values: Vec<(String, f64)> = r
+        .parameters
+        .iter()
+        .map(|p| (p.path.clone(), p.value))
+        .collect();
+    crate::write::set_toml_values(source, &values, "fitted")
 }
 
 fn read_measured(a: &FitArgs, channel: Option<&str>) -> Result<Measured> {

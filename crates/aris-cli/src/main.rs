@@ -8,6 +8,7 @@
 //! temporary files.
 
 mod commands;
+mod design_cmd;
 mod emit;
 mod export;
 mod fit_cmd;
@@ -224,6 +225,25 @@ pub enum Command {
         #[command(flatten)]
         out: study_cmd::OutArgs,
     },
+    /// Design: choose the design file's free parameters within bounds so that its
+    /// requirements hold and its objective is best (augmented Lagrangian around Nelder–Mead,
+    /// multi-start); prints a before/after table, `--out` writes the designed model.
+    Design {
+        /// The model file (TOML).
+        file: PathBuf,
+        /// The design file (TOML): variables, requirements, objective.
+        design: PathBuf,
+        /// Write the designed model here (comments kept, changed values commented
+        /// `# designed: was …`); only a converged, feasible design is written.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Seed of the further starts (overrides the design file's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Number of starts, the file's design first (overrides the design file's).
+        #[arg(long)]
+        starts: Option<usize>,
+    },
     /// Export the model's linear system (M, C, K, B, output rows, names) for other tools.
     Export {
         /// The model file (TOML).
@@ -283,6 +303,7 @@ impl Command {
             | Command::Zeros { file, .. }
             | Command::Params { file }
             | Command::Study { file, .. }
+            | Command::Design { file, .. }
             | Command::Export { file, .. } => file,
             Command::Sweep(a) => &a.file,
         }

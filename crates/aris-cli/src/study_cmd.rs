@@ -103,7 +103,7 @@ pub struct OutArgs {
 }
 
 /// Renders a library error against a file's text (file:line:col and the line).
-fn file_error(path: &Path, source: &str, e: &aris::Error) -> FileError {
+pub(crate) fn file_error(path: &Path, source: &str, e: &aris::Error) -> FileError {
     let at = e.span().filter(|s| s.end > 0).map(|span| {
         let (line, col) = line_col(source, span.start);
         (

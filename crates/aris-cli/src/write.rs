@@ -548,3 +548,68 @@ impl Drop for TempDir {
         }
     }
 }
+
+/// The model file's text with the values at `values` (parameter paths, SI) set, each
+/// commented `# TAG: was OLD` ahead of the line's own comment; everything else (comments,
+/// layout) kept (toml_edit). Shared by `fit --write` and `design --out`.
+pub fn set_toml_values(source: &str, values: &[(String, f64)], tag: &str) -> Result<String> {
+    let mut doc: toml_edit::DocumentMut = source
+        .parse()
+        .map_err(|e| anyhow::anyhow!("cannot re-read the model file to write it: {e}"))?;
+    for (path, value) in values {
+        let parts: Vec<&str> = path.split('.').collect();
+        let item = locate(&mut doc, &parts)
+            .ok_or_else(|| anyhow::anyhow!("cannot place `{path}` in the file (only `table.key` and `table.NAME.key` paths are written)"))?;
+        let old = item
+            .as_value()
+            .ok_or_else(|| anyhow::anyhow!("`{path}` is not a value"))?;
+        let was = {
+            let mut bare = old.clone();
+            bare.decor_mut().clear();
+            bare.to_string().trim().to_string()
+        };
+        let comment = old
+            .decor()
+            .suffix()
+            .and_then(|s| s.as_str())
+            .map(|s| s.trim().trim_start_matches('#').trim().to_string())
+            .unwrap_or_default();
+        let mut v = toml_edit::Value::from(*value);
+        let suffix = if comment.is_empty() {
+            format!("  # {tag}: was {was}")
+        } else {
+            format!("  # {tag}: was {was}; {comment}")
+        };
+        v.decor_mut().set_prefix(" ");
+        v.decor_mut().set_suffix(suffix);
+        *item = toml_edit::Item::Value(v);
+    }
+    Ok(doc.to_string())
+}
+
+/// The item at a parameter path: `table.key`, or `table.NAME.key` for an array of tables whose
+/// entry has `name = NAME` (or is the N-th, for `tableN`/`table.N`).
+fn locate<'d>(
+    doc: &'d mut toml_edit::DocumentMut,
+    parts: &[&str],
+) -> Option<&'d mut toml_edit::Item> {
+    match parts {
+        [t, k] => match doc.get_mut(t)? {
+            // A rig file may write its one isolator as `[[isolator]]`.
+            toml_edit::Item::ArrayOfTables(a) if a.len() == 1 => a.get_mut(0)?.get_mut(k),
+            item => item.as_table_like_mut()?.get_mut(k),
+        },
+        [t, name, k] => {
+            let arr = doc.get_mut(t)?.as_array_of_tables_mut()?;
+            let idx = match arr
+                .iter()
+                .position(|e| e.get("name").and_then(|n| n.as_str()) == Some(name))
+            {
+                Some(i) => i,
+                None => name.parse::<usize>().ok()?.checked_sub(1)?,
+            };
+            arr.get_mut(idx)?.get_mut(k)
+        }
+        _ => None,
+    }
+}
