@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use anyhow::{anyhow, bail, Context as _, Result};
+use anyhow::{anyhow, bail, Result};
 use aris::fit::{fit, model_response, FitOptions, FitResult, Measured};
 use aris::frf::{unwrap_phase_deg, C64};
 use aris::params::ParameterSpace;

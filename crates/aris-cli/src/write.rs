@@ -594,11 +594,18 @@ fn locate<'d>(
     parts: &[&str],
 ) -> Option<&'d mut toml_edit::Item> {
     match parts {
-        [t, k] => match doc.get_mut(t)? {
-            // A rig file may write its one isolator as `[[isolator]]`.
-            toml_edit::Item::ArrayOfTables(a) if a.len() == 1 => a.get_mut(0)?.get_mut(k),
-            item => item.as_table_like_mut()?.get_mut(k),
-        },
+        [t, k] => {
+            let item = doc.get_mut(t)?;
+            if item.is_array_of_tables() {
+                // A rig file may write its one isolator as `[[isolator]]`.
+                let a = item.as_array_of_tables_mut()?;
+                if a.len() != 1 {
+                    return None;
+                }
+                return a.get_mut(0)?.get_mut(k);
+            }
+            item.as_table_like_mut()?.get_mut(k)
+        }
         [t, name, k] => {
             let arr = doc.get_mut(t)?.as_array_of_tables_mut()?;
             let idx = match arr

@@ -1170,11 +1170,10 @@ fn nelder_mead(
 ) -> Result<(Vec<f64>, bool, usize)> {
     use argmin::core::{Executor, State, TerminationReason, TerminationStatus};
     use argmin::solver::neldermead::NelderMead;
-    let n = u0.len();
     let mut simplex = vec![u0.to_vec()];
-    for j in 0..n {
+    for (j, &uj) in u0.iter().enumerate() {
         let mut v = u0.to_vec();
-        v[j] += if u0[j] > 0.5 { -step } else { step };
+        v[j] += if uj > 0.5 { -step } else { step };
         simplex.push(v);
     }
     let solver = NelderMead::new(simplex)

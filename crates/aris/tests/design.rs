@@ -268,3 +268,26 @@ fn bad_design_files_are_errors_with_key_and_span() {
         assert!(e.span().is_some(), "no span: {s}");
     }
 }
+
+/// Every example design file validates against the model it names in its first line.
+#[test]
+fn example_design_files_validate() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let mut n = 0;
+    for e in std::fs::read_dir(dir.join("designs")).unwrap() {
+        let path = e.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let first = text.lines().next().unwrap();
+        let model = first
+            .split_whitespace()
+            .find(|w| w.starts_with("examples/") && !w.contains("designs/"))
+            .unwrap_or_else(|| panic!("{}: first line names no model", path.display()));
+        let model =
+            std::fs::read_to_string(dir.join(model.trim_start_matches("examples/"))).unwrap();
+        let f = DesignFile::from_toml(&text).unwrap();
+        Problem::new(&f, ParameterSpace::from_toml(&model).unwrap(), None, None)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        n += 1;
+    }
+    assert!(n >= 3);
+}
