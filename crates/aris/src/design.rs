@@ -81,7 +81,13 @@ pub struct Variable {
 
 impl Variable {
     fn to_x(&self, u: f64) -> f64 {
-        let u = u.clamp(0.0, 1.0);
+        // The bounds themselves exactly (ln/exp would round them).
+        if u >= 1.0 {
+            return self.upper;
+        }
+        if u <= 0.0 {
+            return self.lower;
+        }
         let x = if self.log {
             (self.lower.ln() + u * (self.upper.ln() - self.lower.ln())).exp()
         } else {
@@ -894,11 +900,18 @@ impl Problem {
                 }
                 Constraint::Bound { variable } => {
                     let v = &self.variables[*variable];
-                    let x = changes
-                        .iter()
-                        .find(|(i, _)| *i == v.indices[0])
-                        .map_or(f64::NAN, |c| c.1);
-                    (x, (x - v.lower).min(v.upper - x), v.upper - v.lower)
+                    // The value of the driven parameter closest to a bound (several for
+                    // an `isolator.*` variable, each solved for its own isolator).
+                    let mut worst = (f64::NAN, f64::INFINITY);
+                    for (i, x) in changes {
+                        if v.indices.contains(i) {
+                            let m = (x - v.lower).min(v.upper - x);
+                            if m < worst.1 {
+                                worst = (*x, m);
+                            }
+                        }
+                    }
+                    (worst.0, worst.1, v.upper - v.lower)
                 }
             };
             if !(v.0.is_finite() && v.1.is_finite()) {
@@ -1423,9 +1436,11 @@ pub fn design(p: &Problem, progress: &dyn Fn(usize)) -> Result<DesignResult> {
                 .iter()
                 .find(|w| w.indices.contains(&i))
                 .expect("driven");
-            let at_bound = if !var.eliminated && v <= var.lower {
+            // Within 1e-6 of the range: the search's resolution on an active bound.
+            let tol = 1e-6 * (var.upper - var.lower);
+            let at_bound = if !var.eliminated && v <= var.lower + tol {
                 Some("lower".to_string())
-            } else if !var.eliminated && v >= var.upper {
+            } else if !var.eliminated && v >= var.upper - tol {
                 Some("upper".to_string())
             } else {
                 None
