@@ -93,6 +93,8 @@ pub fn run(a: &DesignArgs) -> Result<()> {
         let values: Vec<(String, f64)> = r
             .parameters
             .iter()
+            // A value the design left as it was (an isolator already tuned) is not rewritten.
+            .filter(|p| p.after != p.before)
             .map(|p| (p.path.clone(), p.after))
             .collect();
         let text = crate::write::set_toml_values(&source, &values, "designed")?;

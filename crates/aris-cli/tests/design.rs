@@ -210,3 +210,37 @@ fn infeasible_requirements_name_the_constraint_and_write_nothing() {
     assert!(stderr.contains("not written"), "{stderr}");
     assert!(!out.exists());
 }
+
+/// Every example design converges from its model (the model is named on its first line).
+#[test]
+fn every_example_design_converges() {
+    for e in std::fs::read_dir(examples().join("designs")).unwrap() {
+        let path = e.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let model = text
+            .lines()
+            .next()
+            .unwrap()
+            .split_whitespace()
+            .find(|w| w.starts_with("examples/") && !w.contains("designs/"))
+            .unwrap()
+            .trim_start_matches("examples/")
+            .to_string();
+        let out = aris()
+            .args(["--json", "design", &ex(&model)])
+            .arg(&path)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}: {}",
+            path.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let r: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(r["status"]["status"], "converged", "{}", path.display());
+        for c in r["constraints"].as_array().unwrap() {
+            assert_eq!(c["met"], true, "{}: {c}", path.display());
+        }
+    }
+}
