@@ -888,7 +888,7 @@ fn present_sensitivity(ctx: &Ctx, r: &[Sensitivities]) -> Result<()> {
                 ));
             }
             Ok(format!(
-                "<p>Exact derivatives (Eq. 2 / 5 with dual numbers), not finite differences.</p><h2>Tornado plot</h2>{fig}<h2>Ranked sensitivities</h2>{h}"
+                "<p>Exact derivatives (the dual-number tangent of the model and the implicit-function and envelope theorems; Eq. 2 / 5 with dual numbers for the undamped antiresonance), not finite differences.</p><h2>Tornado plot</h2>{fig}<h2>Ranked sensitivities</h2>{h}"
             ))
         },
     )?;
@@ -897,7 +897,7 @@ fn present_sensitivity(ctx: &Ctx, r: &[Sensitivities]) -> Result<()> {
     }
     for s in r {
         crate::outln!(
-            "{} = {:.6} at the file's design; S = ∂ln(metric)/∂ln(p), % per %, exact (Eq. 2 / 5 with dual numbers)",
+            "{} = {:.6} at the file's design; S = ∂ln(metric)/∂ln(p), % per %, exact (dual-number tangent, no finite differences)",
             s.metric,
             s.value
         );

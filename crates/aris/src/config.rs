@@ -1172,13 +1172,19 @@ pub(crate) fn isolator(
         }
     };
     if let Some(z) = zeta {
-        let c = 2.0 * z * (iso.k_tot() * m_r).sqrt();
+        let c = damping_from_ratio(z, iso.k_tot(), m_r);
         match &mut iso {
             Isolator::Mechanical(m) => m.c_d = c,
             Isolator::Hydraulic(h) => h.c_d = c,
         }
     }
     Ok((iso, zeta))
+}
+
+/// The isolator spring's damping from `zeta_tot`: `c_D = 2 ζ_tot √(k_tot M_R)`, N·s/m (generic
+/// so that [`crate::tangent`] differentiates the same formula).
+pub fn damping_from_ratio<T: crate::tangent::Scalar>(zeta: T, k_tot: T, m_r: T) -> T {
+    zeta * 2.0 * (k_tot * m_r).sqrt()
 }
 
 /// Smallest nonzero magnitude of a combination coefficient in a generic file.

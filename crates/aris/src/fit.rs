@@ -30,10 +30,12 @@
 //! crate (MINPACK's `lmder` design) with at most [`FitOptions::max_evaluations`] residual
 //! evaluations.
 //!
-//! **Jacobian: central differences**, `∂r/∂θ_j ≈ (r(θ + h e_j) − r(θ − h e_j)) / 2h` with
-//! `h = 1e-5` in `ln p` (a relative step of 1e-5: truncation error ∝ h² ≈ 1e-10, round-off of
-//! the direct solve ∝ 1e-15/h ≈ 1e-10). Exact derivatives of the frequency response (an
-//! adjoint through the dynamic stiffness) are future work.
+//! **Jacobian: exact.** With `r = √w ln(H/D)`, `∂r/∂θ_j = √w · p_j (∂H/∂p_j) / H`, and
+//! `∂H/∂p` comes from the model's dual-number tangent and the bordered direct solve of
+//! [`crate::tangent`] (no step size; tests hold it against central differences to 1e-6). A
+//! file whose parameters have no exact tangent yet (a system file's nodal parameters) falls
+//! back to central differences, `h = 1e-5` in `ln p` (truncation ∝ h² ≈ 1e-10, round-off
+//! ∝ 1e-15/h ≈ 1e-10), and [`FitResult::jacobian`] says which was used.
 //!
 //! # Uncertainty
 //!
@@ -289,7 +291,62 @@ impl Setup<'_> {
         Ok(r)
     }
 
-    fn jacobian(&self, theta: &[f64]) -> Result<DMatrix<f64>> {
+    /// The exact Jacobian: `∂r_k/∂θ_j = √w_k · p_j (∂H/∂p_j)(f_k) / H(f_k)` (real and
+    /// imaginary parts), ∂H/∂p from the model's tangent ([`crate::tangent`]); 0 for a
+    /// parameter clamped outside its bounds. A model without an exact tangent (a system
+    /// file's parameters) falls back to [`Setup::jacobian_central`] and says so in `how`.
+    fn jacobian(&self, theta: &[f64]) -> Result<(DMatrix<f64>, bool)> {
+        let model = self.model(theta)?;
+        let values = self.values(theta);
+        let zeta: Vec<String> = self
+            .space
+            .parameters()
+            .iter()
+            .filter(|p| p.path.ends_with(".zeta_tot"))
+            .map(|p| p.path.clone())
+            .collect();
+        let out_name = &model.linear.outputs()[self.output].name;
+        let in_name = &model.linear.inputs()[self.input].name;
+        let m = 2 * self.freqs.len();
+        let mut j = DMatrix::zeros(m, theta.len());
+        for c in 0..theta.len() {
+            let path = &self.space.parameters()[self.index[c]].path;
+            let tg = match crate::sensitivity::tangents(&model, &zeta, path) {
+                Ok(t) => t,
+                Err(Error::InvalidArgument { .. }) => {
+                    return Ok((self.jacobian_central(theta)?, false))
+                }
+                Err(e) => return Err(e),
+            };
+            if !(self.lo[c]..=self.hi[c]).contains(&theta[c]) {
+                continue;
+            }
+            let o = tg.names.1.iter().position(|n| n == out_name);
+            let i = tg.names.0.iter().position(|n| n == in_name);
+            let (Some(o), Some(i)) = (o, i) else {
+                return Ok((self.jacobian_central(theta)?, false));
+            };
+            for (k, f) in self.freqs.iter().enumerate() {
+                let d = tg
+                    .model
+                    .at(C64::new(0.0, std::f64::consts::TAU * f), o, i)?;
+                if d.h.norm() == 0.0 {
+                    return Err(Error::Untrusted {
+                        what: "the fit Jacobian".into(),
+                        condition: format!("the model's |H| is 0 at {f} Hz"),
+                    });
+                }
+                let g = d.h_p * values[c] / d.h;
+                j[(2 * k, c)] = self.sqrt_w[k] * g.re;
+                j[(2 * k + 1, c)] = self.sqrt_w[k] * g.im;
+            }
+        }
+        Ok((j, true))
+    }
+
+    /// Central differences of the residuals in `θ = ln p` (step [`LOG_STEP`]): the test
+    /// reference of the exact Jacobian, and its fallback where no exact tangent exists.
+    fn jacobian_central(&self, theta: &[f64]) -> Result<DMatrix<f64>> {
         let n = theta.len();
         let m = 2 * self.freqs.len();
         let mut j = DMatrix::zeros(m, n);
@@ -354,7 +411,7 @@ impl LeastSquaresProblem<f64, na34::Dyn, na34::Dyn> for Problem<'_, '_> {
 
     fn jacobian(&self) -> Option<na34::DMatrix<f64>> {
         *self.jacobians.borrow_mut() += 1;
-        let j = self.keep(self.setup.jacobian(self.theta.as_slice()))?;
+        let j = self.keep(self.setup.jacobian(self.theta.as_slice()))?.0;
         Some(na34::DMatrix::from_column_slice(
             j.nrows(),
             j.ncols(),
@@ -536,7 +593,7 @@ pub fn fit(
     };
     let iterations = *problem.jacobians.borrow();
     let r = setup.residuals(&theta)?;
-    let j = setup.jacobian(&theta)?;
+    let (j, exact) = setup.jacobian(&theta)?;
     let m = r.len();
     let rss: f64 = r.iter().map(|x| x * x).sum();
     let values = setup.values(&theta);
@@ -626,9 +683,11 @@ pub fn fit(
         antiresonance_hz,
         resonance_hz,
         identifiability_warning,
-        jacobian: format!(
-            "central differences in ln p, step {LOG_STEP:e} (exact derivatives are future work)"
-        ),
+        jacobian: if exact {
+            "exact (dual-number tangent of the model, ∂H/∂p by the bordered direct solve)".into()
+        } else {
+            format!("central differences in ln p, step {LOG_STEP:e} (this file's parameters have no exact tangent yet)")
+        },
     })
 }
 
@@ -788,6 +847,61 @@ mod tests {
             "isolator.m_d".to_string(),
         ];
         (space, paths)
+    }
+
+    #[test]
+    fn the_exact_jacobian_equals_central_differences() {
+        // Reference: central differences of the residuals, step 1e-5 in ln p (truncation
+        // ∝ h² ≈ 1e-10, round-off ∝ 1e-15/h ≈ 1e-10): agreement to 1e-6 of the column's
+        // largest entry. Away from the data (θ ≠ 0) so that the residuals are not zero.
+        for src in [HYD, MECH] {
+            let space = ParameterSpace::from_toml(src).unwrap();
+            let index: Vec<usize> = space
+                .parameters()
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| p.value > 0.0 && p.path != "rotor.rpm")
+                .map(|(i, _)| i)
+                .collect();
+            let freqs = log_freqs(5.0, 80.0, 30);
+            let data = synthetic(&space, &freqs);
+            let o = space
+                .base()
+                .linear
+                .output_index(&space.base().default_channels()[0])
+                .unwrap();
+            let n = index.len();
+            let setup = Setup {
+                space: &space,
+                start: index.iter().map(|&i| space.parameters()[i].value).collect(),
+                index,
+                lo: vec![-5.0; n],
+                hi: vec![5.0; n],
+                output: o,
+                input: 0,
+                sqrt_w: vec![1.0; freqs.len()],
+                freqs,
+                data,
+            };
+            let theta: Vec<f64> = (0..n).map(|j| 0.05 * ((j % 3) as f64 - 1.0)).collect();
+            let (exact, is_exact) = setup.jacobian(&theta).unwrap();
+            assert!(is_exact);
+            let cd = setup.jacobian_central(&theta).unwrap();
+            for c in 0..n {
+                let scale = (0..exact.nrows())
+                    .map(|r| cd[(r, c)].abs())
+                    .fold(0.0, f64::max);
+                for r in 0..exact.nrows() {
+                    assert!(
+                        (exact[(r, c)] - cd[(r, c)]).abs() <= 1e-6 * scale + 1e-12,
+                        "{}: row {r}: exact {} vs central {}",
+                        space.parameters()[setup.index[c]].path,
+                        exact[(r, c)],
+                        cd[(r, c)]
+                    );
+                }
+            }
+        }
     }
 
     #[test]

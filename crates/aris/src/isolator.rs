@@ -13,23 +13,34 @@
 #![allow(non_snake_case)]
 
 use crate::error::{Error, Result};
-use crate::system::{Element, ElementKind, LinearModel};
+use crate::system::LinearModel;
+use crate::tangent::{spring, ElementSink, Part, Scalar};
 
-/// A spring of stiffness `k` (N/m), or a rigid link when `k` is infinite.
-fn spring(name: String, k: f64, on: Vec<(usize, f64)>) -> Element {
-    if k.is_infinite() {
-        Element::new(name, ElementKind::Rigid, on)
+/// Compliance `g = 1/k`, 0 for a rigid (infinite) stiffness.
+fn compliance<T: Scalar>(k: T) -> T {
+    if k.re().is_infinite() {
+        T::zero()
     } else {
-        Element::new(name, ElementKind::Spring(k), on)
+        k.recip()
     }
 }
 
-fn compliance(k: f64) -> f64 {
-    if k.is_infinite() {
-        0.0
-    } else {
-        1.0 / k
-    }
+/// The isolators' values are generic over the scalar `T` (`f64` by default, the validated
+/// model; a dual number for the exact tangent of [`crate::tangent`]): one builder, one source
+/// of truth. `map` converts field by field with the field's key (`"m_d"`, …).
+macro_rules! field_map {
+    ($ty:ident, [$($f:ident),* $(,)?]) => {
+        impl $ty<f64> {
+            /// The keys of its values, as the file names them.
+            pub const KEYS: &'static [&'static str] = &[$(stringify!($f)),*];
+
+            /// The same isolator with each value `v` of key `k` replaced by `f(k, v)` (e.g.
+            /// a dual number seeded on one key).
+            pub fn map<U>(&self, f: impl Fn(&'static str, f64) -> U) -> $ty<U> {
+                $ty { $($f: f(stringify!($f), self.$f)),* }
+            }
+        }
+    };
 }
 
 /// Mechanical-pendulum isolator (paper section 4, Fig. 5, Eq. 1, Appendix A).
@@ -47,56 +58,99 @@ fn compliance(k: f64) -> f64 {
 /// | M_D | z_D |
 /// | I_D | φ_D |
 #[derive(Debug, Clone, PartialEq)]
-pub struct Mechanical {
+pub struct Mechanical<T = f64> {
     /// Pendulum mass M_D, kg.
-    pub m_d: f64,
+    pub m_d: T,
     /// Moment of inertia of the pendulum bar I_D, kg·m².
-    pub i_d: f64,
+    pub i_d: T,
     /// Pendulum bar length R_D, m.
-    pub r_d: f64,
+    pub r_d: T,
     /// Distance between the pendulum bearings e, m.
-    pub e: f64,
+    pub e: T,
     /// Isolator spring stiffness k_D, N/m.
-    pub k_d: f64,
+    pub k_d: T,
     /// Isolator spring damping c_D, N·s/m.
-    pub c_d: f64,
+    pub c_d: T,
     /// Fuselage-side bearing radial stiffness k_F, N/m (∞: rigid).
-    pub k_f: f64,
+    pub k_f: T,
     /// Fuselage-side bearing radial damping c_F, N·s/m.
-    pub c_f: f64,
+    pub c_f: T,
     /// Gearbox-side bearing radial stiffness k_R, N/m (∞: rigid).
-    pub k_r: f64,
+    pub k_r: T,
     /// Gearbox-side bearing radial damping c_R, N·s/m.
-    pub c_r: f64,
+    pub c_r: T,
     /// Torsional stiffness of one pendulum bearing k_T, N·m/rad.
-    pub k_t: f64,
+    pub k_t: T,
     /// Torsional damping of one pendulum bearing c_T, N·m·s/rad.
-    pub c_t: f64,
+    pub c_t: T,
 }
 
-impl Mechanical {
+field_map!(
+    Mechanical,
+    [m_d, i_d, r_d, e, k_d, c_d, k_f, c_f, k_r, c_r, k_t, c_t]
+);
+
+impl<T: Scalar> Mechanical<T> {
     /// Lever ratio Q_R = R_D / e.
-    pub fn lever_ratio(&self) -> f64 {
+    pub fn lever_ratio(&self) -> T {
         self.r_d / self.e
     }
 
     /// k_T* = 2 k_T / e², N/m.
-    pub fn k_t_star(&self) -> f64 {
-        2.0 * self.k_t / (self.e * self.e)
+    pub fn k_t_star(&self) -> T {
+        self.k_t * 2.0 / (self.e * self.e)
     }
 
     /// I_D* = I_D / e², kg.
-    pub fn i_d_star(&self) -> f64 {
+    pub fn i_d_star(&self) -> T {
         self.i_d / (self.e * self.e)
     }
 
     /// Total isolator stiffness (Eq. 2): `k_tot = k_D + 1/(1/k_F + 1/k_R + 1/k_T*)`, N/m.
-    pub fn k_tot(&self) -> f64 {
+    pub fn k_tot(&self) -> T {
         let kts = self.k_t_star();
         let g = compliance(self.k_f) + compliance(self.k_r);
-        self.k_d + kts / (1.0 + kts * g)
+        self.k_d + kts / (kts * g + 1.0)
     }
 
+    /// Adds `z_D` and `φ_D` (named `{prefix}z_d`, `{prefix}phi_d`) and the isolator's
+    /// elements between coordinates `zr` and `zf` to any element sink (the f64 model or its
+    /// tangent). Returns `(z_D, φ_D)`.
+    pub fn build<S: ElementSink<T>>(
+        &self,
+        model: &mut S,
+        prefix: &str,
+        zr: usize,
+        zf: usize,
+    ) -> Result<(usize, usize)> {
+        let zd = model.coordinate(&format!("{prefix}z_d"));
+        let ph = model.coordinate(&format!("{prefix}phi_d"));
+        let p = |s: &str| format!("{prefix}isolator.{s}");
+        let one = T::one();
+        let rd = self.r_d;
+        let spring_rel = vec![(zr, one), (zf, -one)];
+        let bear_r = vec![(zd, one), (ph, -rd), (zr, -one)];
+        let bear_f = vec![(zd, one), (ph, -(rd - self.e)), (zf, -one)];
+        let els = [
+            (p("k_d"), Part::Spring(self.k_d), spring_rel.clone()),
+            (p("c_d"), Part::Damper(self.c_d), spring_rel),
+            (p("k_r"), spring(self.k_r), bear_r.clone()),
+            (p("c_r"), Part::Damper(self.c_r), bear_r),
+            (p("k_f"), spring(self.k_f), bear_f.clone()),
+            (p("c_f"), Part::Damper(self.c_f), bear_f),
+            (p("k_t"), Part::Spring(self.k_t * 2.0), vec![(ph, one)]),
+            (p("c_t"), Part::Damper(self.c_t * 2.0), vec![(ph, one)]),
+            (p("m_d"), Part::Inertia(self.m_d), vec![(zd, one)]),
+            (p("i_d"), Part::Inertia(self.i_d), vec![(ph, one)]),
+        ];
+        for (name, part, on) in els {
+            model.element(name, part, on)?;
+        }
+        Ok((zd, ph))
+    }
+}
+
+impl Mechanical {
     /// Eq. (2) solved for the pendulum mass M_D (kg) that tunes the isolator to ω_a (rad/s).
     ///
     /// Written with compliances g_F = 1/k_F, g_R = 1/k_R (numerator and denominator of Eq. 2
@@ -192,37 +246,7 @@ impl Mechanical {
         zr: usize,
         zf: usize,
     ) -> Result<(usize, usize)> {
-        let zd = model.coordinate(&format!("{prefix}z_d"));
-        let ph = model.coordinate(&format!("{prefix}phi_d"));
-        let p = |s: &str| format!("{prefix}isolator.{s}");
-        let rd = self.r_d;
-        let spring_rel = vec![(zr, 1.0), (zf, -1.0)];
-        let bear_r = vec![(zd, 1.0), (ph, -rd), (zr, -1.0)];
-        let bear_f = vec![(zd, 1.0), (ph, -(rd - self.e)), (zf, -1.0)];
-        let els = [
-            Element::new(p("k_d"), ElementKind::Spring(self.k_d), spring_rel.clone()),
-            Element::new(p("c_d"), ElementKind::Damper(self.c_d), spring_rel),
-            spring(p("k_r"), self.k_r, bear_r.clone()),
-            Element::new(p("c_r"), ElementKind::Damper(self.c_r), bear_r),
-            spring(p("k_f"), self.k_f, bear_f.clone()),
-            Element::new(p("c_f"), ElementKind::Damper(self.c_f), bear_f),
-            Element::new(
-                p("k_t"),
-                ElementKind::Spring(2.0 * self.k_t),
-                vec![(ph, 1.0)],
-            ),
-            Element::new(
-                p("c_t"),
-                ElementKind::Damper(2.0 * self.c_t),
-                vec![(ph, 1.0)],
-            ),
-            Element::new(p("m_d"), ElementKind::Inertia(self.m_d), vec![(zd, 1.0)]),
-            Element::new(p("i_d"), ElementKind::Inertia(self.i_d), vec![(ph, 1.0)]),
-        ];
-        for e in els {
-            model.add(e)?;
-        }
-        Ok((zd, ph))
+        self.build(model, prefix, zr, zf)
     }
 }
 
@@ -243,47 +267,88 @@ impl Mechanical {
 /// finite and infinite k_v alike: `Δp = k_v ξ + c_v ξ̇ = −(M_D z̈_D + k_z (z_D − z_R) +
 /// c_z (ż_D − ż_R)) / A_s` (Pa).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Hydraulic {
+pub struct Hydraulic<T = f64> {
     /// Pendulum mass M_D, kg.
-    pub m_d: f64,
+    pub m_d: T,
     /// Effective area of the primary bellows A_p, m².
-    pub a_p: f64,
+    pub a_p: T,
     /// Effective area of the secondary bellows A_s, m².
-    pub a_s: f64,
+    pub a_s: T,
     /// Isolator spring stiffness k_D, N/m.
-    pub k_d: f64,
+    pub k_d: T,
     /// Isolator spring damping c_D, N·s/m.
-    pub c_d: f64,
+    pub c_d: T,
     /// Primary bellows axial stiffness k_p, N/m.
-    pub k_p: f64,
+    pub k_p: T,
     /// Secondary bellows axial stiffness k_s, N/m.
-    pub k_s: f64,
+    pub k_s: T,
     /// Secondary bellows axial damping c_s, N·s/m.
-    pub c_s: f64,
+    pub c_s: T,
     /// Additional spring stiffness k_z, N/m.
-    pub k_z: f64,
+    pub k_z: T,
     /// Additional spring damping c_z, N·s/m.
-    pub c_z: f64,
+    pub c_z: T,
     /// Volume stiffness of the fluid and bellows k_v, N/m (∞: incompressible).
-    pub k_v: f64,
+    pub k_v: T,
     /// Volume damping c_v, N·s/m.
-    pub c_v: f64,
+    pub c_v: T,
 }
 
-impl Hydraulic {
+field_map!(
+    Hydraulic,
+    [m_d, a_p, a_s, k_d, c_d, k_p, k_s, c_s, k_z, c_z, k_v, c_v]
+);
+
+impl<T: Scalar> Hydraulic<T> {
     /// Area ratio Q_A = A_p / A_s.
-    pub fn area_ratio(&self) -> f64 {
+    pub fn area_ratio(&self) -> T {
         self.a_p / self.a_s
     }
 
     /// Total isolator stiffness of Eq. (5): `k_tot = k_D + k_p + Q²(k_s + k_z k_v/(k_z + k_v))`,
     /// written as `k_z/(1 + k_z g_v)` with g_v = 1/k_v so that k_v = ∞ gives Eq. (6)'s.
-    pub fn k_tot(&self) -> f64 {
+    pub fn k_tot(&self) -> T {
         let q = self.area_ratio();
         let gv = compliance(self.k_v);
-        self.k_d + self.k_p + q * q * (self.k_s + self.k_z / (1.0 + self.k_z * gv))
+        self.k_d + self.k_p + q * q * (self.k_s + self.k_z / (self.k_z * gv + 1.0))
     }
 
+    /// Adds `z_D` (named `{prefix}z_d`) and the isolator's elements between `zr` and `zf` to
+    /// any element sink.
+    pub fn build<S: ElementSink<T>>(
+        &self,
+        model: &mut S,
+        prefix: &str,
+        zr: usize,
+        zf: usize,
+    ) -> Result<usize> {
+        let zd = model.coordinate(&format!("{prefix}z_d"));
+        let p = |s: &str| format!("{prefix}isolator.{s}");
+        let one = T::one();
+        let q = self.area_ratio();
+        let rel = vec![(zr, one), (zf, -one)];
+        let sec = vec![(zr, q), (zf, -q)];
+        let add = vec![(zr, one), (zd, -one)];
+        let xi = vec![(zr, q - 1.0), (zf, -q), (zd, one)];
+        let els = [
+            (p("k_d+k_p"), Part::Spring(self.k_d + self.k_p), rel.clone()),
+            (p("c_d"), Part::Damper(self.c_d), rel),
+            (p("k_s"), Part::Spring(self.k_s), sec.clone()),
+            (p("c_s"), Part::Damper(self.c_s), sec),
+            (p("k_z"), Part::Spring(self.k_z), add.clone()),
+            (p("c_z"), Part::Damper(self.c_z), add),
+            (p("k_v"), spring(self.k_v), xi.clone()),
+            (p("c_v"), Part::Damper(self.c_v), xi),
+            (p("m_d"), Part::Inertia(self.m_d), vec![(zd, one)]),
+        ];
+        for (name, part, on) in els {
+            model.element(name, part, on)?;
+        }
+        Ok(zd)
+    }
+}
+
+impl Hydraulic {
     /// Total stiffness of Eq. (6) (incompressible fluid): `k_D + k_p + Q²(k_s + k_z)`, N/m.
     pub fn k_tot_incompressible(&self) -> f64 {
         let q = self.area_ratio();
@@ -323,42 +388,37 @@ impl Hydraulic {
         zr: usize,
         zf: usize,
     ) -> Result<usize> {
-        let zd = model.coordinate(&format!("{prefix}z_d"));
-        let p = |s: &str| format!("{prefix}isolator.{s}");
-        let q = self.area_ratio();
-        let rel = vec![(zr, 1.0), (zf, -1.0)];
-        let sec = vec![(zr, q), (zf, -q)];
-        let add = vec![(zr, 1.0), (zd, -1.0)];
-        let xi = vec![(zr, q - 1.0), (zf, -q), (zd, 1.0)];
-        let els = [
-            Element::new(
-                p("k_d+k_p"),
-                ElementKind::Spring(self.k_d + self.k_p),
-                rel.clone(),
-            ),
-            Element::new(p("c_d"), ElementKind::Damper(self.c_d), rel),
-            Element::new(p("k_s"), ElementKind::Spring(self.k_s), sec.clone()),
-            Element::new(p("c_s"), ElementKind::Damper(self.c_s), sec),
-            Element::new(p("k_z"), ElementKind::Spring(self.k_z), add.clone()),
-            Element::new(p("c_z"), ElementKind::Damper(self.c_z), add),
-            spring(p("k_v"), self.k_v, xi.clone()),
-            Element::new(p("c_v"), ElementKind::Damper(self.c_v), xi),
-            Element::new(p("m_d"), ElementKind::Inertia(self.m_d), vec![(zd, 1.0)]),
-        ];
-        for e in els {
-            model.add(e)?;
-        }
-        Ok(zd)
+        self.build(model, prefix, zr, zf)
     }
 }
 
 /// One of the paper's isolators.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Isolator {
+pub enum Isolator<T = f64> {
     /// Mechanical pendulum (section 4).
-    Mechanical(Mechanical),
+    Mechanical(Mechanical<T>),
     /// Hydraulic bellows (section 5).
-    Hydraulic(Hydraulic),
+    Hydraulic(Hydraulic<T>),
+}
+
+impl<T: Scalar> Isolator<T> {
+    /// Total stiffness k_tot by the exact equation's definition, N/m.
+    pub fn k_tot(&self) -> T {
+        match self {
+            Isolator::Mechanical(m) => m.k_tot(),
+            Isolator::Hydraulic(h) => h.k_tot(),
+        }
+    }
+}
+
+impl Isolator {
+    /// The same isolator with each value `v` of key `k` replaced by `f(k, v)`.
+    pub fn map<U>(&self, f: impl Fn(&'static str, f64) -> U) -> Isolator<U> {
+        match self {
+            Isolator::Mechanical(m) => Isolator::Mechanical(m.map(f)),
+            Isolator::Hydraulic(h) => Isolator::Hydraulic(h.map(f)),
+        }
+    }
 }
 
 /// The paper's closed-form tuning of one isolator.
@@ -408,14 +468,6 @@ impl Isolator {
         match self {
             Isolator::Mechanical(m) => m.m_d,
             Isolator::Hydraulic(h) => h.m_d,
-        }
-    }
-
-    /// Total stiffness k_tot by the exact equation's definition, N/m.
-    pub fn k_tot(&self) -> f64 {
-        match self {
-            Isolator::Mechanical(m) => m.k_tot(),
-            Isolator::Hydraulic(h) => h.k_tot(),
         }
     }
 

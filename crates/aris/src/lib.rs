@@ -72,6 +72,7 @@ pub mod study;
 pub mod study_file;
 pub mod system;
 mod system_config;
+pub mod tangent;
 pub mod time;
 pub mod tuning;
 pub mod uff;

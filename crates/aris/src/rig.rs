@@ -17,27 +17,28 @@
 
 use crate::error::Result;
 use crate::isolator::Isolator;
-use crate::system::{Element, ElementKind, Input, LinearModel, Output, Quantity};
+use crate::system::LinearModel;
+use crate::tangent::{ElementSink, Part, Scalar};
 
 /// The test rig's masses and springs.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Rig {
+pub struct Rig<T = f64> {
     /// Rotor-transmission mass M_R, kg.
-    pub m_r: f64,
+    pub m_r: T,
     /// Fuselage mass M_F, kg.
-    pub m_f: f64,
+    pub m_f: T,
     /// Air spring under M_R, N/m.
-    pub k_air: f64,
+    pub k_air: T,
     /// Air spring damping, N·s/m.
-    pub c_air: f64,
+    pub c_air: T,
     /// Leaf-spring guide of M_R, N/m.
-    pub k_leaf_r: f64,
+    pub k_leaf_r: T,
     /// Its damping, N·s/m.
-    pub c_leaf_r: f64,
+    pub c_leaf_r: T,
     /// Leaf-spring guide of M_F, N/m.
-    pub k_leaf_f: f64,
+    pub k_leaf_f: T,
     /// Its damping, N·s/m.
-    pub c_leaf_f: f64,
+    pub c_leaf_f: T,
 }
 
 /// Name of the rig's input: the shaker force on M_R.
@@ -62,96 +63,113 @@ impl Rig {
         }
     }
 
+    /// The keys of its values, as the file names them.
+    pub const KEYS: &'static [&'static str] = &[
+        "m_r", "m_f", "k_air", "c_air", "k_leaf_r", "c_leaf_r", "k_leaf_f", "c_leaf_f",
+    ];
+
+    /// The same rig with each value `v` of key `k` replaced by `f(k, v)`.
+    pub fn map<U>(&self, f: impl Fn(&'static str, f64) -> U) -> Rig<U> {
+        Rig {
+            m_r: f("m_r", self.m_r),
+            m_f: f("m_f", self.m_f),
+            k_air: f("k_air", self.k_air),
+            c_air: f("c_air", self.c_air),
+            k_leaf_r: f("k_leaf_r", self.k_leaf_r),
+            c_leaf_r: f("c_leaf_r", self.c_leaf_r),
+            k_leaf_f: f("k_leaf_f", self.k_leaf_f),
+            c_leaf_f: f("c_leaf_f", self.c_leaf_f),
+        }
+    }
+
     /// The reference for isolation efficiency: the same rig with the isolator replaced by a
     /// rigid link (z_R = z_F, eliminated exactly) and without the isolator's own masses. For a
     /// free-free rig its transmissibility is M_F / (M_R + M_F) at every frequency.
     pub fn rigid_model(&self) -> Result<LinearModel> {
         let mut m = LinearModel::new();
-        let zr = m.coordinate("z_r");
-        let zf = m.coordinate("z_f");
-        self.add_rig_elements(&mut m, zr, zf)?;
-        m.add(Element::new(
-            "rigid link",
-            ElementKind::Rigid,
-            vec![(zr, 1.0), (zf, -1.0)],
-        ))?;
-        m.add_input(Input {
-            name: INPUT.into(),
-            on: vec![(zr, 1.0)],
-        })?;
-        m.add_output(Output::of(
-            TRANSMISSIBILITY,
-            "1",
-            Quantity::Acceleration,
-            vec![(zf, self.m_f)],
-        ))?;
+        self.build_rigid(&mut m)?;
         Ok(m)
-    }
-
-    fn add_rig_elements(&self, m: &mut LinearModel, zr: usize, zf: usize) -> Result<()> {
-        let els = [
-            ("rig.m_r", ElementKind::Inertia(self.m_r), zr),
-            ("rig.m_f", ElementKind::Inertia(self.m_f), zf),
-            ("rig.k_air", ElementKind::Spring(self.k_air), zr),
-            ("rig.c_air", ElementKind::Damper(self.c_air), zr),
-            ("rig.k_leaf_r", ElementKind::Spring(self.k_leaf_r), zr),
-            ("rig.c_leaf_r", ElementKind::Damper(self.c_leaf_r), zr),
-            ("rig.k_leaf_f", ElementKind::Spring(self.k_leaf_f), zf),
-            ("rig.c_leaf_f", ElementKind::Damper(self.c_leaf_f), zf),
-        ];
-        for (name, kind, at) in els {
-            m.add(Element::new(name, kind, vec![(at, 1.0)]))?;
-        }
-        Ok(())
     }
 
     /// The rig with `isolator` between M_R and M_F, as a linear model with the channels above.
     pub fn model(&self, isolator: &Isolator) -> Result<LinearModel> {
         let mut m = LinearModel::new();
+        self.build(&mut m, isolator)?;
+        Ok(m)
+    }
+}
+
+impl<T: Scalar> Rig<T> {
+    /// [`Rig::rigid_model`] into any element sink.
+    pub fn build_rigid<S: ElementSink<T>>(&self, m: &mut S) -> Result<()> {
+        let one = T::one();
         let zr = m.coordinate("z_r");
         let zf = m.coordinate("z_f");
-        self.add_rig_elements(&mut m, zr, zf)?;
-        m.add_input(Input {
-            name: INPUT.into(),
-            on: vec![(zr, 1.0)],
-        })?;
-        let acc = Quantity::Acceleration;
-        m.add_output(Output::of(TRANSMISSIBILITY, "1", acc, vec![(zf, self.m_f)]))?;
-        let zd = match isolator {
-            Isolator::Mechanical(mech) => mech.add_to(&mut m, "", zr, zf)?.0,
-            Isolator::Hydraulic(h) => h.add_to(&mut m, "", zr, zf)?,
+        self.add_rig_elements(m, zr, zf)?;
+        m.element(
+            "rigid link".into(),
+            Part::Rigid,
+            vec![(zr, one), (zf, -one)],
+        )?;
+        m.input(INPUT, vec![(zr, one)])?;
+        m.output(TRANSMISSIBILITY, "1", vec![], vec![], vec![(zf, self.m_f)])
+    }
+
+    fn add_rig_elements<S: ElementSink<T>>(&self, m: &mut S, zr: usize, zf: usize) -> Result<()> {
+        let els = [
+            ("rig.m_r", Part::Inertia(self.m_r), zr),
+            ("rig.m_f", Part::Inertia(self.m_f), zf),
+            ("rig.k_air", Part::Spring(self.k_air), zr),
+            ("rig.c_air", Part::Damper(self.c_air), zr),
+            ("rig.k_leaf_r", Part::Spring(self.k_leaf_r), zr),
+            ("rig.c_leaf_r", Part::Damper(self.c_leaf_r), zr),
+            ("rig.k_leaf_f", Part::Spring(self.k_leaf_f), zf),
+            ("rig.c_leaf_f", Part::Damper(self.c_leaf_f), zf),
+        ];
+        for (name, kind, at) in els {
+            m.element(name.into(), kind, vec![(at, T::one())])?;
+        }
+        Ok(())
+    }
+
+    /// [`Rig::model`] into any element sink.
+    pub fn build<S: ElementSink<T>>(&self, m: &mut S, isolator: &Isolator<T>) -> Result<()> {
+        let one = T::one();
+        let zr = m.coordinate("z_r");
+        let zf = m.coordinate("z_f");
+        self.add_rig_elements(m, zr, zf)?;
+        m.input(INPUT, vec![(zr, one)])?;
+        m.output(TRANSMISSIBILITY, "1", vec![], vec![], vec![(zf, self.m_f)])?;
+        let (zd, ph) = match isolator {
+            Isolator::Mechanical(mech) => {
+                let (zd, ph) = mech.build(m, "", zr, zf)?;
+                (zd, Some(ph))
+            }
+            Isolator::Hydraulic(h) => (h.build(m, "", zr, zf)?, None),
         };
-        m.add_output(Output::of("acc_r", "m/s²/N", acc, vec![(zr, 1.0)]))?;
-        m.add_output(Output::of("acc_f", "m/s²/N", acc, vec![(zf, 1.0)]))?;
-        m.add_output(Output::of("acc_d", "m/s²/N", acc, vec![(zd, 1.0)]))?;
-        m.add_output(Output::of(
-            "dz",
-            "m/N",
-            Quantity::Displacement,
-            vec![(zf, 1.0), (zr, -1.0)],
-        ))?;
+        let acc = |c: Vec<(usize, T)>| (vec![], vec![], c);
+        for (name, at) in [("acc_r", zr), ("acc_f", zf), ("acc_d", zd)] {
+            let (d, v, a) = acc(vec![(at, one)]);
+            m.output(name, "m/s²/N", d, v, a)?;
+        }
+        m.output("dz", "m/N", vec![(zf, one), (zr, -one)], vec![], vec![])?;
         match isolator {
             Isolator::Mechanical(_) => {
-                let ph = m.index_of("phi_d").expect("added by the isolator");
-                m.add_output(Output::of(
-                    "phi_d",
-                    "rad/N",
-                    Quantity::Displacement,
-                    vec![(ph, 1.0)],
-                ))?;
+                let ph = ph.expect("added by the isolator");
+                m.output("phi_d", "rad/N", vec![(ph, one)], vec![], vec![])?;
             }
             Isolator::Hydraulic(h) => {
                 // Δp = −(M_D z̈_D + k_z (z_D − z_R) + c_z (ż_D − ż_R)) / A_s
-                let s = -1.0 / h.a_s;
-                m.add_output(Output {
-                    name: "delta_p".into(),
-                    unit: "Pa/N".into(),
-                    displacement: vec![(zd, s * h.k_z), (zr, -s * h.k_z)],
-                    velocity: vec![(zd, s * h.c_z), (zr, -s * h.c_z)],
-                    acceleration: vec![(zd, s * h.m_d)],
-                })?;
+                let s = -h.a_s.recip();
+                m.output(
+                    "delta_p",
+                    "Pa/N",
+                    vec![(zd, s * h.k_z), (zr, -s * h.k_z)],
+                    vec![(zd, s * h.c_z), (zr, -s * h.c_z)],
+                    vec![(zd, s * h.m_d)],
+                )?;
             }
         }
-        Ok(m)
+        Ok(())
     }
 }

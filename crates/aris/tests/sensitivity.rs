@@ -1,0 +1,259 @@
+//! Exact sensitivities and tangents against independent references: central differences of
+//! the metrics and of the assembled matrices (Richardson-extrapolated), Eq. (2)/(5) with dual
+//! numbers.
+
+use aris::config::Model;
+use aris::metrics::{Metric, MetricOptions};
+use aris::params::ParameterSpace;
+use aris::sensitivity::{antiresonance_by_implicit_function, sensitivities, tangents};
+
+fn example(name: &str) -> String {
+    std::fs::read_to_string(format!(
+        "{}/../../examples/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+}
+
+fn zeta_paths(space: &ParameterSpace) -> Vec<String> {
+    space
+        .parameters()
+        .iter()
+        .filter(|p| p.path.ends_with(".zeta_tot"))
+        .map(|p| p.path.clone())
+        .collect()
+}
+
+/// A random design: every isolator value under `prefix` scaled by e^u, u uniform in ±0.3.
+fn random_design(base: &ParameterSpace, prefix: &str, seed: u64) -> ParameterSpace {
+    use rand::{RngCore, SeedableRng};
+    let mut rng = rand_chacha::ChaCha12Rng::seed_from_u64(seed);
+    let changes: Vec<(usize, f64)> = base
+        .parameters()
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.path.starts_with(prefix) && !p.path.ends_with("zeta_tot"))
+        .map(|(i, p)| {
+            let u = (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+            (i, p.value * (0.6 * u - 0.3).exp())
+        })
+        .collect();
+    base.with_values(&changes).unwrap()
+}
+
+/// S by central differences in ln p, Richardson-extrapolated: `(4 D(h) − D(2h)) / 3` has a
+/// truncation error O(h⁴). `h` per metric (see the caller).
+fn central(space: &ParameterSpace, metric: &Metric, i: usize, h: f64) -> f64 {
+    let p = space.parameters()[i].value;
+    let f = |x: f64| {
+        let m = space.model_with(&[(i, p * x.exp())]).unwrap();
+        aris::metrics::evaluate(&m, std::slice::from_ref(metric), &MetricOptions::default())
+            .unwrap()[0]
+            .ln()
+    };
+    let d = |h: f64| (f(h) - f(-h)) / (2.0 * h);
+    (4.0 * d(h) - d(2.0 * h)) / 3.0
+}
+
+/// Every metric of a rig file with a rotor, and the central-difference step in ln p and the
+/// absolute floor of the comparison for each. The metrics evaluate to ~1e-13 relative (direct
+/// solve, polished zeros): h = 1e-3 gives round-off ~1e-10 and truncation h⁴ ~ 1e-12. The
+/// resonance frequency comes from a golden-section search stopped at 1e-9 relative: h = 1e-2
+/// makes that noise ~1e-7 (truncation h⁴ ~ 1e-8), and the floor 2e-6 covers it.
+fn rig_metrics(model: &Model) -> Vec<(Metric, f64, f64)> {
+    let mut names = vec![
+        "antiresonance_hz",
+        "antiresonance_undamped_hz",
+        "peak_transmissibility",
+        "transmissibility.4P",
+        "isolation_efficiency.4P",
+        "stroke_mm_per_kn",
+        "worst_isolation_over_rpm",
+        "frf:acc_f@20",
+    ];
+    if matches!(
+        &model.kind,
+        aris::config::Kind::Rig(r) if matches!(r.isolator, aris::isolator::Isolator::Hydraulic(_))
+    ) {
+        names.push("pressure_bar_per_kn");
+    }
+    let mut out: Vec<(Metric, f64, f64)> = names
+        .into_iter()
+        .map(|n| (Metric::parse(n, model).unwrap(), 1e-3, 1e-9))
+        .collect();
+    out.push((Metric::parse("resonance_hz", model).unwrap(), 1e-2, 2e-6));
+    out
+}
+
+#[test]
+fn every_rig_metric_sensitivity_equals_central_differences() {
+    for file in ["braun1980-hydraulic.toml", "braun1980-mechanical.toml"] {
+        let base = ParameterSpace::from_toml(&example(file))
+            .unwrap()
+            .with_rotor_if_missing(4, 383.0)
+            .unwrap();
+        for seed in [None, Some(7u64)] {
+            let space = match seed {
+                None => base.clone(),
+                Some(s) => random_design(&base, "isolator.", s),
+            };
+            let all: Vec<usize> = (0..space.parameters().len())
+                .filter(|&i| space.parameters()[i].value != 0.0)
+                .collect();
+            for (metric, h, floor) in rig_metrics(space.base()) {
+                let s = sensitivities(&space, &metric, &all).unwrap();
+                for (path, exact) in &s.ranked {
+                    let i = space.index(path).unwrap();
+                    let cd = central(&space, &metric, i, h);
+                    assert!(
+                        (exact - cd).abs() <= 1e-6 * exact.abs() + floor,
+                        "{file} {seed:?} {} / {path}: exact {exact:e} vs central {cd:e}",
+                        metric.name()
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn tangent_matrices_equal_central_differences_of_the_assembled_matrices() {
+    // The dual-number tangent's values are the f64 model's (1e-14: the same sums in another
+    // order) and its derivatives the central differences of `LinearModel::assemble` (step 1e-4
+    // relative, Richardson: truncation O(h⁴) ≈ 1e-16, round-off 1e-16/h ≈ 1e-12 of the
+    // largest entry; 1e-8 allows for it).
+    for file in ["braun1980-hydraulic.toml", "braun1980-mechanical.toml"] {
+        let space = ParameterSpace::from_toml(&example(file)).unwrap();
+        let zeta = zeta_paths(&space);
+        let a0 = space.base().linear.assemble();
+        for (i, p) in space.parameters().iter().enumerate() {
+            if p.value == 0.0 || p.path == "rotor.rpm" {
+                continue;
+            }
+            let t = tangents(space.base(), &zeta, &p.path).unwrap().model;
+            let pairs = [
+                (&t.m, &t.dm, &a0.m, 'M'),
+                (&t.c, &t.dc, &a0.c, 'C'),
+                (&t.k, &t.dk, &a0.k, 'K'),
+                (&t.g, &t.dg, &a0.g, 'G'),
+            ];
+            let h = 1e-4 * p.value;
+            let at = |x: f64| space.model_with(&[(i, x)]).unwrap().linear.assemble();
+            let (p1, m1, p2, m2) = (
+                at(p.value + h),
+                at(p.value - h),
+                at(p.value + 2.0 * h),
+                at(p.value - 2.0 * h),
+            );
+            for (j, (v, dv, v0, name)) in pairs.into_iter().enumerate() {
+                let scale = v0.amax().max(1e-300);
+                assert!(
+                    (v - v0).amax() <= 1e-14 * scale,
+                    "{file} {}: {name} differs",
+                    p.path
+                );
+                let pick = |a: &aris::system::Assembled| match j {
+                    0 => a.m.clone(),
+                    1 => a.c.clone(),
+                    2 => a.k.clone(),
+                    _ => a.g.clone(),
+                };
+                let d1 = (pick(&p1) - pick(&m1)) / (2.0 * h);
+                let d2 = (pick(&p2) - pick(&m2)) / (4.0 * h);
+                let cd = (d1 * 4.0 - d2) / 3.0;
+                let dscale = cd.amax().max(dv.amax()).max(scale / p.value * 1e-12);
+                assert!(
+                    (dv - &cd).amax() <= 1e-8 * dscale,
+                    "{file} {}: d{name}/dp {dv} vs central {cd}",
+                    p.path
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_undamped_zero_by_the_implicit_function_theorem_equals_eq_2_and_5_with_dual_numbers() {
+    // Two independent routes: the assembled undamped model's zero (bordered solve) and the
+    // paper's closed form with dual numbers. The zero is polished to ~1e-13: 1e-9 relative.
+    for file in ["braun1980-hydraulic.toml", "braun1980-mechanical.toml"] {
+        for seed in 0..3u64 {
+            let space = random_design(
+                &ParameterSpace::from_toml(&example(file)).unwrap(),
+                "isolator.",
+                seed,
+            );
+            let zeta = zeta_paths(&space);
+            let m = Metric::parse("antiresonance_undamped_hz", space.base()).unwrap();
+            let all: Vec<usize> = (0..space.parameters().len()).collect();
+            let s = sensitivities(&space, &m, &all).unwrap();
+            for (path, by_equation) in &s.ranked {
+                let p = space.parameters()[space.index(path).unwrap()].value;
+                let d = antiresonance_by_implicit_function(space.base(), &zeta, None, true, path)
+                    .unwrap();
+                let by_zero = p * d / s.value;
+                assert!(
+                    (by_zero - by_equation).abs() <= 1e-9 * by_equation.abs() + 1e-12,
+                    "{file} seed {seed} {path}: zero {by_zero:e} vs Eq. {by_equation:e}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn five_axis_system_antiresonances_and_rpm_sensitivities_equal_central_differences() {
+    let space = ParameterSpace::from_toml(&example("five-axis-system.toml")).unwrap();
+    let space = random_design(&space, "isolator.front_left.", 3);
+    let all: Vec<usize> = (0..space.parameters().len())
+        .filter(|&i| space.parameters()[i].value != 0.0)
+        .collect();
+    let m = Metric::parse("antiresonance_hz.front_left", space.base()).unwrap();
+    let s = sensitivities(&space, &m, &all).unwrap();
+    assert!(s.ranked[0].1.abs() > 0.1, "{:?}", s.ranked[0]);
+    for (path, exact) in &s.ranked {
+        let cd = central(&space, &m, space.index(path).unwrap(), 1e-3);
+        assert!(
+            (exact - cd).abs() <= 1e-6 * exact.abs() + 1e-9,
+            "{path}: exact {exact:e} vs central {cd:e}"
+        );
+    }
+    if space.base().rotor.is_some() {
+        let rpm = space.index("rotor.rpm").unwrap();
+        for name in [
+            "isolation.fz.4P",
+            "transmissibility.fz.4P",
+            "worst_isolation_over_rpm.fz",
+        ] {
+            let m = Metric::parse(name, space.base()).unwrap();
+            let exact = sensitivities(&space, &m, &[rpm]).unwrap().ranked[0].1;
+            let cd = central(&space, &m, rpm, 1e-3);
+            assert!(
+                (exact - cd).abs() <= 1e-6 * exact.abs() + 1e-9,
+                "{name}: exact {exact:e} vs central {cd:e}"
+            );
+        }
+        // A per-axis metric to a nodal parameter has no exact tangent yet: refused, named.
+        let m = Metric::parse("isolation.fz.4P", space.base()).unwrap();
+        let g = space.index("gearbox.mass").unwrap();
+        let e = sensitivities(&space, &m, &[g]).unwrap_err().to_string();
+        assert!(e.contains("gearbox.mass") && e.contains("nodal"), "{e}");
+    }
+}
+
+#[test]
+fn a_generic_file_s_element_values_equal_central_differences() {
+    let space = ParameterSpace::from_toml(&example("two-dof-absorber.toml")).unwrap();
+    let all: Vec<usize> = (0..space.parameters().len()).collect();
+    for name in ["frf:x1@3", "frf:a2@8", "frf:absorber_force@4"] {
+        let m = Metric::parse(name, space.base()).unwrap();
+        let s = sensitivities(&space, &m, &all).unwrap();
+        for (path, exact) in &s.ranked {
+            let cd = central(&space, &m, space.index(path).unwrap(), 1e-3);
+            assert!(
+                (exact - cd).abs() <= 1e-6 * exact.abs() + 1e-9,
+                "{name} / {path}: exact {exact:e} vs central {cd:e}"
+            );
+        }
+    }
+}
