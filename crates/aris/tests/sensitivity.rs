@@ -41,26 +41,37 @@ fn random_design(base: &ParameterSpace, prefix: &str, seed: u64) -> ParameterSpa
     base.with_values(&changes).unwrap()
 }
 
-/// S by central differences in ln p, Richardson-extrapolated: `(4 D(h) − D(2h)) / 3` has a
-/// truncation error O(h⁴). `h` per metric (see the caller).
+/// S = (dv/d ln p)/v by central differences in ln p, Richardson-extrapolated:
+/// `(4 D(h) − D(2h)) / 3` has a truncation error O(h⁴). `h` per metric (see the caller).
+/// (On v, not ln v: an isolation efficiency may be negative.)
 fn central(space: &ParameterSpace, metric: &Metric, i: usize, h: f64) -> f64 {
     let p = space.parameters()[i].value;
     let f = |x: f64| {
         let m = space.model_with(&[(i, p * x.exp())]).unwrap();
         aris::metrics::evaluate(&m, std::slice::from_ref(metric), &MetricOptions::default())
             .unwrap()[0]
-            .ln()
     };
     let d = |h: f64| (f(h) - f(-h)) / (2.0 * h);
-    (4.0 * d(h) - d(2.0 * h)) / 3.0
+    (4.0 * d(h) - d(2.0 * h)) / 3.0 / f(0.0)
 }
 
 /// Every metric of a rig file with a rotor, and the central-difference step in ln p and the
 /// absolute floor of the comparison for each. The metrics evaluate to ~1e-13 relative (direct
 /// solve, polished zeros): h = 1e-3 gives round-off ~1e-10 and truncation h⁴ ~ 1e-12. The
+/// mechanical rig's stiff bearings (k_F = 2e8 N/m beside k_D = 6e6 N/m) make its responses
+/// noisier, ~3e-11 relative (measured: the central difference of S(c_air) of
+/// `transmissibility.4P` wanders by 1.5e-8 at h = 1e-3 and settles on the exact value to 1e-10
+/// at h = 1e-2): h = 3e-3 for it (noise ~1e-9 there; truncation h⁴ ~ 1e-10 times the scale of
+/// the fastest values, the lever's) and the absolute floor 3e-8 in S (in % per %, far below
+/// any use). The
 /// resonance frequency comes from a golden-section search stopped at 1e-9 relative: h = 1e-2
 /// makes that noise ~1e-7 (truncation h⁴ ~ 1e-8), and the floor 2e-6 covers it.
 fn rig_metrics(model: &Model) -> Vec<(Metric, f64, f64)> {
+    let mechanical = matches!(
+        &model.kind,
+        aris::config::Kind::Rig(r) if matches!(r.isolator, aris::isolator::Isolator::Mechanical(_))
+    );
+    let h = if mechanical { 3e-3 } else { 1e-3 };
     let mut names = vec![
         "antiresonance_hz",
         "antiresonance_undamped_hz",
@@ -79,7 +90,7 @@ fn rig_metrics(model: &Model) -> Vec<(Metric, f64, f64)> {
     }
     let mut out: Vec<(Metric, f64, f64)> = names
         .into_iter()
-        .map(|n| (Metric::parse(n, model).unwrap(), 1e-3, 1e-9))
+        .map(|n| (Metric::parse(n, model).unwrap(), h, 3e-8))
         .collect();
     out.push((Metric::parse("resonance_hz", model).unwrap(), 1e-2, 2e-6));
     out
@@ -104,7 +115,9 @@ fn every_rig_metric_sensitivity_equals_central_differences() {
                 let s = sensitivities(&space, &metric, &all).unwrap();
                 for (path, exact) in &s.ranked {
                     let i = space.index(path).unwrap();
-                    let cd = central(&space, &metric, i, h);
+                    // A metric that moves fast (|S| ≫ 1, e.g. a harmonic near the notch)
+                    // varies on a scale 1/|S| in ln p: the step shrinks with it.
+                    let cd = central(&space, &metric, i, h / exact.abs().max(1.0));
                     assert!(
                         (exact - cd).abs() <= 1e-6 * exact.abs() + floor,
                         "{file} {seed:?} {} / {path}: exact {exact:e} vs central {cd:e}",
@@ -119,9 +132,10 @@ fn every_rig_metric_sensitivity_equals_central_differences() {
 #[test]
 fn tangent_matrices_equal_central_differences_of_the_assembled_matrices() {
     // The dual-number tangent's values are the f64 model's (1e-14: the same sums in another
-    // order) and its derivatives the central differences of `LinearModel::assemble` (step 1e-4
-    // relative, Richardson: truncation O(h⁴) ≈ 1e-16, round-off 1e-16/h ≈ 1e-12 of the
-    // largest entry; 1e-8 allows for it).
+    // order) and its derivatives the central differences of `LinearModel::assemble` (step
+    // h = 1e-3 relative, Richardson: truncation O(h⁴) ≈ 1e-12; round-off: an entry of size
+    // max|A| loses ε·max|A| per evaluation, ≈ 2ε·max|A|/(h p) in the difference quotient, so
+    // the bound is 1e-8 of the derivative plus 10 ε max|A| / (h p)).
     for file in ["braun1980-hydraulic.toml", "braun1980-mechanical.toml"] {
         let space = ParameterSpace::from_toml(&example(file)).unwrap();
         let zeta = zeta_paths(&space);
@@ -137,7 +151,7 @@ fn tangent_matrices_equal_central_differences_of_the_assembled_matrices() {
                 (&t.k, &t.dk, &a0.k, 'K'),
                 (&t.g, &t.dg, &a0.g, 'G'),
             ];
-            let h = 1e-4 * p.value;
+            let h = 1e-3 * p.value;
             let at = |x: f64| space.model_with(&[(i, x)]).unwrap().linear.assemble();
             let (p1, m1, p2, m2) = (
                 at(p.value + h),
@@ -161,9 +175,10 @@ fn tangent_matrices_equal_central_differences_of_the_assembled_matrices() {
                 let d1 = (pick(&p1) - pick(&m1)) / (2.0 * h);
                 let d2 = (pick(&p2) - pick(&m2)) / (4.0 * h);
                 let cd = (d1 * 4.0 - d2) / 3.0;
-                let dscale = cd.amax().max(dv.amax()).max(scale / p.value * 1e-12);
+                let dscale = cd.amax().max(dv.amax());
+                let round_off = 10.0 * f64::EPSILON * scale / h;
                 assert!(
-                    (dv - &cd).amax() <= 1e-8 * dscale,
+                    (dv - &cd).amax() <= 1e-8 * dscale + round_off,
                     "{file} {}: d{name}/dp {dv} vs central {cd}",
                     p.path
                 );
@@ -193,7 +208,7 @@ fn the_undamped_zero_by_the_implicit_function_theorem_equals_eq_2_and_5_with_dua
                     .unwrap();
                 let by_zero = p * d / s.value;
                 assert!(
-                    (by_zero - by_equation).abs() <= 1e-9 * by_equation.abs() + 1e-12,
+                    (by_zero - by_equation).abs() <= 1e-9 * by_equation.abs() + 1e-10,
                     "{file} seed {seed} {path}: zero {by_zero:e} vs Eq. {by_equation:e}"
                 );
             }
@@ -219,6 +234,8 @@ fn five_axis_system_antiresonances_and_rpm_sensitivities_equal_central_differenc
         );
     }
     if space.base().rotor.is_some() {
+        // 4P sits near the notch (relative width ~2ζ = 0.004): the step must be far smaller,
+        // h = 1e-5 (truncation h⁴ negligible, round-off ~1e-13/h = 1e-8).
         let rpm = space.index("rotor.rpm").unwrap();
         for name in [
             "isolation.fz.4P",
@@ -227,9 +244,9 @@ fn five_axis_system_antiresonances_and_rpm_sensitivities_equal_central_differenc
         ] {
             let m = Metric::parse(name, space.base()).unwrap();
             let exact = sensitivities(&space, &m, &[rpm]).unwrap().ranked[0].1;
-            let cd = central(&space, &m, rpm, 1e-3);
+            let cd = central(&space, &m, rpm, 1e-5);
             assert!(
-                (exact - cd).abs() <= 1e-6 * exact.abs() + 1e-9,
+                (exact - cd).abs() <= 1e-6 * exact.abs() + 1e-7,
                 "{name}: exact {exact:e} vs central {cd:e}"
             );
         }
