@@ -851,9 +851,10 @@ mod tests {
 
     #[test]
     fn the_exact_jacobian_equals_central_differences() {
-        // Reference: central differences of the residuals, step 1e-5 in ln p (truncation
-        // ∝ h² ≈ 1e-10, round-off ∝ 1e-15/h ≈ 1e-10): agreement to 1e-6 of the column's
-        // largest entry. Away from the data (θ ≠ 0) so that the residuals are not zero.
+        use nalgebra::DVector;
+        // Reference: Richardson central differences of the residuals (step below): agreement
+        // to 1e-6 of the column's largest entry plus 3e-8 (the residuals' round-off / h).
+        // Away from the data (θ ≠ 0) so that the residuals are not zero.
         for src in [HYD, MECH] {
             let space = ParameterSpace::from_toml(src).unwrap();
             let index: Vec<usize> = space
@@ -886,14 +887,35 @@ mod tests {
             let theta: Vec<f64> = (0..n).map(|j| 0.05 * ((j % 3) as f64 - 1.0)).collect();
             let (exact, is_exact) = setup.jacobian(&theta).unwrap();
             assert!(is_exact);
-            let cd = setup.jacobian_central(&theta).unwrap();
+            // Richardson-extrapolated central differences, h = 1e-3: truncation O(h⁴) ≈
+            // 1e-12, round-off of the residuals (~1e-11 where the weak air spring and the stiff
+            // isolator spring meet, at the low frequencies) / h ≈ 1e-8. (The plain step of
+            // `jacobian_central`, 1e-5, would amplify that round-off to 1e-6.)
+            let h = 1e-3;
+            let d = |h: f64, c: usize| {
+                let (mut tp, mut tm) = (theta.clone(), theta.clone());
+                tp[c] += h;
+                tm[c] -= h;
+                let (rp, rm) = (setup.residuals(&tp).unwrap(), setup.residuals(&tm).unwrap());
+                DVector::from_iterator(rp.len(), (0..rp.len()).map(|i| (rp[i] - rm[i]) / (2.0 * h)))
+            };
+            let mut cd = DMatrix::zeros(exact.nrows(), n);
+            for c in 0..n {
+                // Near the lightly damped resonance ln H moves fast (|∂r/∂θ| ≈ 50 for
+                // ζ = 0.002): there it varies on a scale 1/|J| in θ, and the step shrinks with it.
+                let hc = h / exact.column(c).amax().max(1.0);
+                cd.set_column(c, &((d(hc, c) * 4.0 - d(2.0 * hc, c)) / 3.0));
+            }
+            // The fallback agrees too, to its own accuracy.
+            let plain = setup.jacobian_central(&theta).unwrap();
+            assert!((&plain - &exact).amax() <= 1e-4 * exact.amax());
             for c in 0..n {
                 let scale = (0..exact.nrows())
                     .map(|r| cd[(r, c)].abs())
                     .fold(0.0, f64::max);
                 for r in 0..exact.nrows() {
                     assert!(
-                        (exact[(r, c)] - cd[(r, c)]).abs() <= 1e-6 * scale + 1e-12,
+                        (exact[(r, c)] - cd[(r, c)]).abs() <= 1e-6 * scale + 3e-8,
                         "{}: row {r}: exact {} vs central {}",
                         space.parameters()[setup.index[c]].path,
                         exact[(r, c)],
