@@ -714,7 +714,7 @@ fn at_frequency(
                 None => {
                     let g_ww = 2.0 * (h_w.conj() * h_w + d.h.conj() * h_ww).re;
                     let g_wp = 2.0 * (d.h_p.conj() * h_w + d.h.conj() * h_wp).re;
-                    if !(g_ww < 0.0) {
+                    if g_ww.is_nan() || g_ww >= 0.0 {
                         return Err(Error::Untrusted {
                             what: format!("the derivative of `{name}`"),
                             condition: format!(
