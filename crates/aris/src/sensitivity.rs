@@ -197,8 +197,17 @@ pub fn sensitivities_with(
     let mut ranked = Vec::new();
     for &i in parameters {
         let p = &space.parameters()[i];
-        let d = derivative(model, &zeta_paths, metric, &p.path, value, options)?;
-        let s = p.value * d / value;
+        let s = match metric {
+            // Eq. (2)/(5)'s own value: S = p ε / ω_a, exact to rounding.
+            Metric::Antiresonance {
+                isolator,
+                damped: false,
+            } => {
+                let (w, dw) = undamped_by_equation(model, isolator.as_deref(), &p.path)?;
+                p.value * dw / w
+            }
+            _ => p.value * derivative(model, &zeta_paths, metric, &p.path, value, options)? / value,
+        };
         if !s.is_finite() {
             return Err(Error::Untrusted {
                 what: format!("the sensitivity of `{}` to `{}`", metric.name(), p.path),
@@ -552,7 +561,10 @@ fn derivative(
         Metric::Antiresonance {
             isolator,
             damped: false,
-        } => undamped_by_equation(model, isolator.as_deref(), path),
+        } => {
+            let (w, dw) = undamped_by_equation(model, isolator.as_deref(), path)?;
+            Ok(dw / w * value)
+        }
         Metric::Antiresonance {
             isolator,
             damped: true,
@@ -566,8 +578,8 @@ fn derivative(
     }
 }
 
-/// The undamped antiresonance's derivative by Eq. (2)/(5) with dual numbers (Hz per unit).
-fn undamped_by_equation(model: &Model, isolator: Option<&str>, path: &str) -> Result<f64> {
+/// The undamped antiresonance by Eq. (2)/(5) with dual numbers: (ω_a, ∂ω_a/∂p), rad/s.
+fn undamped_by_equation(model: &Model, isolator: Option<&str>, path: &str) -> Result<(f64, f64)> {
     let (iso, prefix): (&Isolator, String) = match (&model.kind, isolator) {
         (Kind::Rig(r), None) => (&r.isolator, "isolator.".into()),
         (Kind::System(s), Some(name)) => {
@@ -593,9 +605,10 @@ fn undamped_by_equation(model: &Model, isolator: Option<&str>, path: &str) -> Re
     Ok(match key {
         // Damping does not move the undamped zero.
         Some(k) if !k.starts_with('c') && k != "zeta_tot" => {
-            antiresonance_dual(iso, Some(k)).eps / std::f64::consts::TAU
+            let d = antiresonance_dual(iso, Some(k));
+            (d.re, d.eps)
         }
-        _ => 0.0,
+        _ => (f0, 0.0),
     })
 }
 
