@@ -60,6 +60,57 @@ impl StackPlot {
     }
 }
 
+/// Whether a parameter's values are logarithmically spaced (a sweep's `Spacing::Log`): at
+/// least three positive values in one direction whose successive ratios agree to 1e-9 and
+/// differ from 1. Such an axis is drawn on a log scale.
+pub fn log_spaced(v: &[f64]) -> bool {
+    if v.len() < 3 || v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+        return false;
+    }
+    let r0 = v[1] / v[0];
+    (r0 - 1.0).abs() > 1e-6 && v.windows(2).all(|w| ((w[1] / w[0]) / r0 - 1.0).abs() <= 1e-9)
+}
+
+/// An axis on a linear or a log scale: values are drawn at `to(v)` (log10 on a log scale)
+/// and tick labels show the value again, so one chart type serves both.
+#[derive(Clone, Copy)]
+struct Scale {
+    log: bool,
+}
+
+impl Scale {
+    fn of(values: &[f64]) -> Self {
+        Self {
+            log: log_spaced(values),
+        }
+    }
+    fn to(self, v: f64) -> f64 {
+        if self.log {
+            v.log10()
+        } else {
+            v
+        }
+    }
+    fn label(self, v: f64) -> String {
+        fmt(if self.log { 10f64.powf(v) } else { v })
+    }
+    fn desc(self, d: &str) -> String {
+        if self.log {
+            format!("{d} (log scale)")
+        } else {
+            d.to_string()
+        }
+    }
+}
+
+/// The distinct x values of a panel's curves, ascending.
+fn distinct_x(curves: &[Curve]) -> Vec<f64> {
+    let mut x: Vec<f64> = curves.iter().flat_map(|c| c.1.iter().map(|p| p.0)).collect();
+    x.sort_by(f64::total_cmp);
+    x.dedup();
+    x
+}
+
 fn fmt(v: f64) -> String {
     let a = v.abs();
     if a < 1e-12 {
@@ -92,6 +143,11 @@ impl Figure for StackPlot {
             .map_err(err)?;
         let areas = root.split_evenly((self.panels.len().max(1), 1));
         for ((ylabel, curves), area) in self.panels.iter().zip(areas) {
+            let sx = Scale::of(&distinct_x(curves));
+            let curves: Vec<Curve> = curves
+                .iter()
+                .map(|(l, p)| (l.clone(), p.iter().map(|&(x, y)| (sx.to(x), y)).collect()))
+                .collect();
             let pts: Vec<(f64, f64)> = curves.iter().flat_map(|c| c.1.iter().copied()).collect();
             let (mut x0, mut x1, mut y0, mut y1) = pts.iter().fold(
                 (
@@ -116,10 +172,11 @@ impl Figure for StackPlot {
                 .y_label_area_size(100)
                 .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
                 .map_err(err)?;
+            let x_desc = sx.desc(&self.x_label);
             ch.configure_mesh()
-                .x_desc(self.x_label.as_str())
+                .x_desc(x_desc.as_str())
                 .y_desc(ylabel.as_str())
-                .x_label_formatter(&|v| fmt(*v))
+                .x_label_formatter(&|v| sx.label(*v))
                 .y_label_formatter(&|v| fmt(*v))
                 .label_style(("sans-serif", 14).into_font())
                 .axis_desc_style(("sans-serif", 15).into_font())
@@ -398,7 +455,12 @@ impl Figure for HeatMap {
                 ("sans-serif", 20).into_font().style(FontStyle::Bold),
             )
             .map_err(err)?;
-        let (ex, ey) = (edges(&self.x), edges(&self.y));
+        let (sx, sy) = (Scale::of(&self.x), Scale::of(&self.y));
+        let gx: Vec<f64> = self.x.iter().map(|&v| sx.to(v)).collect();
+        let gy: Vec<f64> = self.y.iter().map(|&v| sy.to(v)).collect();
+        let (x_desc, y_desc) = (sx.desc(&self.x_label), sy.desc(&self.y_label));
+        // On a log axis the cell edges are geometric means of neighbours (midpoints in log10).
+        let (ex, ey) = (edges(&gx), edges(&gy));
         let xr = ex[0].min(ex[ex.len() - 1])..ex[0].max(ex[ex.len() - 1]);
         let yr = ey[0].min(ey[ey.len() - 1])..ey[0].max(ey[ey.len() - 1]);
         let areas = root.split_evenly((self.panels.len().max(1), 1));
@@ -426,10 +488,10 @@ impl Figure for HeatMap {
                 .map_err(err)?;
             ch.configure_mesh()
                 .disable_mesh()
-                .x_desc(self.x_label.as_str())
-                .y_desc(self.y_label.as_str())
-                .x_label_formatter(&|v| fmt(*v))
-                .y_label_formatter(&|v| fmt(*v))
+                .x_desc(x_desc.as_str())
+                .y_desc(y_desc.as_str())
+                .x_label_formatter(&|v| sx.label(*v))
+                .y_label_formatter(&|v| sy.label(*v))
                 .label_style(("sans-serif", 14).into_font())
                 .axis_desc_style(("sans-serif", 15).into_font())
                 .draw()
@@ -444,7 +506,7 @@ impl Figure for HeatMap {
             }))
             .map_err(err)?;
             if let Some((text, level)) = &p.requirement {
-                let segs = level_line(&self.x, &self.y, &p.z, *level);
+                let segs = level_line(&gx, &gy, &p.z, *level);
                 let style = BLACK.stroke_width(3);
                 ch.draw_series(segs.iter().map(|s| PathElement::new(vec![s.0, s.1], style)))
                     .map_err(err)?
@@ -545,6 +607,30 @@ mod tests {
     /// f(x, y) = x + y is linear, so the interpolated level line is exact: every end point lies
     /// on x + y = 1 (to rounding), and the pieces add up to the diagonal's length √2 of the unit
     /// square.
+    #[test]
+    fn log_axes_for_log_spaced_values_only() {
+        use aris::study::Spacing;
+        let log = Spacing::Log {
+            from: 1e3,
+            to: 1e7,
+            points: 9,
+        };
+        let lin = Spacing::Linear {
+            from: 1.0,
+            to: 2.0,
+            points: 9,
+        };
+        assert!(log_spaced(&log.values().unwrap()));
+        assert!(!log_spaced(&lin.values().unwrap()));
+        assert!(!log_spaced(&[1.0, 2.0]), "two points say nothing");
+        assert!(!log_spaced(&[-1.0, -2.0, -4.0]));
+        assert!(!log_spaced(&[3.0, 3.0, 3.0]));
+        let s = Scale::of(&log.values().unwrap());
+        assert!((s.to(1e5) - 5.0).abs() < 1e-15);
+        assert_eq!(s.label(5.0), "1.00e5");
+        assert!(s.desc("k").ends_with("(log scale)"));
+    }
+
     #[test]
     fn level_line_of_a_plane() {
         let x = [0.0, 0.25, 0.5, 0.75, 1.0];

@@ -12,6 +12,7 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::frf::{FrfOptions, FrfPlan, C64};
 use crate::metrics::{evaluate, Metric, MetricOptions};
 use crate::params::ParameterSpace;
 
@@ -190,6 +191,62 @@ pub(crate) fn run_designs(
         .into_iter()
         .flatten()
         .collect()
+}
+
+/// One channel's frequency response of designs `0..n` over one set of frequencies, each
+/// design's curve handed to `each(design, H)` (H: one complex value per frequency, the same
+/// as [`crate::frf::frequency_response`] of that design's model gives, bit for bit) and its
+/// result kept, so a Monte Carlo over millions of points stores only what the caller keeps
+/// (a peak, a value at a harmonic). `output` and `input` name the channel and the input as
+/// in the model file (`transmissibility`, `f_r`). Designs run in parallel chunks as
+/// [`sweep`]'s; results come back in design order, identical at any thread count; a design
+/// the file could not describe, or the engine cannot evaluate, is its error's text.
+#[allow(clippy::too_many_arguments)]
+pub fn band_responses<R: Send>(
+    space: &ParameterSpace,
+    n: usize,
+    design: &(dyn Fn(usize) -> Vec<(usize, f64)> + Sync),
+    output: &str,
+    input: &str,
+    frequencies_hz: &[f64],
+    each: &(dyn Fn(usize, &[C64]) -> R + Sync),
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Vec<std::result::Result<R, String>>> {
+    if n > MAX_DESIGNS {
+        return Err(Error::InvalidArgument {
+            what: format!("{n} designs"),
+            expected: format!("from 0 to {MAX_DESIGNS} designs"),
+        });
+    }
+    let lm = &space.base().linear;
+    let pair = (lm.output_index(output)?, lm.input_index(input)?);
+    let opts = FrfOptions {
+        parallel: false,
+        points_hint: Some(frequencies_hz.len()),
+        ..FrfOptions::default()
+    };
+    let chunk = chunk_size(n);
+    let starts: Vec<usize> = (0..n).step_by(chunk).collect();
+    Ok(starts
+        .par_iter()
+        .map(|&s| {
+            let mut h = vec![Vec::with_capacity(frequencies_hz.len())];
+            let out: Vec<_> = (s..(s + chunk).min(n))
+                .map(|i| {
+                    let m = space.model_with(&design(i)).map_err(|e| e.to_string())?;
+                    FrfPlan::new(&m.linear, &[pair], &opts)
+                        .and_then(|p| p.eval_into(frequencies_hz, &mut h))
+                        .map_err(|e| e.to_string())?;
+                    Ok(each(i, &h[0]))
+                })
+                .collect();
+            progress(out.len());
+            out
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+        .flatten()
+        .collect())
 }
 
 /// A full-grid sweep over one or two axes.
