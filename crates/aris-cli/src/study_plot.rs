@@ -68,7 +68,9 @@ pub fn log_spaced(v: &[f64]) -> bool {
         return false;
     }
     let r0 = v[1] / v[0];
-    (r0 - 1.0).abs() > 1e-6 && v.windows(2).all(|w| ((w[1] / w[0]) / r0 - 1.0).abs() <= 1e-9)
+    (r0 - 1.0).abs() > 1e-6
+        && v.windows(2)
+            .all(|w| ((w[1] / w[0]) / r0 - 1.0).abs() <= 1e-9)
 }
 
 /// An axis on a linear or a log scale: values are drawn at `to(v)` (log10 on a log scale)
@@ -105,7 +107,10 @@ impl Scale {
 
 /// The distinct x values of a panel's curves, ascending.
 fn distinct_x(curves: &[Curve]) -> Vec<f64> {
-    let mut x: Vec<f64> = curves.iter().flat_map(|c| c.1.iter().map(|p| p.0)).collect();
+    let mut x: Vec<f64> = curves
+        .iter()
+        .flat_map(|c| c.1.iter().map(|p| p.0))
+        .collect();
     x.sort_by(f64::total_cmp);
     x.dedup();
     x

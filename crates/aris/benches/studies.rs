@@ -57,7 +57,10 @@ fn tolerances(s: &ParameterSpace) -> Vec<(usize, Distribution)> {
     .map(|&(p, tol)| {
         let i = s.index(p).expect("the example writes it");
         let v = s.parameters()[i].value;
-        (i, Distribution::from_tolerance(v, tol * v, 3.0).expect("valid"))
+        (
+            i,
+            Distribution::from_tolerance(v, tol * v, 3.0).expect("valid"),
+        )
     })
     .collect()
 }
@@ -79,7 +82,16 @@ fn study_sweep(c: &mut Criterion) {
     g.sample_size(10).measurement_time(Duration::from_secs(3));
     g.throughput(Throughput::Elements(41));
     g.bench_function("m_d_41", |b| {
-        b.iter(|| sweep(&s, black_box(std::slice::from_ref(&axis)), &m, &MetricOptions::default(), &|_| {}).unwrap())
+        b.iter(|| {
+            sweep(
+                &s,
+                black_box(std::slice::from_ref(&axis)),
+                &m,
+                &MetricOptions::default(),
+                &|_| {},
+            )
+            .unwrap()
+        })
     });
     g.finish();
 }
@@ -124,7 +136,10 @@ fn study_monte_carlo(c: &mut Criterion) {
 
 /// Peak |T| on the grid and |T| at the last frequency (4Ω).
 fn band_metrics(h: &[C64]) -> (f64, f64) {
-    let peak = h[..h.len() - 1].iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let peak = h[..h.len() - 1]
+        .iter()
+        .map(|v| v.norm())
+        .fold(0.0, f64::max);
     (peak, h[h.len() - 1].norm())
 }
 
@@ -144,27 +159,28 @@ fn study_monte_carlo_band(c: &mut Criterion) {
         let mut freqs = aris::frf::sweep(5.0, 60.0, points, false).unwrap();
         freqs.push(4.0 * 383.0 / 60.0);
         let design = |i: usize| -> Vec<(usize, f64)> {
-            p.iter().map(|x| x.0).zip(samples[i].iter().copied()).collect()
+            p.iter()
+                .map(|x| x.0)
+                .zip(samples[i].iter().copied())
+                .collect()
         };
         g.throughput(Throughput::Elements((designs * freqs.len()) as u64));
-        g.bench_function(
-            BenchmarkId::new(format!("points{points}"), designs),
-            |b| {
-                b.iter(|| {
-                    band_responses(
-                        &s,
-                        designs,
-                        &design,
-                        "transmissibility",
-                        "f_r",
-                        black_box(&freqs),
-                        &|_, h| band_metrics(h),
-                        &|_| {},
-                    )
-                    .unwrap()
-                })
-            },
-        );
+        g.bench_function(BenchmarkId::new(format!("points{points}"), designs), |b| {
+            b.iter(|| {
+                band_responses(
+                    &s,
+                    designs,
+                    &design,
+                    "transmissibility",
+                    "f_r",
+                    black_box(&freqs),
+                    aris::frf::Method::Auto,
+                    &|_, h| band_metrics(h),
+                    &|_| {},
+                )
+                .unwrap()
+            })
+        });
     }
     g.finish();
 }
@@ -176,8 +192,15 @@ fn study_rpm(c: &mut Criterion) {
     g.throughput(Throughput::Elements(201));
     g.bench_function("band_10pct_201", |b| {
         b.iter(|| {
-            aris::robustness::rpm_robustness(s.base(), None, 0.9 * 383.0, 1.1 * 383.0, black_box(201), 0.9)
-                .unwrap()
+            aris::robustness::rpm_robustness(
+                s.base(),
+                None,
+                0.9 * 383.0,
+                1.1 * 383.0,
+                black_box(201),
+                0.9,
+            )
+            .unwrap()
         })
     });
     g.finish();

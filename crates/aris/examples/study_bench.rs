@@ -4,6 +4,7 @@
 //! ```text
 //! cargo run --release -p aris --example study_bench -- [--designs N] [--points P]
 //!     [--from HZ] [--to HZ] [--seed S] [--budget SECONDS] [--threads T] [--out DIR]
+//!     [--method auto|small|modal|direct]
 //! ```
 //!
 //! The work: `N` designs of the Table 2 hydraulic rig (`examples/braun1980-hydraulic.toml`)
@@ -24,6 +25,7 @@
 
 use std::time::Instant;
 
+use aris::frf::Method;
 use aris::montecarlo::{draw, Distribution, Sampling};
 use aris::params::ParameterSpace;
 use aris::study::band_responses;
@@ -61,16 +63,17 @@ fn write_f64(path: &std::path::Path, v: &[f64]) {
 /// Peak |T| on the grid (the first P values), its frequency, and |T| at 4Ω (the last value).
 fn metrics(freqs: &[f64], h: &[aris::frf::C64]) -> [f64; 3] {
     let p = freqs.len() - 1;
+    // Compared by |T|² (no hypot per point); the peak's |T| as `norm` gives it.
     let mut best = 0;
     let mut peak = f64::MIN;
     for (k, v) in h[..p].iter().enumerate() {
-        let m = v.norm();
+        let m = v.norm_sqr();
         if m > peak {
             peak = m;
             best = k;
         }
     }
-    [peak, freqs[best], h[p].norm()]
+    [h[best].norm(), freqs[best], h[p].norm()]
 }
 
 fn main() {
@@ -82,6 +85,13 @@ fn main() {
     let seed: u64 = arg(&args, "--seed", 1);
     let budget: f64 = arg(&args, "--budget", 2.0);
     let threads: usize = arg(&args, "--threads", 0);
+    let method = match arg(&args, "--method", "auto".to_string()).as_str() {
+        "auto" => Method::Auto,
+        "small" => Method::Small,
+        "modal" => Method::Modal,
+        "direct" => Method::Direct,
+        m => panic!("--method {m}: auto, small, modal or direct"),
+    };
     let out: Option<String> = args
         .iter()
         .position(|a| a == "--out")
@@ -106,7 +116,11 @@ fn main() {
     let mut freqs = aris::frf::sweep(from, to, points, false).expect("a valid band");
     freqs.push(BLADES * RPM / 60.0);
     let design = |i: usize| -> Vec<(usize, f64)> {
-        params.iter().copied().zip(samples[i].iter().copied()).collect()
+        params
+            .iter()
+            .copied()
+            .zip(samples[i].iter().copied())
+            .collect()
     };
     let run = || {
         band_responses(
@@ -116,6 +130,7 @@ fn main() {
             "transmissibility",
             "f_r",
             &freqs,
+            method,
             &|_, h| metrics(&freqs, h),
             &|_| {},
         )
@@ -160,6 +175,7 @@ fn main() {
             "transmissibility",
             "f_r",
             &freqs,
+            method,
             &|_, h| h.iter().map(|v| v.norm()).collect::<Vec<f64>>(),
             &|_| {},
         )

@@ -758,10 +758,11 @@ impl Table<'_> {
         default: Option<f64>,
         what: &str,
     ) -> Result<f64> {
-        let full = format!("{}.{}", self.name, key);
+        // The key's full name is only formatted for an error (studies validate every design).
+        let full = || format!("{}.{}", self.name, key);
         let Some(v) = p else {
             return default.ok_or_else(|| Error::MissingParameter {
-                key: full.clone(),
+                key: full(),
                 expected: what.to_string(),
                 span: Some(self.span.clone()),
             });
@@ -774,7 +775,9 @@ impl Table<'_> {
         };
         if ok && x.is_finite() && x != 0.0 {
             if let Some(pr) = PhysicalRange::of(what) {
-                pr.check(&full, x, what, Some(v.span()))?;
+                if !(pr.min..=pr.max).contains(&x.abs()) {
+                    pr.check(&full(), x, what, Some(v.span()))?;
+                }
             }
         }
         if !ok {
@@ -783,7 +786,7 @@ impl Table<'_> {
                 Range_::NonNegative => format!("{what} must be a finite number >= 0"),
                 Range_::PositiveOrInf => format!("{what} must be above 0, or \"inf\" for rigid"),
             };
-            return Err(invalid(&full, v, &expected));
+            return Err(invalid(&full(), v, &expected));
         }
         Ok(x)
     }

@@ -12,7 +12,7 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
-use crate::frf::{FrfOptions, FrfPlan, C64};
+use crate::frf::{FrfOptions, FrfPlan, Method, C64};
 use crate::metrics::{evaluate, Metric, MetricOptions};
 use crate::params::ParameterSpace;
 
@@ -198,7 +198,9 @@ pub(crate) fn run_designs(
 /// as [`crate::frf::frequency_response`] of that design's model gives, bit for bit) and its
 /// result kept, so a Monte Carlo over millions of points stores only what the caller keeps
 /// (a peak, a value at a harmonic). `output` and `input` name the channel and the input as
-/// in the model file (`transmissibility`, `f_r`). Designs run in parallel chunks as
+/// in the model file (`transmissibility`, `f_r`); `method` is the engine's path choice
+/// ([`Method::Auto`] gives exactly what `frequency_response` gives; the others agree with it
+/// to 1e-9 of the channel's size, as the engine promises). Designs run in parallel chunks as
 /// [`sweep`]'s; results come back in design order, identical at any thread count; a design
 /// the file could not describe, or the engine cannot evaluate, is its error's text.
 #[allow(clippy::too_many_arguments)]
@@ -209,6 +211,7 @@ pub fn band_responses<R: Send>(
     output: &str,
     input: &str,
     frequencies_hz: &[f64],
+    method: Method,
     each: &(dyn Fn(usize, &[C64]) -> R + Sync),
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Vec<std::result::Result<R, String>>> {
@@ -221,9 +224,9 @@ pub fn band_responses<R: Send>(
     let lm = &space.base().linear;
     let pair = (lm.output_index(output)?, lm.input_index(input)?);
     let opts = FrfOptions {
+        method,
         parallel: false,
         points_hint: Some(frequencies_hz.len()),
-        ..FrfOptions::default()
     };
     let chunk = chunk_size(n);
     let starts: Vec<usize> = (0..n).step_by(chunk).collect();

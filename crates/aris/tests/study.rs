@@ -342,3 +342,78 @@ fn a_sweep_file_takes_requirements_and_sweeps_their_metrics() {
         "{e}"
     );
 }
+
+#[test]
+fn band_responses_equal_the_frequency_response_of_each_edited_file_at_1_and_2_threads() {
+    use aris::frf::{frequency_response, Method, C64};
+    use aris::study::band_responses;
+    let src = example("braun1980-hydraulic.toml");
+    let space = ParameterSpace::from_toml(&src).unwrap();
+    let (p, q) = (
+        space.index("isolator.m_d").unwrap(),
+        space.index("isolator.k_d").unwrap(),
+    );
+    // Six designs; the last one's m_d = -1 cannot be described by the file: its row says so.
+    let designs = [
+        (1.2, 1.5e6),
+        (1.27, 1.5508e6),
+        (1.3, 1.6e6),
+        (1.4, 1.45e6),
+        (1.35, 1.7e6),
+        (-1.0, 1.5e6),
+    ];
+    let design = |i: usize| vec![(p, designs[i].0), (q, designs[i].1)];
+    let freqs: Vec<f64> = (0..203).map(|k| 5.0 + 0.27 * k as f64).collect();
+    let run = |threads: usize, method: Method| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                band_responses(
+                    &space,
+                    designs.len(),
+                    &design,
+                    "transmissibility",
+                    "f_r",
+                    &freqs,
+                    method,
+                    &|i, h: &[C64]| (i, h.to_vec()),
+                    &|_| {},
+                )
+                .unwrap()
+            })
+    };
+    let (a, b) = (run(1, Method::Auto), run(2, Method::Auto));
+    assert_eq!(a, b, "bit-identical at 1 and 2 threads");
+    let direct = run(2, Method::Direct);
+    for (i, &(m_d, k_d)) in designs.iter().enumerate() {
+        if m_d < 0.0 {
+            let e = a[i].as_ref().unwrap_err();
+            assert!(e.contains("isolator.m_d"), "{e}");
+            continue;
+        }
+        // The reference: the file edited by hand, parsed, and its frequency response (the
+        // same Auto path: bit for bit).
+        let text = edited(&edited(&src, "m_d", m_d), "k_d", k_d);
+        let model = Model::from_toml(&text).unwrap();
+        let lm = &model.linear;
+        let pair = (
+            lm.output_index("transmissibility").unwrap(),
+            lm.input_index("f_r").unwrap(),
+        );
+        let h = frequency_response(lm, &[pair], &freqs).unwrap();
+        let (j, got) = a[i].as_ref().unwrap();
+        assert_eq!(*j, i);
+        assert_eq!(got, &h.channels[0].values, "design {i}");
+        // The direct reference path agrees to 1e-9 of the curve's largest |T| (engine promise).
+        let scale = got.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        let d = &direct[i].as_ref().unwrap().1;
+        let err = got
+            .iter()
+            .zip(d)
+            .map(|(x, y)| (x - y).norm())
+            .fold(0.0, f64::max);
+        assert!(err <= 1e-9 * scale, "design {i}: {err:e} of {scale:e}");
+    }
+}
