@@ -246,7 +246,8 @@ def main():
     print("|---|---|---|---|---|---|---|")
     best = min(r["time"]["median_s"] for r in rows)
     for r in rows:
-        tgt = "≥ 20× best numpy" if r["time"]["median_s"] == best else ""
+        # The target applies to the full size; a smoke run checks agreement only.
+        tgt = "≥ 20× best numpy" if r["time"]["median_s"] == best and not a.smoke else ""
         met = ("yes" if r["speedup"] >= 20 else "no") if tgt else ""
         print(f"| {r['peer']} | {fmt(r['time']['median_s'])} | {fmt(ours['median_s'])} | "
               f"{r['speedup']:.3g}× | {r['agreement']:.1e}{r['note']} | {tgt} | {met} |")
