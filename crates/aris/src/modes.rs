@@ -296,72 +296,39 @@ fn z_times(z: &DMatrix<f64>, x: &DMatrix<f64>) -> DMatrix<f64> {
     out
 }
 
-/// The symmetric path: `M = S⁻¹ L̂ L̂ᵀ S⁻¹` (Jacobi-scaled Cholesky), the self-adjoint eigen of
-/// `K' = L⁻¹ K̃ L⁻ᵀ = Ψ Λ Ψᵀ` (mass-normalised shapes `Φ = L⁻ᵀ Ψ`), and the modal damping
-/// `D = Ψᵀ C' Ψ`, `C' = L⁻¹ C L⁻ᵀ`. `None` if D is not diagonal: M⁻¹C does not commute with
-/// M⁻¹K̃ (non-proportional damping), or to within what would move a shape by 1e-9 relative
-/// (`|D_ij|·max(ω, D_ii, D_jj) ≤ 1e-9 |ω_i² − ω_j²|`, or below the rounding floor
-/// 1e-10·max|D_kk| of D — the congruence `L⁻¹CL⁻ᵀ` rounds at ε·κ(M)·‖C'‖, 2e-11 relative
-/// on the peers' gearbox model: inside a cluster of repeated frequencies — identical isolators —
-/// proportional damping is a multiple of the identity in any basis, and what is left is the
-/// congruences' rounding). Repeated frequencies with damping that differs inside their
-/// cluster (several rigid-body directions, one of them damped) take the general path.
+/// The symmetric path ([`crate::frf::modal::symmetric_modes`]): `M = S⁻¹ L̂ L̂ᵀ S⁻¹`
+/// (Jacobi-scaled Cholesky), the self-adjoint eigen of `K' = L⁻¹ K̃ L⁻ᵀ = Ψ Λ Ψᵀ`
+/// (mass-normalised shapes `Φ = L⁻ᵀ Ψ`), and the modal damping `D = Ψᵀ C' Ψ`,
+/// `C' = L⁻¹ C L⁻ᵀ`. `None` if D is not diagonal ([`crate::frf::modal::is_diagonal`]): for
+/// every pair `|D_ij| ≤ 1e-10·√(D_ii D_jj)` (a relative rounding threshold: the congruences
+/// round at about `n·ε·max D_kk`, so a fixed fraction of the largest modal damping would
+/// reject proportional damping spread over decades, and inside a cluster of repeated
+/// frequencies — identical isolators — proportional damping is a multiple of the identity in
+/// any basis, what is left being rounding), or below `1e-10·max|D_kk|` and too small to move a
+/// shape by 1e-9 relative (`|D_ij|·max(ω, D_ii, D_jj) ≤ 1e-9 |ω_i² − ω_j²|`). Otherwise
+/// M⁻¹C does not commute with M⁻¹K̃ (non-proportional damping), or repeated frequencies have
+/// damping that differs inside their cluster (several rigid-body directions, one of them
+/// damped): the general path.
 ///
 /// Returns the 2 nm roots (per mode the roots of `s² + D_ii s + Λ_i`) and, if asked, the
 /// shape of each root on w (nm × 2nm).
 fn symmetric_roots(so: &SecondOrder, vectors: bool) -> Result<Option<(Vec<C64>, DMatrix<f64>)>> {
-    use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
     let nm = so.m.nrows();
-    if (0..nm).any(|i| so.m[(i, i)].is_nan() || so.m[(i, i)] <= 0.0) {
-        return Ok(None);
-    }
-    let sc: Vec<f64> = (0..nm).map(|i| 1.0 / so.m[(i, i)].sqrt()).collect();
-    let scaled = |a: &DMatrix<f64>| {
-        faer::Mat::<f64>::from_fn(nm, nm, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]) * sc[i] * sc[j])
-    };
-    let Ok(llt) = scaled(&so.m).llt(faer::Side::Lower) else {
-        return Ok(None);
-    };
-    let l = llt.L();
-    let par = faer::Par::Seq;
-    // X' = L̂⁻¹ X̂ L̂⁻ᵀ for symmetric X̂: Y = L̂⁻¹ X̂, then L̂⁻¹ Yᵀ.
-    let congruence = |x: faer::Mat<f64>| {
-        let mut y = x;
-        solve_lower_triangular_in_place(l, y.as_mut(), par);
-        let mut z = y.transpose().to_owned();
-        solve_lower_triangular_in_place(l, z.as_mut(), par);
-        faer::Mat::<f64>::from_fn(nm, nm, |i, j| 0.5 * (z[(i, j)] + z[(j, i)]))
-    };
-    let kp = congruence(scaled(&so.k));
-    let cp = congruence(scaled(&so.c));
-    let evd = kp
-        .self_adjoint_eigen(faer::Side::Lower)
-        .map_err(|e| Error::Eigen {
-            what: format!("undamped modes of a {nm}-coordinate system: {e:?}"),
-        })?;
-    let psi = evd.U();
-    let lam: Vec<f64> = (0..nm).map(|i| evd.S()[i]).collect();
-    let dmat = psi.transpose() * (&cp * psi);
-    let dmax = (0..nm).map(|i| dmat[(i, i)].abs()).fold(0.0_f64, f64::max);
-    let om: Vec<f64> = lam.iter().map(|&l| l.max(0.0).sqrt()).collect();
-    for j in 0..nm {
-        for i in 0..j {
-            let dij = 0.5 * (dmat[(i, j)] + dmat[(j, i)]).abs();
-            let floor = 1e-10 * dmax;
-            // The roots' size: ω, or the damping rate of an overdamped or rigid-body mode.
-            let size = om[i]
-                .max(om[j])
-                .max(dmat[(i, i)].abs())
-                .max(dmat[(j, j)].abs());
-            let coupled = dij * size > 1e-9 * (lam[i] - lam[j]).abs();
-            if dij > floor && coupled {
-                return Ok(None);
+    let Some(sm) =
+        crate::frf::modal::symmetric_modes(&so.m, &so.c, &so.k, vectors).map_err(|e| {
+            Error::Eigen {
+                what: format!("undamped modes of a {nm}-coordinate system: {e}"),
             }
-        }
+        })?
+    else {
+        return Ok(None);
+    };
+    if !sm.diagonal {
+        return Ok(None);
     }
     let mut roots = Vec::with_capacity(2 * nm);
     for i in 0..nm {
-        let (d, w2) = (dmat[(i, i)].max(0.0), lam[i]);
+        let (d, w2) = (sm.dmat[(i, i)].max(0.0), sm.w2[i]);
         let disc = d * d - 4.0 * w2;
         if disc < 0.0 {
             let im = 0.5 * (-disc).sqrt();
@@ -374,17 +341,10 @@ fn symmetric_roots(so: &SecondOrder, vectors: bool) -> Result<Option<(Vec<C64>, 
             roots.push(C64::new(if q != 0.0 { w2 / q } else { 0.0 }, 0.0));
         }
     }
-    if !vectors {
+    let Some(phi) = sm.phi else {
         return Ok(Some((roots, DMatrix::zeros(nm, 0))));
-    }
-    // Φ = S L̂⁻ᵀ Ψ (mass-normalised shapes on w).
-    let mut phi = psi.to_owned();
-    faer::linalg::triangular_solve::solve_upper_triangular_in_place(
-        l.transpose(),
-        phi.as_mut(),
-        par,
-    );
-    let shapes = DMatrix::from_fn(nm, 2 * nm, |i, j| phi[(i, j / 2)] * sc[i]);
+    };
+    let shapes = DMatrix::from_fn(nm, 2 * nm, |i, j| phi[(i, j / 2)]);
     Ok(Some((roots, shapes)))
 }
 

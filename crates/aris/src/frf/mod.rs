@@ -26,7 +26,7 @@
 //! code whatever the chunking, so results do not depend on the number of threads.
 
 mod direct;
-mod modal;
+pub(crate) mod modal;
 mod plan;
 mod small;
 

@@ -1,24 +1,51 @@
-//! The modal path: one eigendecomposition of the first-order system, then a sum over poles.
+//! The modal path: one eigendecomposition, then a sum over modes per frequency.
 //!
-//! With `ẋ = A x + B u`, `y = C x + D u` from [`crate::statespace::StateSpace`] (constraints
-//! eliminated, massless coordinates condensed; its outputs mean the same `d·z + v·ż + a·z̈`
-//! as the direct path's) and `A = V Λ V⁻¹` (faer `Mat::eigen`, columns of V of unit norm),
+//! Three forms, tried in this order (each checked against the direct solve by the plan; the
+//! first that passes is used):
 //!
-//! ```text
-//! H(iω) = D + C (iωI − A)⁻¹ B = D + Σ_k r_k / (iω − λ_k),   r_k = (C v_k)(w_k B)
-//! ```
+//! 1. **Proportional** (every reduced coordinate massive, `Φᵀ C Φ` diagonal on the
+//!    mass-normalised undamped modes `K Φ = M Φ Ω²`, `Φᵀ M Φ = I`): with `M = L Lᵀ` (Jacobi-
+//!    scaled Cholesky) and faer's self-adjoint eigen of `L⁻¹ K L⁻ᵀ`,
 //!
-//! with `w_k` the rows of V⁻¹. The residues are computed once per channel, so a frequency
-//! costs one complex reciprocal per mode (shared by the channels) and one complex
-//! multiply-add per mode and channel: about `8·n_x + 8·n_x·n_ch` real flops and `n_x`
-//! divisions, `n_x` the number of states (2n for n massive coordinates).
+//!    ```text
+//!    H(ω) = Σ_k (y(iω)·φ_k)(φ_kᵀ b) / (ω_k² − ω² + iω d_k),   d_k = φ_kᵀ C φ_k,
+//!    ```
 //!
-//! Refused (the caller falls back to the direct path and says why) when an output is improper,
-//! when the state-space form or the eigensolver fails, or when the eigenvector matrix is
-//! ill-conditioned: `κ₁(V) = ‖V‖₁‖V⁻¹‖₁ > 1e6` (a defective or nearly defective system — a
-//! Jordan block, e.g. a critically damped mode or an undamped rigid-body direction — whose
-//! modal sum loses about `ε·κ(V)` of the channel's size; 1e6 keeps that below 1e-9 with
-//! margin for the eigensolver's own backward error).
+//!    `y(s) = d + s v + s² a` the output row. Real residues, one real rational term per mode:
+//!    n terms for n coordinates (the first-order form has 2n poles), and no inverse of an
+//!    eigenvector matrix (Φ is M-orthonormal: κ = 1 in the M-norm).
+//! 2. **Second order** (every reduced coordinate massive, any damping): the eigenvalues λ_k
+//!    and right vectors φ_k of the quadratic problem `(λ² M + λ C + K) φ = 0` from faer's eigen
+//!    of the balanced companion matrix `[0 I; −M⁻¹K −M⁻¹C]`; since M, C, K are symmetric the
+//!    left vectors are the right ones (transposed, not conjugated), so no V⁻¹ is formed:
+//!
+//!    ```text
+//!    H(s) = a M⁻¹ b + Σ_k y(λ_k)·φ_k (φ_kᵀ b) / (φ_kᵀ (2 λ_k M + C) φ_k) / (s − λ_k).
+//!    ```
+//!
+//!    Each λ_k is then refined by the two-sided Rayleigh quotient of the quadratic problem
+//!    (the root of `λ² φᵀMφ + λ φᵀCφ + φᵀKφ = 0` nearest the eigensolver's λ_k), which is
+//!    accurate to `O(‖δφ‖²)`: the eigensolver's absolute error `ε‖A‖` (set by the highest
+//!    mode) would otherwise be a relative error `ε·ω_max/(ζ_k ω_k)` at a low, lightly damped
+//!    resonance — 1e-10..4e-9 on the benchmark models. Refused when an eigenvalue is
+//!    ill-conditioned: Tisseur's relative condition number
+//!    `κ(λ) = (|λ|²‖M‖ + |λ|‖C‖ + ‖K‖)‖φ‖² / (|λ|·|φᵀ(2λM + C)φ|) > 1e6` (a defective or
+//!    nearly defective root: critical damping).
+//! 3. **First order** (any model, massless coordinates too): `A = V Λ V⁻¹` of the balanced
+//!    state matrix from [`crate::statespace::StateSpace`],
+//!
+//!    ```text
+//!    H(iω) = D + C (iωI − A)⁻¹ B = D + Σ_k r_k / (iω − λ_k),   r_k = (C v_k)(w_k B)
+//!    ```
+//!
+//!    with `w_k` the rows of V⁻¹; refused when `κ₁(V) = ‖V‖₁‖V⁻¹‖₁ > 1e6` (a defective or
+//!    nearly defective system, whose modal sum loses about `ε·κ(V)` of the channel's size).
+//!
+//! A frequency costs one complex reciprocal per mode (shared by the channels) and one complex
+//! (forms 2, 3) or real-times-complex (form 1) multiply-add per mode and channel: cost linear
+//! in the number of modes. Undamped rigid-body directions are split off exactly first
+//! (`split_rigid`). Refused altogether (the caller falls back to the direct path and says
+//! why) when an output is improper or every form fails.
 
 use faer::linalg::solvers::DenseSolveCore;
 use nalgebra::DMatrix;
@@ -86,33 +113,190 @@ fn split_rigid(r: &Reduced) -> Option<(Reduced, DMatrix<f64>)> {
     Some((reduced, &rd * g * rd.transpose()))
 }
 
-/// Largest accepted `κ₁(V)`.
+/// Largest accepted condition number (`κ₁(V)` of the first-order form, `max_k κ(λ_k)` of the
+/// second-order form).
 pub(crate) const KAPPA_MAX: f64 = 1e6;
+
+/// Off-diagonal modal damping accepted as rounding: `|D_ij| ≤ DIAG_TOL·√(D_ii D_jj)`.
+///
+/// Dropping `D_ij` perturbs the modal dynamic stiffness `z_k = ω_k² − ω² + iω d_k` by
+/// `ω|D_ij|`, and `|z_k| ≥ ω d_k` at every ω, so the symmetrically scaled perturbation
+/// `ω|D_ij|/√(|z_i||z_j|)` is at most `|D_ij|/√(d_i d_j)` at every frequency: 1e-10 keeps the
+/// dropped coupling's effect on H at the 1e-10 level (the FRF check catches an amplified
+/// rest). The congruences round at about `n·ε·max d` (4e-14 of it at n = 200), which this
+/// accepts for modal damping spread over more than three decades.
+pub(crate) const DIAG_TOL: f64 = 1e-10;
+
+/// The undamped modes of `(M, K)` and the modal damping.
+pub(crate) struct SymModes {
+    /// `ω_k²` (eigenvalues of `L⁻¹KL⁻ᵀ`, ascending).
+    pub w2: Vec<f64>,
+    /// The modal damping matrix `Φᵀ C Φ` (n × n).
+    pub dmat: faer::Mat<f64>,
+    /// Whether `Φᵀ C Φ` is diagonal (proportional damping, or none), see [`is_diagonal`].
+    pub diagonal: bool,
+    /// Mass-normalised shapes Φ (n × n), when asked for.
+    pub phi: Option<faer::Mat<f64>>,
+}
+
+/// Whether the modal damping is diagonal: for every pair either `|D_ij| ≤ DIAG_TOL·√(D_ii
+/// D_jj)` ([`DIAG_TOL`]), or below the rounding floor `1e-10·max|D_kk|` and too small to
+/// move a shape by 1e-9 relative (`|D_ij|·max(ω, D_ii, D_jj) ≤ 1e-9 |ω_i² − ω_j²|`).
+pub(crate) fn is_diagonal(dmat: faer::MatRef<'_, f64>, w2: &[f64]) -> bool {
+    let nm = w2.len();
+    let dmax = (0..nm).map(|i| dmat[(i, i)].abs()).fold(0.0_f64, f64::max);
+    let om: Vec<f64> = w2.iter().map(|&l| l.max(0.0).sqrt()).collect();
+    for j in 0..nm {
+        for i in 0..j {
+            let dij = 0.5 * (dmat[(i, j)] + dmat[(j, i)]).abs();
+            if !dij.is_finite() {
+                return false;
+            }
+            if dij <= DIAG_TOL * (dmat[(i, i)].abs() * dmat[(j, j)].abs()).sqrt() {
+                continue;
+            }
+            let size = om[i]
+                .max(om[j])
+                .max(dmat[(i, i)].abs())
+                .max(dmat[(j, j)].abs());
+            let coupled = dij * size > 1e-9 * (w2[i] - w2[j]).abs();
+            if dij > 1e-10 * dmax && coupled {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// `M = S⁻¹ L̂ L̂ᵀ S⁻¹` (Jacobi-scaled Cholesky), the self-adjoint eigen of
+/// `K' = L⁻¹ K L⁻ᵀ = Ψ Ω² Ψᵀ`, the modal damping `D = Ψᵀ C' Ψ` (`C' = L⁻¹ C L⁻ᵀ`) and, if
+/// asked, `Φ = S L̂⁻ᵀ Ψ`. `Ok(None)` when M is not positive definite.
+pub(crate) fn symmetric_modes(
+    m: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    vectors: bool,
+) -> std::result::Result<Option<SymModes>, String> {
+    use faer::linalg::triangular_solve::{
+        solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+    };
+    let nm = m.nrows();
+    if nm == 0 || (0..nm).any(|i| !(m[(i, i)].is_finite() && m[(i, i)] > 0.0)) {
+        return Ok(None);
+    }
+    let sc: Vec<f64> = (0..nm).map(|i| 1.0 / m[(i, i)].sqrt()).collect();
+    let scaled = |a: &DMatrix<f64>| {
+        faer::Mat::<f64>::from_fn(nm, nm, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]) * sc[i] * sc[j])
+    };
+    let Ok(llt) = scaled(m).llt(faer::Side::Lower) else {
+        return Ok(None);
+    };
+    let l = llt.L();
+    let par = faer::Par::Seq;
+    // X' = L̂⁻¹ X̂ L̂⁻ᵀ for symmetric X̂: Y = L̂⁻¹ X̂, then L̂⁻¹ Yᵀ.
+    let congruence = |x: faer::Mat<f64>| {
+        let mut y = x;
+        solve_lower_triangular_in_place(l, y.as_mut(), par);
+        let mut z = y.transpose().to_owned();
+        solve_lower_triangular_in_place(l, z.as_mut(), par);
+        faer::Mat::<f64>::from_fn(nm, nm, |i, j| 0.5 * (z[(i, j)] + z[(j, i)]))
+    };
+    let kp = congruence(scaled(k));
+    let cp = congruence(scaled(c));
+    if (0..nm).any(|j| (0..nm).any(|i| !(kp[(i, j)].is_finite() && cp[(i, j)].is_finite()))) {
+        return Err("the mass-normalised stiffness or damping overflowed".into());
+    }
+    let evd = kp
+        .self_adjoint_eigen(faer::Side::Lower)
+        .map_err(|e| format!("the self-adjoint eigensolver failed ({e:?})"))?;
+    let psi = evd.U();
+    let w2: Vec<f64> = (0..nm).map(|i| evd.S()[i]).collect();
+    let dmat = psi.transpose() * (&cp * psi);
+    let diagonal = is_diagonal(dmat.as_ref(), &w2);
+    let phi = vectors.then(|| {
+        let mut phi = psi.to_owned();
+        solve_upper_triangular_in_place(l.transpose(), phi.as_mut(), par);
+        for j in 0..nm {
+            for i in 0..nm {
+                phi[(i, j)] *= sc[i];
+            }
+        }
+        phi
+    });
+    Ok(Some(SymModes {
+        w2,
+        dmat,
+        diagonal,
+        phi,
+    }))
+}
+
+/// The evaluated form.
+#[derive(Debug, Clone)]
+enum Form {
+    /// `D + Σ r_k/(iω − λ_k)`.
+    Poles {
+        /// Real and imaginary parts of the poles.
+        lr: Vec<f64>,
+        li: Vec<f64>,
+        /// Per channel: residues (re, im per pole) and the feedthrough.
+        res: Vec<(Vec<f64>, Vec<f64>, f64)>,
+    },
+    /// `Σ (g_d + iω g_v − ω² g_a)_k / (ω_k² − ω² + iω d_k)`.
+    Real {
+        w2: Vec<f64>,
+        d: Vec<f64>,
+        /// Per channel: `g_d`, `g_v`, `g_a` (an empty vector for a zero part).
+        res: Vec<[Vec<f64>; 3]>,
+    },
+}
+
+/// Which of the three forms a plan uses (for the report).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum FormKind {
+    /// Form 1: undamped modes, diagonal modal damping.
+    Proportional,
+    /// Form 2: the quadratic problem's poles, symmetric residues.
+    SecondOrder,
+    /// Form 3: the state matrix's poles, residues from V⁻¹.
+    FirstOrder,
+}
 
 /// Poles and residues of the requested channels.
 #[derive(Debug, Clone)]
 pub(crate) struct ModalPlan {
-    /// Real and imaginary parts of the poles.
-    lr: Vec<f64>,
-    li: Vec<f64>,
-    /// Per channel: residues (re, im per pole) and the feedthrough.
-    res: Vec<(Vec<f64>, Vec<f64>, f64)>,
+    form: Form,
+    /// Which form.
+    pub kind: FormKind,
     /// Points closer than this to a pole (relative part, absolute part) use the direct path.
     near_rel: f64,
     near_abs: f64,
-    /// κ₁(V), for the report.
+    /// The form's condition number, for the report (`κ₁(V)`, `max κ(λ)`, or 1).
     pub kappa: f64,
     /// Split-off rigid-body part per channel, `(ρ_d, ρ_v, ρ_a)`: `ρ_d/s² + ρ_v/s + ρ_a`,
     /// and below which ω the double pole at 0 is too near (the direct path decides there).
     rigid: Option<(Vec<[f64; 3]>, f64)>,
 }
 
+/// A complex row vector times a complex vector given as (re, im) parts: `Σ row_p x_p`.
+fn rdot(row: &nalgebra::RowDVector<f64>, xr: &[f64], xi: &[f64]) -> C64 {
+    let mut s = C64::new(0.0, 0.0);
+    for (p, &v) in row.iter().enumerate() {
+        if v != 0.0 {
+            s += C64::new(v * xr[p], v * xi[p]);
+        }
+    }
+    s
+}
+
 impl ModalPlan {
-    /// The modal form of `pairs`, or the reason it is refused.
+    /// The modal form of `pairs` that passes `check` (the forms in the module's order), or
+    /// every form's reason for refusal.
     pub fn new(
         model: &LinearModel,
         r: &Reduced,
         pairs: &[(usize, usize)],
+        check: &dyn Fn(&ModalPlan) -> std::result::Result<(), String>,
     ) -> std::result::Result<Self, String> {
         let split = split_rigid(r);
         let rigid_res: Option<Vec<[f64; 3]>> = split.as_ref().map(|(_, g)| {
@@ -130,6 +314,315 @@ impl ModalPlan {
                 .collect()
         });
         let r = split.as_ref().map_or(r, |(p, _)| p);
+        let n = r.m.nrows();
+        if n == 0 {
+            return Err("the model has no states".into());
+        }
+        let mut why: Vec<String> = Vec::new();
+        let all_massive = crate::psd::psd_split(&r.m_pattern).pivots.len() == n;
+        if all_massive {
+            match symmetric_modes(&r.m, &r.c, &r.k, true) {
+                Ok(Some(sm)) if sm.diagonal => {
+                    let p = Self::proportional(r, pairs, sm, rigid_res.clone());
+                    match p.and_then(|p| check(&p).map(|()| p)) {
+                        Ok(p) => return Ok(p),
+                        Err(e) => why.push(format!("proportional form: {e}")),
+                    }
+                }
+                Ok(Some(_)) => {}
+                Ok(None) => why.push("the mass matrix is not positive definite".into()),
+                Err(e) => why.push(e),
+            }
+            let p = Self::second_order(r, pairs, rigid_res.clone());
+            match p.and_then(|p| check(&p).map(|()| p)) {
+                Ok(p) => return Ok(p),
+                Err(e) => why.push(format!("second-order form: {e}")),
+            }
+        }
+        let p = Self::first_order(model, r, pairs, rigid_res);
+        match p.and_then(|p| check(&p).map(|()| p)) {
+            Ok(p) => Ok(p),
+            Err(e) => {
+                why.push(e);
+                Err(why.join("; "))
+            }
+        }
+    }
+
+    /// Form 1 from the undamped modes.
+    fn proportional(
+        r: &Reduced,
+        pairs: &[(usize, usize)],
+        sm: SymModes,
+        rigid_res: Option<Vec<[f64; 3]>>,
+    ) -> std::result::Result<Self, String> {
+        let n = r.m.nrows();
+        let phi = sm.phi.expect("vectors asked for");
+        let d: Vec<f64> = (0..n).map(|k| sm.dmat[(k, k)].max(0.0)).collect();
+        // A negative ω² is rounding of a zero one (K is positive semi-definite).
+        let w2: Vec<f64> = sm.w2.iter().map(|&x| x.max(0.0)).collect();
+        let phi_n = DMatrix::from_fn(n, n, |i, j| phi[(i, j)]);
+        // Φᵀ b per input, rows·Φ per output part.
+        let mut res = Vec::with_capacity(pairs.len());
+        for &(o, i) in pairs {
+            let beta = phi_n.transpose() * r.b.column(i);
+            let out = &r.outputs[o];
+            let part = |row: &nalgebra::RowDVector<f64>| -> Vec<f64> {
+                if row.iter().all(|&x| x == 0.0) {
+                    return Vec::new();
+                }
+                let mut g = vec![0.0; n];
+                for (p, &v) in row.iter().enumerate() {
+                    if v != 0.0 {
+                        for k in 0..n {
+                            g[k] += v * phi_n[(p, k)];
+                        }
+                    }
+                }
+                for k in 0..n {
+                    g[k] *= beta[k];
+                }
+                g
+            };
+            res.push([
+                part(&out.displacement),
+                part(&out.velocity),
+                part(&out.acceleration),
+            ]);
+        }
+        if res.iter().flatten().flatten().any(|x| !x.is_finite()) {
+            return Err("a residue overflowed".into());
+        }
+        let w2max = w2.iter().fold(0.0_f64, |a, &b| a.max(b));
+        let lmin = w2
+            .iter()
+            .map(|x| x.sqrt())
+            .filter(|&x| x > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        Ok(ModalPlan {
+            kind: FormKind::Proportional,
+            rigid: rigid_res.map(|rr| (rr, 1e-6 * if lmin.is_finite() { lmin } else { 1.0 })),
+            form: Form::Real { w2, d, res },
+            near_rel: 1e-6,
+            // ω_k² is resolved to about n·ε·max ω² (absolutely).
+            near_abs: 1e3 * n as f64 * f64::EPSILON * w2max,
+            kappa: 1.0,
+        })
+    }
+
+    /// Form 2: the quadratic eigenproblem's poles with symmetric residues.
+    fn second_order(
+        r: &Reduced,
+        pairs: &[(usize, usize)],
+        rigid_res: Option<Vec<[f64; 3]>>,
+    ) -> std::result::Result<Self, String> {
+        let n = r.m.nrows();
+        let nx = 2 * n;
+        let minv = crate::psd::spd_inverse(&r.m)
+            .ok_or_else(|| "the mass matrix is singular to working precision".to_string())?;
+        let mk = crate::psd::mul(&minv, &r.k);
+        let mc = crate::psd::mul(&minv, &r.c);
+        let mut a = DMatrix::zeros(nx, nx);
+        for j in 0..n {
+            a[(j, n + j)] = 1.0;
+            for i in 0..n {
+                a[(n + i, j)] = -mk[(i, j)];
+                a[(n + i, n + j)] = -mc[(i, j)];
+            }
+        }
+        if a.iter().any(|x| !x.is_finite()) {
+            return Err("the companion matrix overflowed".into());
+        }
+        let scale = crate::statespace::balance(&a);
+        let ab = faer::Mat::<f64>::from_fn(nx, nx, |i, j| a[(i, j)] * scale[j] / scale[i]);
+        let evd = ab
+            .eigen()
+            .map_err(|e| format!("the eigensolver failed ({e:?})"))?;
+        let s = evd.S();
+        let u = evd.U();
+        // φ_k: the displacement half of the (unbalanced) eigenvector, unit 2-norm.
+        let mut fr = faer::Mat::<f64>::zeros(n, nx);
+        let mut fi = faer::Mat::<f64>::zeros(n, nx);
+        for k in 0..nx {
+            let mut nrm = 0.0;
+            for i in 0..n {
+                let v = u[(i, k)] * scale[i];
+                fr[(i, k)] = v.re;
+                fi[(i, k)] = v.im;
+                nrm += v.re * v.re + v.im * v.im;
+            }
+            let nrm = nrm.sqrt();
+            if !(nrm > 0.0 && nrm.is_finite()) {
+                return Err("an eigenvector has no displacement part".into());
+            }
+            for i in 0..n {
+                fr[(i, k)] /= nrm;
+                fi[(i, k)] /= nrm;
+            }
+        }
+        let to_f = crate::psd::to_faer;
+        let (mf, cf, kf) = (to_f(&r.m), to_f(&r.c), to_f(&r.k));
+        // φᵀ X φ (no conjugate) for X = M, C, K, all modes at once: X·Φ by blocked products.
+        let quad = |x: &faer::Mat<f64>| {
+            let (xr, xi) = (x * &fr, x * &fi);
+            (0..nx)
+                .map(|k| {
+                    let mut s = C64::new(0.0, 0.0);
+                    for i in 0..n {
+                        let (a, b) = (fr[(i, k)], fi[(i, k)]);
+                        s += C64::new(
+                            a * xr[(i, k)] - b * xi[(i, k)],
+                            a * xi[(i, k)] + b * xr[(i, k)],
+                        );
+                    }
+                    s
+                })
+                .collect::<Vec<C64>>()
+        };
+        let (qm, qc, qk) = (quad(&mf), quad(&cf), quad(&kf));
+        let norm1 = |x: &DMatrix<f64>| {
+            (0..n)
+                .map(|j| (0..n).map(|i| x[(i, j)].abs()).sum::<f64>())
+                .fold(0.0_f64, f64::max)
+        };
+        let (nm_, nc_, nk_) = (norm1(&r.m), norm1(&r.c), norm1(&r.k));
+        let mut lam = Vec::with_capacity(nx);
+        let mut den = Vec::with_capacity(nx);
+        let mut kappa = 0.0_f64;
+        for k in 0..nx {
+            let l0 = C64::new(s[k].re, s[k].im);
+            let (qm, qc, qk) = (qm[k], qc[k], qk[k]);
+            if !(l0.re.is_finite() && l0.im.is_finite()) {
+                return Err("the eigensolver returned a non-finite eigenvalue".into());
+            }
+            // The roots of qm λ² + qc λ + qk = 0 (cancellation-free), the one nearest λ₀.
+            let disc = (qc * qc - 4.0 * qm * qk).sqrt();
+            let t = if (qc + disc).norm() >= (qc - disc).norm() {
+                qc + disc
+            } else {
+                qc - disc
+            };
+            let q = -0.5 * t;
+            let cands = [q / qm, if q.norm() > 0.0 { qk / q } else { q / qm }];
+            let l1 = if (cands[0] - l0).norm() <= (cands[1] - l0).norm() {
+                cands[0]
+            } else {
+                cands[1]
+            };
+            // Accept the refinement only as a correction (a root that moved by more than
+            // 1e-6 of its size belongs to a cluster the vector does not resolve).
+            let l = if l1.re.is_finite()
+                && l1.im.is_finite()
+                && (l1 - l0).norm() <= 1e-6 * l0.norm().max(f64::MIN_POSITIVE)
+            {
+                l1
+            } else {
+                l0
+            };
+            let dk = 2.0 * l * qm + qc;
+            let ln = l.norm();
+            let kk = (ln * ln * nm_ + ln * nc_ + nk_) / (ln * dk.norm());
+            kappa = kappa.max(if kk.is_nan() { f64::INFINITY } else { kk });
+            lam.push(l);
+            den.push(dk);
+        }
+        if !(kappa.is_finite() && kappa <= KAPPA_MAX) {
+            return Err(format!(
+                "an eigenvalue is ill-conditioned, κ(λ) = {kappa:.1e} > {KAPPA_MAX:.0e} (a \
+                 defective or nearly defective root: repeated roots or critical damping)"
+            ));
+        }
+        let mut res = Vec::with_capacity(pairs.len());
+        let mut colr = vec![0.0; n];
+        let mut coli = vec![0.0; n];
+        // a M⁻¹ b per channel: the feedthrough of an acceleration output.
+        for &(o, i) in pairs {
+            let out = &r.outputs[o];
+            let bi = r.b.column(i);
+            let has_v = out.velocity.iter().any(|&x| x != 0.0);
+            let has_a = out.acceleration.iter().any(|&x| x != 0.0);
+            let (mut rr, mut ri) = (vec![0.0; nx], vec![0.0; nx]);
+            for k in 0..nx {
+                for p in 0..n {
+                    colr[p] = fr[(p, k)];
+                    coli[p] = fi[(p, k)];
+                }
+                let mut beta = C64::new(0.0, 0.0);
+                for p in 0..n {
+                    if bi[p] != 0.0 {
+                        beta += C64::new(colr[p] * bi[p], coli[p] * bi[p]);
+                    }
+                }
+                let l = lam[k];
+                let mut y = rdot(&out.displacement, &colr, &coli);
+                if has_v {
+                    y += l * rdot(&out.velocity, &colr, &coli);
+                }
+                if has_a {
+                    y += l * l * rdot(&out.acceleration, &colr, &coli);
+                }
+                let rk = y * beta / den[k];
+                rr[k] = rk.re;
+                ri[k] = rk.im;
+            }
+            let d = if has_a {
+                (&out.acceleration * (&minv * bi))[0]
+            } else {
+                0.0
+            };
+            if rr.iter().chain(&ri).any(|x| !x.is_finite()) || !d.is_finite() {
+                return Err("a residue overflowed".into());
+            }
+            res.push((rr, ri, d));
+        }
+        Ok(Self::poles(
+            FormKind::SecondOrder,
+            lam,
+            res,
+            kappa,
+            rigid_res,
+        ))
+    }
+
+    /// The plan of a pole-residue form.
+    fn poles(
+        kind: FormKind,
+        lam: Vec<C64>,
+        res: Vec<(Vec<f64>, Vec<f64>, f64)>,
+        kappa: f64,
+        rigid_res: Option<Vec<[f64; 3]>>,
+    ) -> Self {
+        let nx = lam.len();
+        let lmax = lam.iter().map(|l| l.norm()).fold(0.0_f64, f64::max);
+        let lmin = lam
+            .iter()
+            .map(|l| l.norm())
+            .filter(|&x| x > 0.0)
+            .fold(f64::INFINITY, f64::min);
+        let rigid = rigid_res.map(|rr| (rr, 1e-6 * if lmin.is_finite() { lmin } else { 1.0 }));
+        ModalPlan {
+            kind,
+            rigid,
+            form: Form::Poles {
+                lr: lam.iter().map(|l| l.re).collect(),
+                li: lam.iter().map(|l| l.im).collect(),
+                res,
+            },
+            near_rel: 1e-6,
+            // The eigensolver resolves a pole to about n_x·ε·max|λ| (absolutely); within a
+            // thousand times that of a pole the term's relative error could pass 1e-10.
+            near_abs: 1e3 * nx as f64 * f64::EPSILON * lmax,
+            kappa,
+        }
+    }
+
+    /// Form 3: the first-order form's poles, residues from V⁻¹.
+    fn first_order(
+        model: &LinearModel,
+        r: &Reduced,
+        pairs: &[(usize, usize)],
+        rigid_res: Option<Vec<[f64; 3]>>,
+    ) -> std::result::Result<Self, String> {
         let ss =
             StateSpace::from_reduced(model, r).map_err(|e| format!("no state-space form ({e})"))?;
         for &(o, _) in pairs {
@@ -200,59 +693,172 @@ impl ModalPlan {
             }
             res.push((rr, ri, ss.d[(o, i)]));
         }
-        let lmax = lam.iter().map(|l| l.norm()).fold(0.0_f64, f64::max);
-        let lmin = lam
-            .iter()
-            .map(|l| l.norm())
-            .filter(|&x| x > 0.0)
-            .fold(f64::INFINITY, f64::min);
-        let rigid = rigid_res.map(|rr| (rr, 1e-6 * if lmin.is_finite() { lmin } else { 1.0 }));
-        Ok(ModalPlan {
-            rigid,
-            lr: lam.iter().map(|l| l.re).collect(),
-            li: lam.iter().map(|l| l.im).collect(),
+        Ok(Self::poles(
+            FormKind::FirstOrder,
+            lam,
             res,
-            near_rel: 1e-6,
-            // The eigensolver resolves a pole to about n_x·ε·max|λ| (absolutely); within a
-            // thousand times that of a pole the term's relative error could pass 1e-10.
-            near_abs: 1e3 * nx as f64 * f64::EPSILON * lmax,
             kappa,
-        })
+            rigid_res,
+        ))
     }
 
-    /// |λ_k| of every pole, rad/s.
+    /// What the report says of this form: its name, the number of modes and its condition.
+    pub fn describe(&self) -> String {
+        match self.kind {
+            FormKind::Proportional => format!(
+                "proportional damping: {} undamped modes (mass-normalised), real residues",
+                self.n_poles()
+            ),
+            FormKind::SecondOrder => format!(
+                "second-order form: {} poles, symmetric residues, max κ(λ) = {:.1e}",
+                self.n_poles(),
+                self.kappa
+            ),
+            FormKind::FirstOrder => format!(
+                "first-order form: {} poles, κ₁(V) = {:.1e}",
+                self.n_poles(),
+                self.kappa
+            ),
+        }
+    }
+
+    /// The frequencies (rad/s) the plan checks itself at: |λ_k| of every pole, or ω_k of
+    /// every undamped mode.
     pub fn pole_magnitudes(&self) -> Vec<f64> {
-        self.lr
-            .iter()
-            .zip(&self.li)
-            .map(|(a, b)| a.hypot(*b))
-            .collect()
+        match &self.form {
+            Form::Poles { lr, li, .. } => lr.iter().zip(li).map(|(a, b)| a.hypot(*b)).collect(),
+            Form::Real { w2, .. } => w2.iter().map(|x| x.sqrt()).collect(),
+        }
     }
 
-    /// Number of poles.
+    /// Number of poles (or undamped modes of the proportional form).
     pub fn n_poles(&self) -> usize {
-        self.lr.len()
+        match &self.form {
+            Form::Poles { lr, .. } => lr.len(),
+            Form::Real { w2, .. } => w2.len(),
+        }
     }
 
     /// Every channel at one frequency into `h`, using `scratch` (2·n_poles). Returns false
     /// when ω is within the resolution of a pole (the caller uses the direct path there, which
     /// reports a singular point as the reference does).
     pub fn eval_point(&self, omega: f64, scratch: &mut [f64], h: &mut [C64]) -> bool {
-        pulp::Arch::new().dispatch(|| self.eval_point_impl(omega, scratch, h))
+        if let Some((_, w0)) = &self.rigid {
+            if omega.abs() <= *w0 {
+                return false;
+            }
+        }
+        let ok = match &self.form {
+            Form::Poles { lr, li, res } => {
+                pulp::Arch::new().dispatch(|| self.eval_poles(lr, li, res, omega, scratch, h))
+            }
+            Form::Real { w2, d, res } => {
+                pulp::Arch::new().dispatch(|| self.eval_real(w2, d, res, omega, scratch, h))
+            }
+        };
+        if !ok {
+            return false;
+        }
+        if let Some((rho, _)) = &self.rigid {
+            for (ch, hc) in h.iter_mut().enumerate() {
+                // ρ_d/(iω)² + ρ_v/(iω) + ρ_a
+                let [rd, rv, ra] = rho[ch];
+                *hc += C64::new(ra - rd / (omega * omega), -rv / omega);
+            }
+        }
+        true
     }
 
-    /// [`ModalPlan::eval_point`], inlined into pulp's instruction-set dispatch so the loops
-    /// over poles vectorise; sums kept in 8 partial sums in a fixed order (deterministic).
+    /// Form 1 at one frequency: `q_k = 1/(ω_k² − ω² + iω d_k)` once, then per channel
+    /// `Σ g_d q + iω Σ g_v q − ω² Σ g_a q`, each sum in 8 partial sums in a fixed order
+    /// (deterministic), inlined into pulp's instruction-set dispatch so the loops vectorise.
     #[inline(always)]
-    fn eval_point_impl(&self, omega: f64, scratch: &mut [f64], h: &mut [C64]) -> bool {
-        let np = self.lr.len();
+    fn eval_real(
+        &self,
+        w2: &[f64],
+        d: &[f64],
+        res: &[[Vec<f64>; 3]],
+        omega: f64,
+        scratch: &mut [f64],
+        h: &mut [C64],
+    ) -> bool {
+        let np = w2.len();
+        let (qr, qi) = scratch.split_at_mut(np);
+        let o2 = omega * omega;
+        let mut near = 0.0;
+        for k in 0..np {
+            let (a, b) = (w2[k] - o2, omega * d[k]);
+            let m2 = a * a + b * b;
+            let lim = self.near_rel * (w2[k] + omega.abs() * d[k]) + self.near_abs;
+            near += if m2 > lim * lim { 0.0 } else { 1.0 };
+            let q = 1.0 / m2;
+            qr[k] = a * q;
+            qi[k] = -b * q;
+        }
+        if near != 0.0 {
+            return false;
+        }
+        const P: usize = 8;
+        let sum = |g: &[f64]| -> (f64, f64) {
+            let (mut hr, mut hi) = ([0.0; P], [0.0; P]);
+            let full = np / P * P;
+            for k0 in (0..full).step_by(P) {
+                for l in 0..P {
+                    let k = k0 + l;
+                    hr[l] += g[k] * qr[k];
+                    hi[l] += g[k] * qi[k];
+                }
+            }
+            for k in full..np {
+                hr[k - full] += g[k] * qr[k];
+                hi[k - full] += g[k] * qi[k];
+            }
+            let (mut sr, mut si) = (0.0, 0.0);
+            for l in 0..P {
+                sr += hr[l];
+                si += hi[l];
+            }
+            (sr, si)
+        };
+        for (ch, [gd, gv, ga]) in res.iter().enumerate() {
+            let mut v = C64::new(0.0, 0.0);
+            if !gd.is_empty() {
+                let (a, b) = sum(gd);
+                v += C64::new(a, b);
+            }
+            if !gv.is_empty() {
+                let (a, b) = sum(gv);
+                v += C64::new(-omega * b, omega * a);
+            }
+            if !ga.is_empty() {
+                let (a, b) = sum(ga);
+                v -= C64::new(o2 * a, o2 * b);
+            }
+            h[ch] = v;
+        }
+        true
+    }
+
+    /// Forms 2 and 3 at one frequency (as [`ModalPlan::eval_real`]: 8 partial sums in a fixed
+    /// order, vectorised over poles).
+    #[inline(always)]
+    fn eval_poles(
+        &self,
+        lr: &[f64],
+        li: &[f64],
+        res: &[(Vec<f64>, Vec<f64>, f64)],
+        omega: f64,
+        scratch: &mut [f64],
+        h: &mut [C64],
+    ) -> bool {
+        let np = lr.len();
         let (qr, qi) = scratch.split_at_mut(np);
         let mut near = 0.0;
         for k in 0..np {
             // 1/(iω − λ) = conj(iω − λ)/|iω − λ|².
-            let (dr, di) = (-self.lr[k], omega - self.li[k]);
+            let (dr, di) = (-lr[k], omega - li[k]);
             let m2 = dr * dr + di * di;
-            let lim = self.near_rel * (self.lr[k].abs() + self.li[k].abs()) + self.near_abs;
+            let lim = self.near_rel * (lr[k].abs() + li[k].abs()) + self.near_abs;
             near += if m2 > lim * lim { 0.0 } else { 1.0 };
             let q = 1.0 / m2;
             qr[k] = dr * q;
@@ -261,13 +867,8 @@ impl ModalPlan {
         if near != 0.0 {
             return false;
         }
-        if let Some((_, w0)) = &self.rigid {
-            if omega.abs() <= *w0 {
-                return false;
-            }
-        }
         const P: usize = 8;
-        for (ch, (rr, ri, d)) in self.res.iter().enumerate() {
+        for (ch, (rr, ri, d)) in res.iter().enumerate() {
             let (mut hr, mut hi) = ([0.0; P], [0.0; P]);
             let full = np / P * P;
             for k0 in (0..full).step_by(P) {
@@ -282,12 +883,6 @@ impl ModalPlan {
                 hi[k - full] += rr[k] * qi[k] + ri[k] * qr[k];
             }
             let (mut sr, mut si) = (*d, 0.0);
-            if let Some((rho, _)) = &self.rigid {
-                // ρ_d/(iω)² + ρ_v/(iω) + ρ_a
-                let [rd, rv, ra] = rho[ch];
-                sr += ra - rd / (omega * omega);
-                si -= rv / omega;
-            }
             for l in 0..P {
                 sr += hr[l];
                 si += hi[l];

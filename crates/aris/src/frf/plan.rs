@@ -189,11 +189,7 @@ impl FrfPlan {
         };
         let try_modal = |plan: &mut FrfPlan, why: &str| match plan.modal(model, r, pairs) {
             Ok(m) => {
-                let reason = format!(
-                    "{why}; {} poles, κ₁(V) = {:.1e}, checked against the direct solve",
-                    m.n_poles(),
-                    m.kappa
-                );
+                let reason = format!("{why}; {}, checked against the direct solve", m.describe());
                 plan.kind = Kind::Modal(m);
                 plan.used = MethodUsed {
                     path: Path::Modal,
@@ -244,23 +240,23 @@ impl FrfPlan {
         r: &Reduced,
         pairs: &[(usize, usize)],
     ) -> std::result::Result<ModalPlan, String> {
-        let m = ModalPlan::new(model, r, pairs)?;
-        let mut w: Vec<f64> = m
-            .pole_magnitudes()
-            .into_iter()
-            .filter(|&x| x > 0.0)
-            .collect();
-        w.sort_by(f64::total_cmp);
-        w.dedup();
-        let picks = 8.min(w.len());
-        let mut omegas: Vec<f64> = (0..picks)
-            .map(|j| 1.03 * w[j * w.len() / picks.max(1)])
-            .collect();
-        if omegas.is_empty() {
-            omegas.push(1.0);
-        }
-        self.agrees(&m, &omegas)?;
-        Ok(m)
+        ModalPlan::new(model, r, pairs, &|m: &ModalPlan| {
+            let mut w: Vec<f64> = m
+                .pole_magnitudes()
+                .into_iter()
+                .filter(|&x| x > 0.0)
+                .collect();
+            w.sort_by(f64::total_cmp);
+            w.dedup();
+            let picks = 8.min(w.len());
+            let mut omegas: Vec<f64> = (0..picks)
+                .map(|j| 1.03 * w[j * w.len() / picks.max(1)])
+                .collect();
+            if omegas.is_empty() {
+                omegas.push(1.0);
+            }
+            self.agrees(m, &omegas)
+        })
     }
 
     /// Whether the modal sum agrees with the direct path at `omegas` (rad/s), to [`CHECK_TOL`] of the
