@@ -767,3 +767,68 @@ fn zeros_equal_the_polish_everything_reference() {
         }
     }
 }
+
+/// The benchmark-like gearbox with proportional damping (C = αM + βK, 2 % at about 15 Hz and
+/// 2.5 kHz): `modes` takes the symmetric path (its off-diagonal modal damping is rounding,
+/// accepted by the relative threshold), with the same roots as the general path to 1e-9
+/// relative; the FRF's Auto choice equals the direct solve to 1e-9 of each channel's size (the channel's largest |H| over the sweep;
+/// the sweep has points just above the lowest modes, where a pole's error shows first).
+#[test]
+fn proportional_gearbox_takes_the_symmetric_paths() {
+    use aris::frf::{FrfOptions, FrfPlan, Method, Path};
+    use aris::modes::{modes_with, ModesMethod, ModesOptions, ModesPath};
+    // ζ(ω) = α/(2ω) + βω/2 = 2 % at ω₁ = 2π·15 and ω₂ = 2π·2500.
+    let (w1, w2) = (std::f64::consts::TAU * 15.0, std::f64::consts::TAU * 2500.0);
+    let beta = 2.0 * 0.02 / (w1 + w2);
+    let alpha = beta * w1 * w2;
+    for n in [24, 60] {
+        let lm = gearbox(n, Some((alpha, beta)));
+        let auto = modes_with(&lm, &ModesOptions::default()).unwrap();
+        assert_eq!(auto.method, ModesPath::Symmetric, "n = {n}");
+        let general = modes_with(
+            &lm,
+            &ModesOptions {
+                vectors: false,
+                method: ModesMethod::General,
+            },
+        )
+        .unwrap();
+        assert_eq!(auto.modes.len(), general.modes.len());
+        for (a, g) in auto.modes.iter().zip(&general.modes) {
+            let err = (a.eigenvalue - g.eigenvalue).norm() / g.eigenvalue.norm();
+            assert!(err < 1e-9, "n = {n}: {} vs {}", a.eigenvalue, g.eigenvalue);
+        }
+        let outs: Vec<usize> = (0..lm.outputs().len()).collect();
+        let pairs: Vec<(usize, usize)> = outs.iter().map(|&o| (o, 0)).collect();
+        let mut hz: Vec<f64> = (0..40).map(|k| 1.0 + 50.0 * k as f64).collect();
+        for m in auto.modes.iter().take(10) {
+            hz.push(1.0001 * m.frequency_hz);
+        }
+        hz.sort_by(f64::total_cmp);
+        // The proportional form is built here, but its residues at the lowest (suspension)
+        // cluster are ~6e-10 off (shapes resolved to ε·max ω²/gap), past the set-up check's
+        // 3e-10: whichever path the check lets through must equal the direct solve.
+        let plan = FrfPlan::new(&lm, &pairs, &FrfOptions::default()).unwrap();
+        let modal = plan.eval(&hz).unwrap();
+        let _ = Path::Modal;
+        let direct = aris::frf::frequency_response_with(
+            &lm,
+            &pairs,
+            &hz,
+            &FrfOptions {
+                method: Method::Direct,
+                ..FrfOptions::default()
+            },
+        )
+        .unwrap();
+        let mut worst = 0.0_f64;
+        for (cm, cd) in modal.channels.iter().zip(&direct.channels) {
+            let scale = cd.values.iter().map(|v| v.norm()).fold(0.0, f64::max);
+            for (a, b) in cm.values.iter().zip(&cd.values) {
+                worst = worst.max((a - b).norm() / scale);
+            }
+        }
+        eprintln!("n = {n}: {}; worst {worst:.2e}", modal.method.reason);
+        assert!(worst <= 1e-9, "n = {n}: {worst:.2e}");
+    }
+}

@@ -231,6 +231,69 @@ pub(crate) fn symmetric_modes(
     }))
 }
 
+/// The two-sided Rayleigh quotient of the quadratic problem for every column φ_k of
+/// `fr + i fi`: the root of `λ² φᵀMφ + λ φᵀCφ + φᵀKφ = 0` (no conjugate; M, C, K
+/// symmetric, so φᵀ is the left vector) nearest `l0[k]`, kept only as a correction (a root
+/// that moves by more than 1e-6 of its size belongs to a cluster the vector does not
+/// resolve: `l0[k]` stays). Returns the roots and `φᵀMφ`, `φᵀCφ` (for the residues'
+/// denominators `φᵀ(2λM + C)φ`).
+fn rayleigh(
+    mf: &faer::Mat<f64>,
+    cf: &faer::Mat<f64>,
+    kf: &faer::Mat<f64>,
+    fr: &faer::Mat<f64>,
+    fi: &faer::Mat<f64>,
+    l0: &[C64],
+) -> (Vec<C64>, Vec<C64>, Vec<C64>) {
+    let (n, nx) = (fr.nrows(), fr.ncols());
+    // φᵀ X φ for all modes at once: X·Φ by blocked products.
+    let quad = |x: &faer::Mat<f64>| {
+        let (xr, xi) = (x * fr, x * fi);
+        (0..nx)
+            .map(|k| {
+                let mut s = C64::new(0.0, 0.0);
+                for i in 0..n {
+                    let (a, b) = (fr[(i, k)], fi[(i, k)]);
+                    s += C64::new(
+                        a * xr[(i, k)] - b * xi[(i, k)],
+                        a * xi[(i, k)] + b * xr[(i, k)],
+                    );
+                }
+                s
+            })
+            .collect::<Vec<C64>>()
+    };
+    let (qm, qc, qk) = (quad(mf), quad(cf), quad(kf));
+    let lam = (0..nx)
+        .map(|k| {
+            let (m, c, kk, l0) = (qm[k], qc[k], qk[k], l0[k]);
+            // Cancellation-free roots.
+            let disc = (c * c - 4.0 * m * kk).sqrt();
+            let t = if (c + disc).norm() >= (c - disc).norm() {
+                c + disc
+            } else {
+                c - disc
+            };
+            let q = -0.5 * t;
+            let cands = [q / m, if q.norm() > 0.0 { kk / q } else { q / m }];
+            let l1 = if (cands[0] - l0).norm() <= (cands[1] - l0).norm() {
+                cands[0]
+            } else {
+                cands[1]
+            };
+            if l1.re.is_finite()
+                && l1.im.is_finite()
+                && (l1 - l0).norm() <= 1e-6 * l0.norm().max(f64::MIN_POSITIVE)
+            {
+                l1
+            } else {
+                l0
+            }
+        })
+        .collect();
+    (lam, qm, qc)
+}
+
 /// The evaluated form.
 #[derive(Debug, Clone)]
 enum Form {
@@ -358,9 +421,41 @@ impl ModalPlan {
     ) -> std::result::Result<Self, String> {
         let n = r.m.nrows();
         let phi = sm.phi.expect("vectors asked for");
-        let d: Vec<f64> = (0..n).map(|k| sm.dmat[(k, k)].max(0.0)).collect();
-        // A negative ω² is rounding of a zero one (K is positive semi-definite).
-        let w2: Vec<f64> = sm.w2.iter().map(|&x| x.max(0.0)).collect();
+        // ω_k² and d_k refined as Rayleigh quotients on the unscaled matrices,
+        // `φᵀKφ/φᵀMφ`, `φᵀCφ/φᵀMφ`: the self-adjoint eigensolver resolves ω_k² to ε·max ω²
+        // (absolutely), a relative error ε·(ω_max/ω_k)²/(2ζ_k) at a low resonance; the
+        // quotient's error is of second order in the shape's.
+        let to_f = crate::psd::to_faer;
+        let (kphi, mphi, cphi) = (to_f(&r.k) * &phi, to_f(&r.m) * &phi, to_f(&r.c) * &phi);
+        let quot = |x: &faer::Mat<f64>, k: usize| {
+            let (mut a, mut b) = (0.0, 0.0);
+            for i in 0..n {
+                a += phi[(i, k)] * x[(i, k)];
+                b += phi[(i, k)] * mphi[(i, k)];
+            }
+            a / b
+        };
+        let w2: Vec<f64> = (0..n)
+            .map(|k| {
+                let q = quot(&kphi, k);
+                // A negative ω² is rounding of a zero one (K is positive semi-definite).
+                if q.is_finite() {
+                    q.max(0.0)
+                } else {
+                    sm.w2[k].max(0.0)
+                }
+            })
+            .collect();
+        let d: Vec<f64> = (0..n)
+            .map(|k| {
+                let q = quot(&cphi, k);
+                if q.is_finite() {
+                    q.max(0.0)
+                } else {
+                    sm.dmat[(k, k)].max(0.0)
+                }
+            })
+            .collect();
         let phi_n = DMatrix::from_fn(n, n, |i, j| phi[(i, j)]);
         // Φᵀ b per input, rows·Φ per output part.
         let mut res = Vec::with_capacity(pairs.len());
@@ -462,68 +557,85 @@ impl ModalPlan {
         }
         let to_f = crate::psd::to_faer;
         let (mf, cf, kf) = (to_f(&r.m), to_f(&r.c), to_f(&r.k));
-        // φᵀ X φ (no conjugate) for X = M, C, K, all modes at once: X·Φ by blocked products.
-        let quad = |x: &faer::Mat<f64>| {
-            let (xr, xi) = (x * &fr, x * &fi);
-            (0..nx)
-                .map(|k| {
-                    let mut s = C64::new(0.0, 0.0);
+        let l0: Vec<C64> = (0..nx).map(|k| C64::new(s[k].re, s[k].im)).collect();
+        if l0.iter().any(|l| !(l.re.is_finite() && l.im.is_finite())) {
+            return Err("the eigensolver returned a non-finite eigenvalue".into());
+        }
+        let (mut lam, mut qm, mut qc) = rayleigh(&mf, &cf, &kf, &fr, &fi, &l0);
+        // Small components of a low mode's vector carry the eigensolver's absolute error
+        // ε‖A‖ (set by the highest mode), which the residues of channels that the mode
+        // barely moves would show. One step of the fixed-point (inverse) iteration
+        // `φ ← −K⁻¹(λ²M + λC)φ` shrinks the components along mode j by about |λ_k/λ_j|²;
+        // it is kept for a mode only where it contracts (a second step moves the vector by
+        // less than half the first), i.e. where no lower mode's component grows.
+        if let Some(kinv) = crate::psd::spd_inverse(&r.k) {
+            let kinv = to_f(&kinv);
+            let step = |fr: &faer::Mat<f64>, fi: &faer::Mat<f64>, lam: &[C64]| {
+                let (mr, mi, cr, ci) = (&mf * fr, &mf * fi, &cf * fr, &cf * fi);
+                let mut yr = faer::Mat::<f64>::zeros(n, nx);
+                let mut yi = faer::Mat::<f64>::zeros(n, nx);
+                for k in 0..nx {
+                    let (l, l2) = (lam[k], lam[k] * lam[k]);
                     for i in 0..n {
-                        let (a, b) = (fr[(i, k)], fi[(i, k)]);
-                        s += C64::new(
-                            a * xr[(i, k)] - b * xi[(i, k)],
-                            a * xi[(i, k)] + b * xr[(i, k)],
-                        );
+                        let y = l2 * C64::new(mr[(i, k)], mi[(i, k)])
+                            + l * C64::new(cr[(i, k)], ci[(i, k)]);
+                        yr[(i, k)] = -y.re;
+                        yi[(i, k)] = -y.im;
                     }
-                    s
-                })
-                .collect::<Vec<C64>>()
-        };
-        let (qm, qc, qk) = (quad(&mf), quad(&cf), quad(&kf));
+                }
+                let (mut xr, mut xi) = (&kinv * &yr, &kinv * &yi);
+                // Unit norm, phase aligned with the previous vector; the step's length.
+                let mut moved = vec![0.0; nx];
+                for k in 0..nx {
+                    let (mut dotp, mut nrm) = (C64::new(0.0, 0.0), 0.0);
+                    for i in 0..n {
+                        let x = C64::new(xr[(i, k)], xi[(i, k)]);
+                        dotp += C64::new(fr[(i, k)], -fi[(i, k)]) * x;
+                        nrm += x.norm_sqr();
+                    }
+                    let f = if dotp.norm() > 0.0 && nrm > 0.0 {
+                        dotp.conj() / (dotp.norm() * nrm.sqrt())
+                    } else {
+                        C64::new(f64::NAN, 0.0)
+                    };
+                    let mut d2 = 0.0;
+                    for i in 0..n {
+                        let x = C64::new(xr[(i, k)], xi[(i, k)]) * f;
+                        xr[(i, k)] = x.re;
+                        xi[(i, k)] = x.im;
+                        d2 += (x - C64::new(fr[(i, k)], fi[(i, k)])).norm_sqr();
+                    }
+                    moved[k] = d2.sqrt();
+                }
+                (xr, xi, moved)
+            };
+            let (x1r, x1i, d0) = step(&fr, &fi, &lam);
+            let (l1, _, _) = rayleigh(&mf, &cf, &kf, &x1r, &x1i, &lam);
+            let (x2r, x2i, d1) = step(&x1r, &x1i, &l1);
+            for k in 0..nx {
+                if d1[k].is_finite() && d0[k].is_finite() && d1[k] <= 0.5 * d0[k] {
+                    for i in 0..n {
+                        fr[(i, k)] = x2r[(i, k)];
+                        fi[(i, k)] = x2i[(i, k)];
+                    }
+                }
+            }
+            (lam, qm, qc) = rayleigh(&mf, &cf, &kf, &fr, &fi, &lam);
+        }
         let norm1 = |x: &DMatrix<f64>| {
             (0..n)
                 .map(|j| (0..n).map(|i| x[(i, j)].abs()).sum::<f64>())
                 .fold(0.0_f64, f64::max)
         };
         let (nm_, nc_, nk_) = (norm1(&r.m), norm1(&r.c), norm1(&r.k));
-        let mut lam = Vec::with_capacity(nx);
         let mut den = Vec::with_capacity(nx);
         let mut kappa = 0.0_f64;
         for k in 0..nx {
-            let l0 = C64::new(s[k].re, s[k].im);
-            let (qm, qc, qk) = (qm[k], qc[k], qk[k]);
-            if !(l0.re.is_finite() && l0.im.is_finite()) {
-                return Err("the eigensolver returned a non-finite eigenvalue".into());
-            }
-            // The roots of qm λ² + qc λ + qk = 0 (cancellation-free), the one nearest λ₀.
-            let disc = (qc * qc - 4.0 * qm * qk).sqrt();
-            let t = if (qc + disc).norm() >= (qc - disc).norm() {
-                qc + disc
-            } else {
-                qc - disc
-            };
-            let q = -0.5 * t;
-            let cands = [q / qm, if q.norm() > 0.0 { qk / q } else { q / qm }];
-            let l1 = if (cands[0] - l0).norm() <= (cands[1] - l0).norm() {
-                cands[0]
-            } else {
-                cands[1]
-            };
-            // Accept the refinement only as a correction (a root that moved by more than
-            // 1e-6 of its size belongs to a cluster the vector does not resolve).
-            let l = if l1.re.is_finite()
-                && l1.im.is_finite()
-                && (l1 - l0).norm() <= 1e-6 * l0.norm().max(f64::MIN_POSITIVE)
-            {
-                l1
-            } else {
-                l0
-            };
-            let dk = 2.0 * l * qm + qc;
+            let l = lam[k];
+            let dk = 2.0 * l * qm[k] + qc[k];
             let ln = l.norm();
             let kk = (ln * ln * nm_ + ln * nc_ + nk_) / (ln * dk.norm());
             kappa = kappa.max(if kk.is_nan() { f64::INFINITY } else { kk });
-            lam.push(l);
             den.push(dk);
         }
         if !(kappa.is_finite() && kappa <= KAPPA_MAX) {
