@@ -144,6 +144,9 @@ fn frf(
     (floats(&v["frequencies_hz"]), h)
 }
 
+/// The exported system's values at one frequency (outputs × inputs).
+type Response = DMatrix<Complex<f64>>;
+
 /// `C (iωI − A)⁻¹ B + D` (ny × nu).
 fn transfer(
     a: &DMatrix<f64>,
@@ -169,10 +172,10 @@ fn worst_error(
     to: f64,
     inputs: &[String],
     outputs: &[String],
-    h: &dyn Fn(&[f64]) -> Vec<DMatrix<Complex<f64>>>,
+    h: &dyn Fn(&[f64]) -> Vec<Response>,
 ) -> f64 {
     let mut worst = 0.0_f64;
-    let mut values: Option<Vec<DMatrix<Complex<f64>>>> = None;
+    let mut values: Option<Vec<Response>> = None;
     for (i, input) in inputs.iter().enumerate() {
         let (f, refs) = frf(model, from, to, input, outputs);
         let hs = values.get_or_insert_with(|| h(&f));
