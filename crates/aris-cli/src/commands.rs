@@ -128,7 +128,16 @@ pub fn csv_io(e: csv::Error) -> anyhow::Error {
 /// Runs one command.
 pub fn run(cli: &Cli) -> Result<()> {
     match &cli.command {
-        Command::Tune { file, target_hz } => cmd_tune(file, *target_hz, cli.json),
+        Command::Tune {
+            file,
+            target_hz,
+            targets,
+            stage_mass_ratio,
+            stage_branch,
+        } => match targets {
+            Some(t) => cmd_tune_two(file, t, *stage_mass_ratio, *stage_branch, cli.json),
+            None => cmd_tune(file, *target_hz, cli.json),
+        },
         Command::Modes { file, uff } => {
             if let Some(u) = uff {
                 crate::uff_out::modes(file, u, cli.json)?;
@@ -357,6 +366,15 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
                         "exact": t.closed_form.exact_hz,
                     },
                     "antiresonance_damping_ratio": t.model.lowest().map(|z| z.damping_ratio),
+                    "stages": aris::stage::stages_of(&t.isolator).iter().map(|s| json!({
+                        "m_kg": s.m, "k_n_per_m": s.k, "c_n_s_per_m": s.c,
+                        "frequency_hz": s.frequency_hz(),
+                    })).collect::<Vec<_>>(),
+                    "antiresonances_sorted_hz": {
+                        "model": t.model_all_hz(),
+                        "model_undamped": t.model_undamped_all_hz(),
+                        "one_stage_closed_form": t.stage_closed_form_hz,
+                    },
                     "target_hz": target_hz,
                     "pendulum_mass_kg": t.pendulum_mass.map(|p| json!({
                         "exact": p.exact_kg,
@@ -389,14 +407,19 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
             "the same with all damping removed".into(),
             fmt(t.model_undamped_hz()),
         ]);
+        let bare = if aris::stage::stages_of(&t.isolator).is_empty() {
+            ""
+        } else {
+            ", the isolator without its stages"
+        };
         tab.add_row(vec![
             "exact".into(),
-            t.closed_form.exact_equation.to_string(),
+            format!("{}{bare}", t.closed_form.exact_equation),
             fmt(t.closed_form.exact_hz.first().copied()),
         ]);
         tab.add_row(vec![
             "simplified".into(),
-            t.closed_form.simplified_equation.to_string(),
+            format!("{}{bare}", t.closed_form.simplified_equation),
             fmt(Some(t.closed_form.simplified_hz)),
         ]);
         if let Some((label, hz)) = t.closed_form.variant {
@@ -406,15 +429,41 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
                 fmt(Some(hz)),
             ]);
         }
+        let staged = !aris::stage::stages_of(&t.isolator).is_empty();
         if t.model.antiresonances.len() > 1 {
-            let more: Vec<String> = t.model.antiresonances[1..]
-                .iter()
-                .map(|z| format!("{:.4}", z.frequency_hz))
-                .collect();
+            let list = |v: &[f64]| {
+                v.iter()
+                    .map(|f| format!("{f:.4}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            if staged {
+                tab.add_row(vec![
+                    "all, full model".into(),
+                    "every transmission zero of the path, ascending".into(),
+                    list(&t.model_all_hz()),
+                ]);
+                tab.add_row(vec![
+                    "all, undamped".into(),
+                    "the same with all damping removed".into(),
+                    list(&t.model_undamped_all_hz()),
+                ]);
+            } else {
+                tab.add_row(vec![
+                    "higher".into(),
+                    "further zeros of the model".into(),
+                    list(&t.model_all_hz()[1..]),
+                ]);
+            }
+        }
+        if let Some(hz) = &t.stage_closed_form_hz {
             tab.add_row(vec![
-                "higher".into(),
-                "further zeros of the model".into(),
-                more.join(", "),
+                "one-stage closed form".into(),
+                "roots of the stage's tuning polynomial in ω² (aris::stage)".into(),
+                hz.iter()
+                    .map(|f| format!("{f:.4}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
             ]);
         }
         right(&mut tab, 2);
@@ -459,6 +508,142 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
                 );
             }
         }
+    }
+    Ok(())
+}
+
+/// `aris tune FILE --targets F1 F2`: the pendulum mass and one stage per isolator putting the
+/// two undamped antiresonances at F1 and F2 ([`aris::stage::two_frequency_tuning`]), checked
+/// through the model's zeros of the designed isolator.
+fn cmd_tune_two(
+    file: &Path,
+    targets: &[f64],
+    stage_mass_ratio: Option<f64>,
+    branch: crate::StageBranchArg,
+    json_out: bool,
+) -> Result<()> {
+    use aris::stage::{StageBranch, TwoFrequencyOptions};
+    let model = crate::load::load(file)?;
+    if matches!(model.kind, Kind::Generic) {
+        bail!("a generic model has no isolator to tune");
+    }
+    let opts = TwoFrequencyOptions {
+        stage_mass_ratio,
+        branch: match branch {
+            crate::StageBranchArg::Upper => StageBranch::Upper,
+            crate::StageBranchArg::Lower => StageBranch::Lower,
+        },
+    };
+    let (f1, f2) = (targets[0], targets[1]);
+    let designs = aris::tuning::tune_two_frequency(&model, f1, f2, &opts)?;
+    // The designed isolator's zeros by the full model (the isolator between the free masses
+    // of the rig or system), the check beside the closed form.
+    let (m_r, m_f) = match &model.kind {
+        Kind::Rig(r) => (r.rig.m_r, r.rig.m_f),
+        Kind::System(s) => (s.gearbox.body.mass, s.fuselage.body.mass),
+        Kind::Generic => unreachable!(),
+    };
+    let free = aris::rig::Rig::free_free(m_r, m_f);
+    let mut rows = Vec::new();
+    for (name, d) in &designs {
+        let lm = free.model(&d.isolator)?.without_damping();
+        let z = aris::zeros::path_zeros(
+            &lm,
+            lm.output_index(aris::rig::TRANSMISSIBILITY)?,
+            lm.input_index(aris::rig::INPUT)?,
+        )?;
+        let mut zs: Vec<f64> = z.antiresonances.iter().map(|z| z.frequency_hz).collect();
+        zs.sort_by(f64::total_cmp);
+        rows.push((name, d, zs));
+    }
+    let branch_name = |b: StageBranch| match b {
+        StageBranch::Upper => "upper",
+        StageBranch::Lower => "lower",
+    };
+    if json_out {
+        let isolators: Vec<Value> = rows
+            .iter()
+            .map(|(name, d, zs)| {
+                json!({
+                    "name": name,
+                    "type": d.isolator.type_name(),
+                    "targets_hz": d.targets_hz,
+                    "m_d_kg": d.m_d,
+                    "stage": { "m_kg": d.stage.m, "k_n_per_m": d.stage.k, "c_n_s_per_m": d.stage.c,
+                               "frequency_hz": d.stage.frequency_hz() },
+                    "stage_mass_ratio": d.stage_mass_ratio,
+                    "max_stage_mass_ratio": d.max_stage_mass_ratio,
+                    "branch": branch_name(d.branch),
+                    "antiresonances_hz": { "closed_form": d.antiresonances_hz, "model_undamped": zs },
+                })
+            })
+            .collect();
+        return print_json(&json!({ "file": file.display().to_string(), "isolators": isolators }));
+    }
+    for (name, d, zs) in &rows {
+        let label = if name.as_str() == "isolator" {
+            "isolator".to_string()
+        } else {
+            format!("isolator `{name}`")
+        };
+        crate::outln!(
+            "{label} — two-frequency tuning to {f1} Hz and {f2} Hz ({} branch, μ = m/M_D = {:.6}{})",
+            branch_name(d.branch),
+            d.stage_mass_ratio,
+            d.max_stage_mass_ratio
+                .map_or(String::new(), |m| format!(", at most {m:.6} for these targets"))
+        );
+        let mut tab = table();
+        tab.set_header(vec!["value", "key", "designed"]);
+        tab.add_row(vec![
+            "pendulum mass M_D / kg".to_string(),
+            "m_d".into(),
+            format!("{:.6}", d.m_d),
+        ]);
+        tab.add_row(vec![
+            "stage mass m / kg".to_string(),
+            "stage.m".into(),
+            format!("{:.6}", d.stage.m),
+        ]);
+        tab.add_row(vec![
+            "stage stiffness k / (N/m)".to_string(),
+            "stage.k".into(),
+            format!("{:.6e}", d.stage.k),
+        ]);
+        tab.add_row(vec![
+            "stage frequency √(k/m)/2π / Hz".to_string(),
+            "".into(),
+            format!("{:.4}", d.stage.frequency_hz()),
+        ]);
+        let list = |v: &[f64]| {
+            v.iter()
+                .map(|f| format!("{f:.6}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        tab.add_row(vec![
+            "antiresonances, closed form / Hz".to_string(),
+            "".into(),
+            list(&d.antiresonances_hz),
+        ]);
+        tab.add_row(vec![
+            "antiresonances, full model undamped / Hz".to_string(),
+            "".into(),
+            list(zs),
+        ]);
+        right(&mut tab, 2);
+        crate::outln!("{tab}");
+        let table_name = if name.as_str() == "isolator" {
+            "[[isolator.stage]]".to_string()
+        } else {
+            format!("[[isolator.stage]] (under [[isolator]] name = \"{name}\")")
+        };
+        crate::outln!(
+            "to write into the file: m_d = {}, and {table_name} m = {}, k = {}",
+            d.m_d,
+            d.stage.m,
+            d.stage.k
+        );
     }
     Ok(())
 }
@@ -566,7 +751,7 @@ fn antiresonance_markers(model: &Model, lo: f64, hi: f64) -> Vec<crate::plot::Ma
     match tune(model, None) {
         Ok(ts) => ts
             .iter()
-            .filter_map(|t| t.model_hz())
+            .flat_map(|t| t.model_all_hz())
             .filter(|f| (lo..=hi).contains(f))
             .map(|f| crate::plot::Marker {
                 label: format!("antiresonance {f:.2} Hz"),

@@ -52,8 +52,20 @@ pub enum Command {
         /// The model file (TOML).
         file: PathBuf,
         /// Target antiresonance frequency, Hz: prints the pendulum mass M_D that tunes to it.
-        #[arg(long, allow_negative_numbers = true)]
+        #[arg(long, allow_negative_numbers = true, conflicts_with = "targets")]
         target_hz: Option<f64>,
+        /// Two targets F1 < F2, Hz: the pendulum mass and one stage (m, k) putting the two
+        /// undamped antiresonances there (two-frequency isolation).
+        #[arg(long, num_args = 2, value_names = ["F1", "F2"], allow_negative_numbers = true)]
+        targets: Option<Vec<f64>>,
+        /// With --targets: the stage mass ratio μ = m / M_D (default: half the largest that
+        /// the targets allow).
+        #[arg(long, requires = "targets", allow_negative_numbers = true)]
+        stage_mass_ratio: Option<f64>,
+        /// With --targets: which of the two solutions (upper: the stage's frequency nearer F2
+        /// and the pendulum near its one-frequency mass; lower: nearer F1, light pendulum).
+        #[arg(long, requires = "targets", value_enum, default_value_t = StageBranchArg::Upper)]
+        stage_branch: StageBranchArg,
     },
     /// Natural frequencies, damping ratios and mode shapes.
     Modes {
@@ -236,6 +248,15 @@ pub enum Command {
 }
 
 /// `--method` of `aris frf`.
+/// `aris tune --stage-branch`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum StageBranchArg {
+    /// The stage's frequency nearer F2.
+    Upper,
+    /// The stage's frequency nearer F1.
+    Lower,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum MethodArg {
     /// Choose automatically.

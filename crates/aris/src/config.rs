@@ -150,6 +150,50 @@ pub struct RawIsolator {
     pub hinge_bending_stiffness: P,
     pub k: P,
     pub c: P,
+    /// `[[isolator.stage]]` (or `stages = [{ m = .., k = .., c = .. }]`): spring–mass stages
+    /// on the pendulum mass (see [`crate::stage`]).
+    #[serde(alias = "stages")]
+    pub stage: Option<Spanned<Vec<Spanned<RawStage>>>>,
+}
+
+/// One `[[isolator.stage]]`: mass `m` (kg), spring `k` (N/m) and damper `c` (N s/m, default 0)
+/// to the pendulum mass.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct RawStage {
+    pub m: P,
+    pub k: P,
+    pub c: P,
+}
+
+/// Validates an isolator's stages; `table` is the isolator's name in messages.
+fn stages(i: &RawIsolator, table: &str) -> Result<Vec<crate::stage::Stage>> {
+    let Some(list) = &i.stage else {
+        return Ok(Vec::new());
+    };
+    let mut out = Vec::new();
+    for (j, raw) in list.get_ref().iter().enumerate() {
+        let name = format!("{table}.stage.{}", j + 1);
+        let t = Table {
+            name: &name,
+            span: raw.span(),
+        };
+        let r = raw.get_ref();
+        use Range_::*;
+        out.push(crate::stage::Stage {
+            m: t.get("m", &r.m, Positive, None, "the stage mass m (kg)")?,
+            k: t.get("k", &r.k, Positive, None, "the stage stiffness k (N/m)")?,
+            c: t.get(
+                "c",
+                &r.c,
+                NonNegative,
+                Some(0.0),
+                "the stage damping c (N s/m)",
+            )?,
+        });
+    }
+    Ok(out)
 }
 
 /// `[model]` of a generic file.
@@ -1071,6 +1115,7 @@ pub(crate) fn isolator(
                     Some(0.0),
                     "the bearing torsional damping c_T (N m s/rad)",
                 )?,
+                stages: stages(i, table)?,
             };
             let q = m.lever_ratio();
             if q <= 1.0 {
@@ -1151,6 +1196,7 @@ pub(crate) fn isolator(
                     Some(0.0),
                     "the volume damping c_v (N s/m)",
                 )?,
+                stages: stages(i, table)?,
             };
             let q = h.area_ratio();
             if q <= 1.0 {

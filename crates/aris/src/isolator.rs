@@ -13,6 +13,7 @@
 #![allow(non_snake_case)]
 
 use crate::error::{Error, Result};
+pub use crate::stage::Stage;
 use crate::system::{Element, ElementKind, LinearModel};
 
 /// A spring of stiffness `k` (N/m), or a rigid link when `k` is infinite.
@@ -72,6 +73,8 @@ pub struct Mechanical {
     pub k_t: f64,
     /// Torsional damping of one pendulum bearing c_T, N·m·s/rad.
     pub c_t: f64,
+    /// Further spring–mass stages on the pendulum mass point z_D (two-frequency isolation).
+    pub stages: Vec<Stage>,
 }
 
 impl Mechanical {
@@ -222,6 +225,7 @@ impl Mechanical {
         for e in els {
             model.add(e)?;
         }
+        crate::stage::add_stages(&self.stages, model, prefix, zd)?;
         Ok((zd, ph))
     }
 }
@@ -268,6 +272,8 @@ pub struct Hydraulic {
     pub k_v: f64,
     /// Volume damping c_v, N·s/m.
     pub c_v: f64,
+    /// Further spring–mass stages on the pendulum mass z_D (two-frequency isolation).
+    pub stages: Vec<Stage>,
 }
 
 impl Hydraulic {
@@ -348,6 +354,7 @@ impl Hydraulic {
         for e in els {
             model.add(e)?;
         }
+        crate::stage::add_stages(&self.stages, model, prefix, zd)?;
         Ok(zd)
     }
 }

@@ -67,6 +67,7 @@ mod psd;
 pub mod rig;
 pub mod robustness;
 pub mod sensitivity;
+pub mod stage;
 pub mod statespace;
 pub mod study;
 pub mod study_file;

@@ -6,6 +6,7 @@
 //! | file | paths |
 //! |---|---|
 //! | rig file | `rig.m_r`, `rig.k_air`, …, `isolator.m_d`, `isolator.k_d`, `isolator.zeta_tot`, … |
+//! | stages (`[[isolator.stage]]`) | `isolator.stage.1.m`, `isolator.stage.1.k`, `isolator.stage.1.c` (1-based; in a system file `isolator.front_left.stage.1.k`) |
 //! | system file | `gearbox.mass`, `fuselage.mass`, `fuselage.mode.2.frequency_hz` (1-based, as the file's error messages count), `isolator.front_left.m_d` (a named `[[isolator]]`; unnamed ones are `isolator1`, `isolator2`, … as in the file's messages) |
 //! | generic file | `element.NAME.value` (an unnamed `[[element]]`: `element.N.value`, 1-based) |
 //! | any file with `[rotor]` | `rotor.rpm` |
@@ -106,6 +107,8 @@ enum Loc {
     Rig(&'static str),
     /// `isolator` of a rig file (index None) or the `index`-th `[[isolator]]` of a system.
     Isolator(Option<usize>, &'static str),
+    /// The 0-based stage of an isolator (as in `Isolator`) and its key (`m`, `k`, `c`).
+    Stage(Option<usize>, usize, &'static str),
     GearboxMass,
     FuselageMass,
     /// 0-based mode index and the field.
@@ -320,6 +323,28 @@ fn list(raw: &RawFile) -> Vec<Parameter> {
                 );
             }
         }
+        for (j, st) in iso
+            .stage
+            .iter()
+            .flat_map(|l| l.get_ref().iter())
+            .enumerate()
+        {
+            let st = st.get_ref();
+            for (k, v, unit) in [
+                ("m", &st.m, "kg"),
+                ("k", &st.k, "N/m"),
+                ("c", &st.c, "N s/m"),
+            ] {
+                if let Some(v) = v {
+                    push(
+                        format!("{prefix}.stage.{}.{k}", j + 1),
+                        v.get_ref().0,
+                        unit,
+                        Loc::Stage(index, j, k),
+                    );
+                }
+            }
+        }
     }
     let elements = raw.element.as_deref().unwrap_or_default();
     for (j, el) in elements.iter().enumerate() {
@@ -376,6 +401,19 @@ fn set(raw: &mut RawFile, loc: &Loc, v: f64) {
                 OneOrMany::Many(list) => list[index.unwrap_or(0)].get_mut(),
             };
             num(iso_get_mut(iso, k).expect("listed key"), v);
+        }
+        Loc::Stage(index, j, k) => {
+            let iso = match raw.isolator.as_mut().expect("listed").get_mut() {
+                OneOrMany::One(i) => i,
+                OneOrMany::Many(list) => list[index.unwrap_or(0)].get_mut(),
+            };
+            let st = iso.stage.as_mut().expect("listed").get_mut()[j].get_mut();
+            let p = match k {
+                "m" => &mut st.m,
+                "k" => &mut st.k,
+                _ => &mut st.c,
+            };
+            num(p, v);
         }
         Loc::GearboxMass => real(&mut raw.gearbox.as_mut().expect("listed").get_mut().mass, v),
         Loc::FuselageMass => real(
@@ -444,6 +482,24 @@ mod tests {
             e.contains("available: isolator.m_d, "),
             "closest first: {e}"
         );
+    }
+
+    #[test]
+    fn stage_values_are_parameters() {
+        let src = format!("{RIG}\n[[isolator.stage]]\nm = 0.3\nk = 2e4\n");
+        let s = ParameterSpace::from_toml(&src).unwrap();
+        let paths: Vec<&str> = s.parameters().iter().map(|p| p.path.as_str()).collect();
+        assert!(
+            paths.ends_with(&["isolator.stage.1.m", "isolator.stage.1.k"]),
+            "{paths:?}"
+        );
+        let k = s.index("isolator.stage.1.k").unwrap();
+        let edited = Model::from_toml(&src.replace("k = 2e4", "k = 3e4")).unwrap();
+        assert_eq!(s.model_with(&[(k, 3e4)]).unwrap(), edited);
+        assert!(matches!(
+            s.model_with(&[(k, -1.0)]),
+            Err(Error::InvalidParameter { .. })
+        ));
     }
 
     #[test]

@@ -229,6 +229,7 @@ mod tests {
             c_z: 0.0,
             k_v: 5e7,
             c_v: 0.0,
+            stages: vec![],
         };
         let w = antiresonance_dual(&Isolator::Hydraulic(h.clone()), None).re;
         assert!((w / h.eq5_antiresonance() - 1.0).abs() < 1e-15);
@@ -245,6 +246,7 @@ mod tests {
             c_r: 0.0,
             k_t: 300.0,
             c_t: 0.0,
+            stages: vec![],
         };
         let w = antiresonance_dual(&Isolator::Mechanical(m.clone()), None).re;
         assert!((w / m.eq2_antiresonances().unwrap()[0] - 1.0).abs() < 1e-15);

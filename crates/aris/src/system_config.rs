@@ -349,6 +349,12 @@ pub(crate) fn system(raw: &RawFile, resolve: Option<&Resolver<'_>>) -> Result<No
         )?;
         let kind = ri.kind.as_ref().map(|k| k.get_ref().as_str());
         let link = if kind == Some("strut") {
+            if let Some(st) = &ri.stage {
+                return Err(bad(
+                    format!("isolator `{name}`: a strut has no pendulum mass to carry a stage"),
+                    st.span(),
+                ));
+            }
             for (k, present) in [("m_d", ri.m_d.is_some()), ("k_d", ri.k_d.is_some())] {
                 if present {
                     return Err(bad(

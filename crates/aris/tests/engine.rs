@@ -32,7 +32,7 @@ prop_compose! {
         k_v in 1e7f64..1e10, c_d in 0.0f64..500.0, c_s in 0.0f64..50.0,
         c_z in 0.0f64..50.0, c_v in 0.0f64..500.0,
     ) -> Hydraulic {
-        Hydraulic { m_d, a_p: q * a_s, a_s, k_d, c_d, k_p, k_s, c_s, k_z, c_z, k_v, c_v }
+        Hydraulic { m_d, a_p: q * a_s, a_s, k_d, c_d, k_p, k_s, c_s, k_z, c_z, k_v, c_v, stages: vec![] }
     }
 }
 
@@ -42,7 +42,7 @@ prop_compose! {
         k_f in 1e7f64..1e10, k_r in 1e7f64..1e10, k_t in 0.0f64..2e3, i_d in 0.0f64..0.05,
         c_d in 0.0f64..500.0, c_f in 0.0f64..50.0, c_r in 0.0f64..50.0, c_t in 0.0f64..1.0,
     ) -> Mechanical {
-        Mechanical { m_d, i_d, r_d: q * e, e, k_d, c_d, k_f, c_f, k_r, c_r, k_t, c_t }
+        Mechanical { m_d, i_d, r_d: q * e, e, k_d, c_d, k_f, c_f, k_r, c_r, k_t, c_t, stages: vec![] }
     }
 }
 
@@ -304,6 +304,7 @@ fn free_free_rig_limits_and_rigid_body_mode() {
         c_z: 0.0,
         k_v: f64::INFINITY,
         c_v: 0.0,
+        stages: vec![],
     };
     let lm = free_rig(m_r, m_f)
         .model(&Isolator::Hydraulic(h.clone()))
@@ -370,6 +371,7 @@ fn stiff_model_keeps_its_low_modes() {
         c_r: 0.0,
         k_t: 0.0,
         c_t: 0.0,
+        stages: vec![],
     };
     let lm = free_rig(50.0, 100.0)
         .model(&Isolator::Mechanical(m))

@@ -58,6 +58,7 @@ fn hydraulic(m_d: f64, k_d: f64) -> Hydraulic {
         c_z: 0.0,
         k_v: 5e7,
         c_v: 0.0,
+        stages: vec![],
     }
 }
 
@@ -699,6 +700,7 @@ fn mechanical(k_d: f64, k_f: f64, k_r: f64, c: f64) -> Mechanical {
         c_r: c * 0.2,
         k_t: 300.0,
         c_t: c * 1e-3,
+        stages: vec![],
     }
 }
 

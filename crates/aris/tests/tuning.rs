@@ -81,6 +81,7 @@ prop_compose! {
             k_f: if rigid { f64::INFINITY } else { 10f64.powf(lkf) }, c_f: 0.0,
             k_r: if rigid { f64::INFINITY } else { 10f64.powf(lkr) }, c_r: 0.0,
             k_t, c_t: 0.0,
+            stages: vec![],
         }
     }
 }
@@ -94,6 +95,7 @@ prop_compose! {
         Hydraulic {
             m_d, a_p: q * a_s, a_s, k_d, c_d: 0.0, k_p, k_s, c_s: 0.0, k_z, c_z: 0.0,
             k_v: if rigid { f64::INFINITY } else { 10f64.powf(lkv) }, c_v: 0.0,
+            stages: vec![],
         }
     }
 }
@@ -205,6 +207,7 @@ fn table2_worked_figures() {
         c_z: 0.0,
         k_v: f64::INFINITY,
         c_v: 0.0,
+        stages: vec![],
     };
     assert!((h.eq6_antiresonance() / TWO_PI - 27.15).abs() < 0.005);
     let m = Mechanical {
@@ -220,6 +223,7 @@ fn table2_worked_figures() {
         c_r: 0.0,
         k_t: 0.0,
         c_t: 0.0,
+        stages: vec![],
     };
     assert!((m.eq3_antiresonance() / TWO_PI - 31.1).abs() < 0.05);
 }
@@ -243,6 +247,7 @@ fn target_above_bar_inertia_limit_is_rejected() {
         c_r: 0.0,
         k_t: 0.0,
         c_t: 0.0,
+        stages: vec![],
     };
     let limit_hz = (6.3e6_f64 / (0.03 / 0.01)).sqrt() / TWO_PI; // about 230 Hz
     let iso = Isolator::Mechanical(m);
@@ -270,6 +275,7 @@ fn eq3_uses_the_isolator_spring_as_printed() {
         c_r: 0.0,
         k_t: 300.0,
         c_t: 0.0,
+        stages: vec![],
     };
     let q: f64 = 9.6;
     let kts = 2.0 * 300.0 / (0.06 * 0.06);
