@@ -275,6 +275,20 @@ fn params_table(source: &str, rm: &RigModel) -> String {
             );
         }
     }
+    for (j, st) in aris::stage::stages_of(&rm.isolator).iter().enumerate() {
+        let n = j + 1;
+        for (sym, what, v, unit) in [
+            ("m", "stage mass", st.m, "kg"),
+            ("k", "stage spring (to the pendulum mass)", st.k, "N/m"),
+            ("c", "stage damping", st.c, "N s/m"),
+        ] {
+            let _ = write!(
+                h,
+                "<tr><td>{sym}<sub>{n}</sub></td><td>{what} {n}</td><td class=\"num\">{}</td><td>{unit}</td><td>[[isolator.stage]] {n}</td></tr>",
+                g(v)
+            );
+        }
+    }
     let iso = &rm.isolator;
     let (qname, q) = match iso {
         Isolator::Mechanical(m) => ("Q_R = R_D/e", m.lever_ratio()),
@@ -318,7 +332,37 @@ fn tuning_table(t: &IsolatorTuning) -> String {
             "<tr><td>{label} (a variant, not the paper's)</td><td class=\"num\">{}</td></tr>",
             f(Some(hz))
         )),
-    )
+    ) + &stage_rows(t)
+}
+
+/// Every antiresonance (and the one-stage closed form) of an isolator with stages.
+fn stage_rows(t: &IsolatorTuning) -> String {
+    if aris::stage::stages_of(&t.isolator).is_empty() {
+        return String::new();
+    }
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|f| format!("{f:.4}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut h = format!(
+        "<p>With its spring–mass stage(s) the isolator has several antiresonances; the exact and simplified equations above are those of the isolator without its stages.</p>\
+         <table><thead><tr><th>every antiresonance by</th><th>f / Hz</th></tr></thead><tbody>\
+         <tr><td>full model</td><td class=\"num\">{}</td></tr>\
+         <tr><td>full model with all damping removed</td><td class=\"num\">{}</td></tr>",
+        list(&t.model_all_hz()),
+        list(&t.model_undamped_all_hz()),
+    );
+    if let Some(hz) = &t.stage_closed_form_hz {
+        let _ = write!(
+            h,
+            "<tr><td>one-stage closed form (roots of a polynomial in ω², <code>aris::stage</code>)</td><td class=\"num\">{}</td></tr>",
+            list(hz)
+        );
+    }
+    h.push_str("</tbody></table>");
+    h
 }
 
 pub(crate) fn modes_table(m: &Modes) -> String {
@@ -406,6 +450,7 @@ fn rig_report(
         .harmonics
         .iter()
         .map(|h| h.frequency_hz)
+        .chain(t.model_all_hz())
         .filter(|f| *f < 4.0 * fa)
         .fold(2.0 * fa, f64::max)
         * 1.15;
@@ -423,11 +468,19 @@ fn rig_report(
         .filter(|m| m.damping_ratio < 0.5)
         .map(|m| m.frequency_hz)
         .collect();
-    let mut markers = vec![Marker {
-        label: format!("antiresonance {fa:.2} Hz"),
-        frequency_hz: fa,
-        kind: MarkerKind::Antiresonance,
-    }];
+    let antiresonances: Vec<f64> = t
+        .model_all_hz()
+        .into_iter()
+        .filter(|f| (freqs[0]..=f_top).contains(f))
+        .collect();
+    let mut markers: Vec<Marker> = antiresonances
+        .iter()
+        .map(|&f| Marker {
+            label: format!("antiresonance {f:.2} Hz"),
+            frequency_hz: f,
+            kind: MarkerKind::Antiresonance,
+        })
+        .collect();
     for &f in resonances
         .iter()
         .filter(|f| (freqs[0]..=f_top).contains(*f))
@@ -598,6 +651,8 @@ fn rig_report(
         "isolator": rm.isolator.type_name(),
         "antiresonance_hz": fa,
         "antiresonance_undamped_hz": t.model_undamped_hz(),
+        "antiresonances_hz": t.model_all_hz(),
+        "antiresonances_undamped_hz": t.model_undamped_all_hz(),
         "antiresonance_exact_hz": t.closed_form.exact_hz.first(),
         "antiresonance_simplified_hz": t.closed_form.simplified_hz,
         "equations": { "exact": t.closed_form.exact_equation, "simplified": t.closed_form.simplified_equation },

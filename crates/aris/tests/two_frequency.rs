@@ -589,3 +589,48 @@ proptest! {
         prop_assert!(off.channels[0].values[0].norm() > 1e-4);
     }
 }
+
+/// A system file takes `stages = [...]` (or `[[isolator.stage]]`) under a named isolator: the
+/// tuning lists both antiresonances by model and closed form, and the stage's values are
+/// parameters by their path.
+#[test]
+fn system_file_stages() {
+    let src = example("five-axis-system.toml").replacen(
+        "name = \"front_left\"\n",
+        "name = \"front_left\"\nstages = [{ m = 0.3, k = 2.0e4, c = 0.1 }]\n",
+        1,
+    );
+    let model = Model::from_toml(&src).unwrap();
+    let t = aris::tuning::tune(&model, None).unwrap();
+    let fl = t.iter().find(|t| t.name == "front_left").unwrap();
+    let closed = fl.stage_closed_form_hz.clone().unwrap();
+    assert_eq!(closed.len(), 2);
+    let zs = fl.model_undamped_all_hz();
+    assert_eq!(zs.len(), 2, "{zs:?}");
+    for (c, z) in closed.iter().zip(&zs) {
+        assert!(rel(*c, *z) < 1e-9, "{closed:?} vs {zs:?}");
+    }
+    let other = t.iter().find(|t| t.name == "front_right").unwrap();
+    assert!(other.stage_closed_form_hz.is_none());
+    let space = aris::params::ParameterSpace::from_toml(&src).unwrap();
+    let k = space.index("isolator.front_left.stage.1.k").unwrap();
+    assert_eq!(space.parameters()[k].value, 2.0e4);
+    // The same with the array-of-tables form.
+    let src2 = example("five-axis-system.toml").replacen(
+        "name = \"front_right\"\n",
+        "name = \"front_right\"\n",
+        1,
+    );
+    let at = src2.find("[[isolator]]\nname = \"front_right\"").unwrap();
+    let src2 = format!(
+        "{}[[isolator.stage]]\nm = 0.3\nk = 2.0e4\nc = 0.1\n\n{}",
+        &src2[..at],
+        &src2[at..]
+    );
+    let model2 = Model::from_toml(&src2).unwrap();
+    assert_eq!(model2.linear, model.linear);
+    // A strut has no pendulum mass to carry a stage.
+    let strut = "[gearbox]\nmass = 450.0\ninertia = [110.0, 120.0, 60.0]\ncg = [0.0, 0.0, 1.0]\nhub = [0.0, 0.0, 1.8]\n[fuselage]\nfixed = true\n[[isolator]]\nname = \"s\"\ntype = \"strut\"\nk = 1e6\ngearbox_point = [0.0, 0.0, 0.6]\nfuselage_point = [0.0, 0.0, 0.3]\naxis = [0.0, 0.0, 1.0]\nstages = [{ m = 0.3, k = 2.0e4 }]\n";
+    let e = Model::from_toml(strut).unwrap_err();
+    assert!(e.to_string().contains("strut has no pendulum mass"), "{e}");
+}
