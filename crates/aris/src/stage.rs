@@ -262,7 +262,7 @@ fn positive_roots(p: [f64; 4], f: impl Fn(f64) -> f64) -> Vec<f64> {
                 break;
             }
             let next = x - dx;
-            if !(next > 0.0) {
+            if next.is_nan() || next <= 0.0 {
                 break;
             }
             x = next;

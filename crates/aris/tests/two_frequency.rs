@@ -616,11 +616,7 @@ fn system_file_stages() {
     let k = space.index("isolator.front_left.stage.1.k").unwrap();
     assert_eq!(space.parameters()[k].value, 2.0e4);
     // The same with the array-of-tables form.
-    let src2 = example("five-axis-system.toml").replacen(
-        "name = \"front_right\"\n",
-        "name = \"front_right\"\n",
-        1,
-    );
+    let src2 = example("five-axis-system.toml");
     let at = src2.find("[[isolator]]\nname = \"front_right\"").unwrap();
     let src2 = format!(
         "{}[[isolator.stage]]\nm = 0.3\nk = 2.0e4\nc = 0.1\n\n{}",
