@@ -13,6 +13,7 @@
 #![allow(non_snake_case)]
 
 use crate::error::{Error, Result};
+pub use crate::stage::Stage;
 use crate::system::LinearModel;
 use crate::tangent::{spring, ElementSink, Part, Scalar};
 
@@ -27,7 +28,7 @@ fn compliance<T: Scalar>(k: T) -> T {
 
 /// The isolators' values are generic over the scalar `T` (`f64` by default, the validated
 /// model; a dual number for the exact tangent of [`crate::tangent`]): one builder, one source
-/// of truth. `map` converts field by field with the field's key (`"m_d"`, …).
+/// of truth. `map` converts field by field with the field's key (`"m_d"`, …; a stage's `"stage.1.k"`).
 macro_rules! field_map {
     ($ty:ident, [$($f:ident),* $(,)?]) => {
         impl $ty<f64> {
@@ -36,8 +37,11 @@ macro_rules! field_map {
 
             /// The same isolator with each value `v` of key `k` replaced by `f(k, v)` (e.g.
             /// a dual number seeded on one key).
-            pub fn map<U>(&self, f: impl Fn(&'static str, f64) -> U) -> $ty<U> {
-                $ty { $($f: f(stringify!($f), self.$f)),* }
+            pub fn map<U>(&self, f: impl Fn(&str, f64) -> U) -> $ty<U> {
+                $ty {
+                    $($f: f(stringify!($f), self.$f),)*
+                    stages: crate::stage::map_stages(&self.stages, &f),
+                }
             }
         }
     };
@@ -83,6 +87,8 @@ pub struct Mechanical<T = f64> {
     pub k_t: T,
     /// Torsional damping of one pendulum bearing c_T, N·m·s/rad.
     pub c_t: T,
+    /// Further spring–mass stages on the pendulum mass point z_D (two-frequency isolation).
+    pub stages: Vec<Stage<T>>,
 }
 
 field_map!(
@@ -146,6 +152,7 @@ impl<T: Scalar> Mechanical<T> {
         for (name, part, on) in els {
             model.element(name, part, on)?;
         }
+        crate::stage::add_stages(&self.stages, model, prefix, zd)?;
         Ok((zd, ph))
     }
 }
@@ -292,6 +299,8 @@ pub struct Hydraulic<T = f64> {
     pub k_v: T,
     /// Volume damping c_v, N·s/m.
     pub c_v: T,
+    /// Further spring–mass stages on the pendulum mass z_D (two-frequency isolation).
+    pub stages: Vec<Stage<T>>,
 }
 
 field_map!(
@@ -344,6 +353,7 @@ impl<T: Scalar> Hydraulic<T> {
         for (name, part, on) in els {
             model.element(name, part, on)?;
         }
+        crate::stage::add_stages(&self.stages, model, prefix, zd)?;
         Ok(zd)
     }
 }
@@ -413,7 +423,7 @@ impl<T: Scalar> Isolator<T> {
 
 impl Isolator {
     /// The same isolator with each value `v` of key `k` replaced by `f(k, v)`.
-    pub fn map<U>(&self, f: impl Fn(&'static str, f64) -> U) -> Isolator<U> {
+    pub fn map<U>(&self, f: impl Fn(&str, f64) -> U) -> Isolator<U> {
         match self {
             Isolator::Mechanical(m) => Isolator::Mechanical(m.map(f)),
             Isolator::Hydraulic(h) => Isolator::Hydraulic(h.map(f)),
