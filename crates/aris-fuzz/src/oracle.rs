@@ -193,6 +193,14 @@ fn passive(lm: &LinearModel) -> bool {
     lm.elements().iter().all(|e| match e.kind {
         ElementKind::Inertia(v) | ElementKind::Spring(v) | ElementKind::Damper(v) => v >= 0.0,
         ElementKind::Rigid => true,
+        // Validated symmetric PSD when the block was made; checked again here.
+        ElementKind::Matrix(_) => e.block.as_ref().is_some_and(|b| {
+            b.values()
+                .clone()
+                .symmetric_eigenvalues()
+                .iter()
+                .all(|&l| l >= -1e-9 * b.values().norm())
+        }),
     })
 }
 
@@ -203,6 +211,19 @@ pub fn structural_rigid_count(lm: &LinearModel) -> Result<usize, Vec<f64>> {
     let n = lm.coordinates().len();
     let mut rows: Vec<DVector<f64>> = Vec::new();
     for e in lm.elements() {
+        // A stiffness matrix block: its pattern terms are its rows.
+        if let (ElementKind::Matrix(target), Some(b)) = (e.kind, &e.block) {
+            if target == aris::system::MatrixTarget::Stiffness {
+                for t in b.terms() {
+                    let mut a = DVector::<f64>::zeros(n);
+                    for &(l, c) in t {
+                        a[e.on[l].0] += c;
+                    }
+                    rows.push(a);
+                }
+            }
+            continue;
+        }
         let keep = match e.kind {
             ElementKind::Spring(k) => k > 0.0,
             ElementKind::Rigid => true,

@@ -294,6 +294,8 @@ pub struct RawFile {
     pub input: Option<Vec<Spanned<RawInput>>>,
     /// Generic outputs.
     pub output: Option<Vec<Spanned<RawOutput>>>,
+    /// Matrices of a generic model (`[matrices]` or `[[matrices]]`).
+    pub matrices: Option<Spanned<OneOrMany<crate::matrices::RawMatrices>>>,
     /// Rotor excitation.
     pub rotor: Option<Spanned<RawRotor>>,
     /// The gearbox of a system file.
@@ -407,6 +409,7 @@ impl Model {
 
     fn from_raw_with_opt(raw: RawFile, resolve: Option<&Resolver<'_>>) -> Result<Self> {
         let generic = raw.model.is_some()
+            || raw.matrices.is_some()
             || raw.element.is_some()
             || raw.input.is_some()
             || raw.output.is_some();
@@ -436,7 +439,7 @@ impl Model {
             let linear = rm.rig.model(&rm.isolator)?;
             (Kind::Rig(rm), linear)
         } else if generic {
-            (Kind::Generic, generic_model(raw)?)
+            (Kind::Generic, generic_model(raw, resolve)?)
         } else {
             return Err(Error::InvalidModel {
                 message: "the file describes no model: give `[rig]` with `[isolator]`, or `[model]` with `[[element]]`s".into(),
@@ -1251,30 +1254,76 @@ fn at(e: Error, span: Range<usize>) -> Error {
     }
 }
 
-fn generic_model(raw: RawFile) -> Result<LinearModel> {
-    let model = raw.model.ok_or_else(|| Error::MissingParameter {
-        key: "model.coordinates".into(),
-        expected: "a `[model]` table with `coordinates = [\"x1\", ...]`".into(),
-        span: None,
-    })?;
+/// The `[matrices]` blocks of a generic file with their labels (`matrices`, or `matrices[2]`
+/// for the second `[[matrices]]`) and spans.
+fn matrix_blocks(raw: &RawFile) -> Vec<(String, &crate::matrices::RawMatrices, Range<usize>)> {
+    match raw.matrices.as_ref() {
+        None => vec![],
+        Some(s) => match s.get_ref() {
+            OneOrMany::One(m) => vec![("matrices".to_string(), m, s.span())],
+            OneOrMany::Many(v) => v
+                .iter()
+                .enumerate()
+                .map(|(k, m)| (format!("matrices[{}]", k + 1), m.get_ref(), m.span()))
+                .collect(),
+        },
+    }
+}
+
+fn generic_model(raw: RawFile, resolve: Option<&Resolver<'_>>) -> Result<LinearModel> {
+    let blocks = matrix_blocks(&raw);
     let mut lm = LinearModel::new();
     let mut coords = BTreeMap::new();
-    let list = &model.get_ref().coordinates;
-    if list.get_ref().is_empty() {
-        return Err(Error::InvalidModel {
-            message: "`model.coordinates` is empty: name at least one coordinate".into(),
-            span: Some(list.span()),
-        });
-    }
-    for name in list.get_ref() {
-        if coords.contains_key(name.get_ref()) {
-            return Err(Error::InvalidModel {
-                message: format!("coordinate `{}` is listed twice", name.get_ref()),
-                span: Some(name.span()),
-            });
+    // Coordinates: `[model].coordinates` (optional when matrices name theirs), then each
+    // block's coordinates not named before, in order (joined by name).
+    let model_span = raw.model.as_ref().map(|m| m.span());
+    match &raw.model {
+        Some(model) => {
+            let list = &model.get_ref().coordinates;
+            if list.get_ref().is_empty() {
+                return Err(Error::InvalidModel {
+                    message: "`model.coordinates` is empty: name at least one coordinate".into(),
+                    span: Some(list.span()),
+                });
+            }
+            for name in list.get_ref() {
+                if coords.contains_key(name.get_ref()) {
+                    return Err(Error::InvalidModel {
+                        message: format!("coordinate `{}` is listed twice", name.get_ref()),
+                        span: Some(name.span()),
+                    });
+                }
+                coords.insert(name.get_ref().clone(), lm.coordinate(name.get_ref()));
+            }
         }
-        coords.insert(name.get_ref().clone(), lm.coordinate(name.get_ref()));
+        None if blocks.is_empty() => {
+            return Err(Error::MissingParameter {
+                key: "model.coordinates".into(),
+                expected: "a `[model]` table with `coordinates = [\"x1\", ...]`".into(),
+                span: None,
+            })
+        }
+        None => {}
     }
+    for (label, block, _) in &blocks {
+        for name in crate::matrices::coordinate_names(block, label)? {
+            let i = lm.coordinate(name.get_ref());
+            coords.insert(name.get_ref().clone(), i);
+        }
+    }
+    for (label, block, _) in &blocks {
+        let idx: Vec<usize> = block
+            .coordinates
+            .get_ref()
+            .iter()
+            .map(|n| coords[n.get_ref()])
+            .collect();
+        for m in crate::matrices::read_block(block, label, resolve)? {
+            lm.add(Element::matrix(m.key, m.block, &idx))
+                .map_err(|err| at(err, m.span))?;
+        }
+    }
+    let no_input_span = model_span.or_else(|| blocks.first().map(|b| b.2.clone()));
     for (n, el) in raw.element.unwrap_or_default().iter().enumerate() {
         let e = el.get_ref();
         let name = e.name.clone().unwrap_or_else(|| format!("element[{n}]"));
@@ -1417,7 +1466,7 @@ fn generic_model(raw: RawFile) -> Result<LinearModel> {
     if lm.inputs().is_empty() {
         return Err(Error::InvalidModel {
             message: "a generic model needs at least one `[[input]]` (a force on a combination of coordinates)".into(),
-            span: Some(model.span()),
+            span: no_input_span,
         });
     }
     Ok(lm)

@@ -201,6 +201,24 @@ pub enum Error {
         span: Option<Range<usize>>,
     },
 
+    /// A model matrix (`[matrices]` of a generic file) cannot be used: its value or file cannot
+    /// be read, has the wrong shape or size, a non-finite entry, or is not symmetric or not
+    /// positive semi-definite (the entry or eigenvalue named by coordinate). Names the model
+    /// file's key (and its span), the matrix file, and the file's line where known.
+    #[error("`{key}`{}: {message}", matrix_at(file.as_deref(), *line))]
+    MatrixInput {
+        /// The model file's key, e.g. `matrices.k`.
+        key: String,
+        /// The matrix file as the model names it, if the matrix comes from one.
+        file: Option<String>,
+        /// The line of the matrix file (1-based), where known.
+        line: Option<usize>,
+        /// What is wrong and what is needed.
+        message: String,
+        /// Byte range of the key's value in the model source.
+        span: Option<Range<usize>>,
+    },
+
     /// A dataset cannot be written to a UFF file as given (a label longer than its field or
     /// not ASCII, a node number or direction outside its field, a non-finite value, an
     /// abscissa that does not match the ordinate).
@@ -224,7 +242,8 @@ impl Error {
             | Error::MissingParameter { span, .. }
             | Error::InvalidModel { span, .. }
             | Error::CannotTune { span, .. }
-            | Error::ModesFrom { span, .. } => span.clone(),
+            | Error::ModesFrom { span, .. }
+            | Error::MatrixInput { span, .. } => span.clone(),
             _ => None,
         }
     }
@@ -243,6 +262,15 @@ fn uff_at(dataset: Option<u32>, line: Option<usize>) -> String {
         (Some(d), None) => format!(" dataset {d}"),
         (None, Some(l)) => format!(" line {l}"),
         (None, None) => String::new(),
+    }
+}
+
+/// Where a matrix came from: " (K.mtx, line 3)", " (K.npy)", or nothing for an inline one.
+fn matrix_at(file: Option<&str>, line: Option<usize>) -> String {
+    match (file, line) {
+        (Some(f), Some(l)) => format!(" ({f}, line {l})"),
+        (Some(f), None) => format!(" ({f})"),
+        _ => String::new(),
     }
 }
 

@@ -57,6 +57,7 @@ pub mod frf;
 pub mod fuselage_modes;
 pub mod isolation;
 pub mod isolator;
+pub mod matrices;
 pub mod metrics;
 pub mod modes;
 pub mod montecarlo;

@@ -252,7 +252,8 @@ fn strain_rows(model: &LinearModel) -> Vec<(String, DVector<f64>)> {
         .filter(|e| match e.kind {
             ElementKind::Spring(v) | ElementKind::Damper(v) => v > 0.0,
             ElementKind::Rigid => true,
-            ElementKind::Inertia(_) => false,
+            // A system file has no matrix blocks (they are a generic file's `[matrices]`).
+            ElementKind::Inertia(_) | ElementKind::Matrix(_) => false,
         })
         .filter_map(|e| {
             let mut a = DVector::<f64>::zeros(n);

@@ -20,9 +20,12 @@
 //!
 //! Units: SI throughout (kg, kg·m², N/m, N·m/rad, N·s/m, m, rad, N, Pa).
 
+use std::sync::Arc;
+
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result};
+pub use crate::matrices::{MatrixBlock, MatrixTarget};
 
 /// A linear combination of coordinates: `(coordinate index, coefficient)` pairs.
 pub type Combination = Vec<(usize, f64)>;
@@ -38,6 +41,13 @@ pub enum ElementKind {
     Damper(f64),
     /// Rigid link (a spring of infinite stiffness): the constraint `a·z = 0`.
     Rigid,
+    /// A symmetric positive semi-definite matrix block added to M, C or K on the element's
+    /// coordinates (`on` lists them, each with coefficient 1, in the block's order), its values
+    /// in [`Element::block`]: a model given as matrices (`[matrices]`, see
+    /// [`crate::matrices`]). Its unit-weight pattern is the sum of its unit rank-one terms
+    /// ([`MatrixBlock::terms`]), so it has the block's null space and takes part in the
+    /// structural decisions as elements do.
+    Matrix(MatrixTarget),
 }
 
 /// One inertia, spring, damper or rigid link acting on a linear combination of coordinates.
@@ -49,15 +59,28 @@ pub struct Element {
     pub kind: ElementKind,
     /// The combination it acts on.
     pub on: Combination,
+    /// The values of an [`ElementKind::Matrix`] element (`None` for every other kind).
+    pub block: Option<Arc<MatrixBlock>>,
 }
 
 impl Element {
-    /// An element of the given kind.
+    /// An element of the given kind (not a matrix: see [`Element::matrix`]).
     pub fn new(name: impl Into<String>, kind: ElementKind, on: Combination) -> Self {
         Self {
             name: name.into(),
             kind,
             on,
+            block: None,
+        }
+    }
+
+    /// A matrix block on the coordinates `coordinates` (the block's rows, in order).
+    pub fn matrix(name: impl Into<String>, block: MatrixBlock, coordinates: &[usize]) -> Self {
+        Self {
+            name: name.into(),
+            kind: ElementKind::Matrix(block.target()),
+            on: coordinates.iter().map(|&i| (i, 1.0)).collect(),
+            block: Some(Arc::new(block)),
         }
     }
 }
@@ -300,7 +323,7 @@ impl LinearModel {
                 "a stiffness must be >= 0 (write \"inf\" for a rigid link)",
             ),
             ElementKind::Damper(v) => (v, "a damping coefficient must be finite and >= 0"),
-            ElementKind::Rigid => (0.0, ""),
+            ElementKind::Rigid | ElementKind::Matrix(_) => (0.0, ""),
         };
         if !value.is_finite() || value < 0.0 {
             return Err(Error::InvalidParameter {
@@ -311,6 +334,47 @@ impl LinearModel {
             });
         }
         self.check_combination(&element.name, &element.on)?;
+        if matches!(element.kind, ElementKind::Matrix(_)) != element.block.is_some() {
+            return Err(Error::InvalidModel {
+                message: format!(
+                    "{}: a matrix element needs its block, and only a matrix element has one",
+                    element.name
+                ),
+                span: None,
+            });
+        }
+        if let (ElementKind::Matrix(target), Some(block)) = (element.kind, &element.block) {
+            if target != block.target() {
+                return Err(Error::InvalidModel {
+                    message: format!(
+                        "{}: the kind and the block name different matrices",
+                        element.name
+                    ),
+                    span: None,
+                });
+            }
+            let mut seen = vec![false; self.coordinates.len()];
+            let unique = element
+                .on
+                .iter()
+                .all(|&(i, _)| !std::mem::replace(&mut seen[i], true));
+            if block.size() != element.on.len()
+                || !unique
+                || element.on.iter().any(|&(_, a)| a != 1.0)
+            {
+                return Err(Error::InvalidModel {
+                    message: format!(
+                        "{}: a {}×{} matrix block needs {} distinct coordinates, each with coefficient 1 (it has {})",
+                        element.name,
+                        block.size(),
+                        block.size(),
+                        block.size(),
+                        element.on.len()
+                    ),
+                    span: None,
+                });
+            }
+        }
         self.elements.push(element);
         Ok(())
     }
@@ -349,8 +413,11 @@ impl LinearModel {
     /// damping; this is the model they describe).
     pub fn without_damping(&self) -> Self {
         let mut m = self.clone();
-        m.elements
-            .retain(|e| !matches!(e.kind, ElementKind::Damper(_)));
+        m.elements.retain(|e| match &e.kind {
+            ElementKind::Damper(_) => false,
+            ElementKind::Matrix(t) => *t != MatrixTarget::Damping,
+            _ => true,
+        });
         // Outputs that observe damper forces keep their coefficients: they are data of the
         // output, not elements.
         m
@@ -410,11 +477,25 @@ impl LinearModel {
         let mut rows = Vec::new();
         for e in &self.elements {
             let a = merged(&e.on);
-            match e.kind {
-                ElementKind::Inertia(v) => add_rank_one(&mut m, &a, v),
-                ElementKind::Spring(v) => add_rank_one(&mut k, &a, v),
-                ElementKind::Damper(v) => add_rank_one(&mut c, &a, v),
+            match &e.kind {
+                ElementKind::Inertia(v) => add_rank_one(&mut m, &a, *v),
+                ElementKind::Spring(v) => add_rank_one(&mut k, &a, *v),
+                ElementKind::Damper(v) => add_rank_one(&mut c, &a, *v),
                 ElementKind::Rigid => rows.push(dense(n, &e.on).normalize()),
+                ElementKind::Matrix(target) => {
+                    let b = e.block.as_ref().expect("checked by add");
+                    let dst = match target {
+                        MatrixTarget::Mass => &mut m,
+                        MatrixTarget::Damping => &mut c,
+                        MatrixTarget::Stiffness => &mut k,
+                    };
+                    let values = b.values();
+                    for (bj, &(j, _)) in e.on.iter().enumerate() {
+                        for (bi, &(i, _)) in e.on.iter().enumerate() {
+                            dst[(i, j)] += values[(bi, bj)];
+                        }
+                    }
+                }
             }
         }
         let mut g = DMatrix::zeros(rows.len(), n);
@@ -434,10 +515,24 @@ impl LinearModel {
             DMatrix::zeros(n, n),
         ];
         for e in &self.elements {
-            let slot = match e.kind {
-                ElementKind::Inertia(v) if v > 0.0 => 0,
-                ElementKind::Damper(v) if v > 0.0 => 1,
-                ElementKind::Spring(v) if v > 0.0 => 2,
+            let slot = match &e.kind {
+                ElementKind::Inertia(v) if *v > 0.0 => 0,
+                ElementKind::Damper(v) if *v > 0.0 => 1,
+                ElementKind::Spring(v) if *v > 0.0 => 2,
+                ElementKind::Matrix(target) => {
+                    let b = e.block.as_ref().expect("checked by add");
+                    let slot = match target {
+                        MatrixTarget::Mass => 0,
+                        MatrixTarget::Damping => 1,
+                        MatrixTarget::Stiffness => 2,
+                    };
+                    // Each term is a unit combination over the block's coordinates.
+                    for term in b.terms() {
+                        let a: Combination = term.iter().map(|&(l, v)| (e.on[l].0, v)).collect();
+                        add_rank_one(&mut pat[slot], &a, 1.0);
+                    }
+                    continue;
+                }
                 _ => continue,
             };
             let mut a = merged(&e.on);

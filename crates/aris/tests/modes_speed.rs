@@ -669,7 +669,8 @@ fn sparse_assembly_equals_dense_assembly() {
                 ElementKind::Inertia(v) => dense[0] += outer * v,
                 ElementKind::Damper(v) => dense[1] += outer * v,
                 ElementKind::Spring(v) => dense[2] += outer * v,
-                ElementKind::Rigid => {}
+                // Random element models have no matrix blocks.
+                ElementKind::Rigid | ElementKind::Matrix(_) => {}
             }
         }
         for (got, want) in [&asm.m, &asm.c, &asm.k].into_iter().zip(&dense) {
