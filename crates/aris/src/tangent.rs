@@ -41,6 +41,7 @@ use num_dual::{Dual64, DualNum};
 
 use crate::error::{Error, Result};
 use crate::frf::C64;
+use crate::matrices::MatrixTarget;
 use crate::system::{Element, ElementKind, Input, LinearModel, Output};
 
 /// The scalar of a generic model builder: `f64` (the model) or a dual number (its tangent).
@@ -202,6 +203,41 @@ impl TangentModel {
                 ElementKind::Spring(v) => Part::Spring(d(v)),
                 ElementKind::Damper(v) => Part::Damper(d(v)),
                 ElementKind::Rigid => Part::Rigid,
+                ElementKind::Matrix(target) => {
+                    // A matrix block is never a parameter: its values are constants. It enters
+                    // as rank-one pieces that sum to it exactly (up to rounding):
+                    // A = Σ_a A_aa e_a e_aᵀ + Σ_{a<b} (A_ab/4)[(e_a+e_b)(e_a+e_b)ᵀ − (e_a−e_b)(e_a−e_b)ᵀ].
+                    let block = e.block.as_ref().expect("a matrix element has its block");
+                    let v = block.values();
+                    let piece = |x: f64| match target {
+                        MatrixTarget::Mass => Part::Inertia(Dual64::from(x)),
+                        MatrixTarget::Damping => Part::Damper(Dual64::from(x)),
+                        MatrixTarget::Stiffness => Part::Spring(Dual64::from(x)),
+                    };
+                    let one = Dual64::from(1.0);
+                    for (a, &(ia, _)) in e.on.iter().enumerate() {
+                        if v[(a, a)] != 0.0 {
+                            t.elements
+                                .push((e.name.clone(), piece(v[(a, a)]), vec![(ia, one)]));
+                        }
+                        for (b, &(ib, _)) in e.on.iter().enumerate().skip(a + 1) {
+                            let x = v[(a, b)];
+                            if x != 0.0 {
+                                t.elements.push((
+                                    e.name.clone(),
+                                    piece(x / 4.0),
+                                    vec![(ia, one), (ib, one)],
+                                ));
+                                t.elements.push((
+                                    e.name.clone(),
+                                    piece(-x / 4.0),
+                                    vec![(ia, one), (ib, -one)],
+                                ));
+                            }
+                        }
+                    }
+                    continue;
+                }
             };
             t.elements.push((e.name.clone(), part, lift(&e.on)));
         }
