@@ -51,8 +51,8 @@ pub fn run(a: &DesignArgs) -> Result<()> {
     })?;
     let at = |e: &aris::Error| crate::study_cmd::file_error(a.design, &dsrc, e);
     let df = DesignFile::from_toml(&dsrc).map_err(|e| at(&e))?;
-    let space =
-        ParameterSpace::from_toml(&source).map_err(|e| anyhow!("{}: {e}", a.file.display()))?;
+    let space = ParameterSpace::from_toml_with(&source, &crate::load::resolver(a.file))
+        .map_err(|e| anyhow!("{}: {e}", a.file.display()))?;
     let p = Problem::new(&df, space, a.starts, a.seed).map_err(|e| match e {
         aris::Error::InvalidArgument { .. } => anyhow::Error::from(e),
         e => at(&e).into(),

@@ -45,8 +45,8 @@ pub fn run(a: &FitArgs) -> Result<()> {
         crate::write::distinct(a.file, w)?;
     }
     let (_, source) = crate::load::load_with_source(a.file)?;
-    let space =
-        ParameterSpace::from_toml(&source).map_err(|e| anyhow!("{}: {e}", a.file.display()))?;
+    let space = ParameterSpace::from_toml_with(&source, &crate::load::resolver(a.file))
+        .map_err(|e| anyhow!("{}: {e}", a.file.display()))?;
     let channel = a
         .channel
         .map(str::to_string)

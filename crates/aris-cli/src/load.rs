@@ -37,6 +37,16 @@ pub fn load(path: &Path) -> Result<Model, FileError> {
     load_with_source(path).map(|(m, _)| m)
 }
 
+/// The resolver of the files a model names (`[fuselage] modes_from`, `[matrices]` files):
+/// paths relative to the model file's directory.
+pub fn resolver(path: &Path) -> impl Fn(&str) -> Result<Vec<u8>, String> + '_ {
+    let dir = path.parent().unwrap_or(Path::new(""));
+    move |name: &str| {
+        let p = dir.join(name);
+        std::fs::read(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))
+    }
+}
+
 /// Reads and validates a model file; also returns its text.
 pub fn load_with_source(path: &Path) -> Result<(Model, String), FileError> {
     let source = std::fs::read_to_string(path).map_err(|e| FileError {
@@ -45,12 +55,7 @@ pub fn load_with_source(path: &Path) -> Result<(Model, String), FileError> {
         at: None,
     })?;
     crate::write::protect(path);
-    // Files the model names (`[fuselage] modes_from`) are relative to the model file.
-    let dir = path.parent().unwrap_or(Path::new(""));
-    let resolve = |name: &str| -> Result<Vec<u8>, String> {
-        let p = dir.join(name);
-        std::fs::read(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))
-    };
+    let resolve = resolver(path);
     let model = Model::from_toml_with(&source, &resolve).map_err(|e| {
         let at = e.span().map(|span| {
             let (line, col) = line_col(&source, span.start);

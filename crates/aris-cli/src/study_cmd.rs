@@ -131,7 +131,8 @@ fn read(path: &Path, what: &str) -> Result<String> {
 
 fn space(file: &Path, rotor: Option<(u32, f64)>) -> Result<ParameterSpace> {
     let src = read(file, "model file")?;
-    let s = ParameterSpace::from_toml(&src).map_err(|e| file_error(file, &src, &e))?;
+    let s = ParameterSpace::from_toml_with(&src, &crate::load::resolver(file))
+        .map_err(|e| file_error(file, &src, &e))?;
     Ok(match rotor {
         Some((blades, rpm)) => s
             .with_rotor_if_missing(blades, rpm)

@@ -559,7 +559,7 @@ pub fn set_toml_values(source: &str, values: &[(String, f64)], tag: &str) -> Res
     for (path, value) in values {
         let parts: Vec<&str> = path.split('.').collect();
         let item = locate(&mut doc, &parts)
-            .ok_or_else(|| anyhow::anyhow!("cannot place `{path}` in the file (only `table.key` and `table.NAME.key` paths are written)"))?;
+            .ok_or_else(|| anyhow::anyhow!("cannot place `{path}` in the file (written: `table.key`, `table.NAME.key` and stages given as `[[….stage]]` tables)"))?;
         let old = item
             .as_value()
             .ok_or_else(|| anyhow::anyhow!("`{path}` is not a value"))?;
@@ -617,6 +617,47 @@ fn locate<'d>(
             };
             arr.get_mut(idx)?.get_mut(k)
         }
+        // A stage of a rig's isolator (`[[isolator.stage]]`): isolator.stage.N.key.
+        [t, "stage", n, k] => {
+            let item = doc.get_mut(t)?;
+            let iso: &mut dyn toml_edit::TableLike = if item.is_array_of_tables() {
+                let a = item.as_array_of_tables_mut()?;
+                if a.len() != 1 {
+                    return None;
+                }
+                a.get_mut(0)?
+            } else {
+                item.as_table_like_mut()?
+            };
+            stage_item(iso, n, k)
+        }
+        // A stage of a system's named isolator: isolator.NAME.stage.N.key.
+        [t, name, "stage", n, k] => {
+            let arr = doc.get_mut(t)?.as_array_of_tables_mut()?;
+            let idx = arr
+                .iter()
+                .position(|e| e.get("name").and_then(|v| v.as_str()) == Some(name))?;
+            stage_item(arr.get_mut(idx)?, n, k)
+        }
         _ => None,
     }
+}
+
+/// The key `k` of stage `n` (1-based) of an isolator table written as `[[….stage]]` tables
+/// (inline `stages = [{…}]` arrays are not placed: the caller says so).
+fn stage_item<'d>(
+    iso: &'d mut dyn toml_edit::TableLike,
+    n: &str,
+    k: &str,
+) -> Option<&'d mut toml_edit::Item> {
+    let idx = n.parse::<usize>().ok()?.checked_sub(1)?;
+    let key = if iso.contains_key("stage") {
+        "stage"
+    } else {
+        "stages"
+    };
+    iso.get_mut(key)?
+        .as_array_of_tables_mut()?
+        .get_mut(idx)?
+        .get_mut(k)
 }

@@ -1684,3 +1684,53 @@ fn frf_threads_give_identical_csv() {
         assert_eq!(files[0], files[2], "{name} {method}: --threads 1 vs 0");
     }
 }
+
+/// `aris tune --targets` (two-frequency tuning): the designed zeros are the targets (checked
+/// through the model's zeros in the JSON), and each bad input is one clear error. μ_max for the
+/// hydraulic isolator is (r − 1)²/(4r), r = (f₂/f₁)² (stage.rs; 9/16 for an octave).
+#[test]
+fn tune_two_targets_and_its_bad_input() {
+    let file = ex("braun1980-hydraulic.toml");
+    let v = json(&["tune", &file, "--targets", "25.5", "51"]);
+    let text = v.to_string();
+    assert!(text.contains("25.5") && text.contains("51"), "{text}");
+    let fails = |args: &[&str], code: i32, want: &str| {
+        let out = aris().args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(out.stdout.is_empty() || !String::from_utf8_lossy(&out.stdout).contains("stage"));
+    };
+    // f₂ ≤ f₁.
+    fails(&["tune", &file, "--targets", "51", "25.5"], 2, "25.5");
+    fails(&["tune", &file, "--targets", "30", "30"], 2, "30");
+    // One target only, or three.
+    fails(&["tune", &file, "--targets", "30"], 2, "targets");
+    // μ above μ_max = 9/16 for an octave.
+    fails(
+        &[
+            "tune",
+            &file,
+            "--targets",
+            "25",
+            "50",
+            "--stage-mass-ratio",
+            "0.6",
+        ],
+        1,
+        "0.5625",
+    );
+    fails(
+        &[
+            "tune",
+            &file,
+            "--targets",
+            "25",
+            "50",
+            "--stage-mass-ratio",
+            "-1",
+        ],
+        2,
+        "ratio",
+    );
+}

@@ -154,3 +154,28 @@ on = { z1 = 1.0 }
         "{err}"
     );
 }
+
+/// Studies read a model's matrix files too (once, relative to the model file): a sweep of the
+/// element `k2` beside the matrix blocks gives, at k2's own value, the magnitude `aris frf`
+/// computes from the file at that frequency.
+#[test]
+fn a_sweep_reads_the_matrix_files_and_matches_frf() {
+    let file = ex("matrices-absorber.toml");
+    let f = json(&["frf", &file, "--from", "4", "--to", "6", "--points", "3"]);
+    let ch = &f["channels"][0];
+    let name = ch["name"].as_str().unwrap();
+    let want = ch["magnitude"][1].as_f64().unwrap();
+    let metric = format!("frf:{name}@5");
+    let s = json(&[
+        "sweep",
+        &file,
+        "--param",
+        "element.k2.value",
+        "--values",
+        "900",
+        "--metric",
+        &metric,
+    ]);
+    let got = s["rows"][0]["metrics"][0].as_f64().unwrap();
+    assert!((got - want).abs() <= 1e-12 * want, "{got} vs {want}");
+}

@@ -654,8 +654,14 @@ impl Problem {
                         let idx = space.index(&m_d_path(&name)).ok();
                         let var =
                             idx.and_then(|i| variables.iter().position(|v| v.indices.contains(&i)));
-                        let eliminated = var.is_some();
-                        if let (Some(i), Some(_)) = (idx, var) {
+                        // The first target of an isolator fixes its M_D (Eq. 2/5 less the
+                        // stages' dynamic mass); a further target (two-frequency isolation)
+                        // is a constraint on the zero nearest it, met by the other variables.
+                        let first = !eliminations
+                            .iter()
+                            .any(|e: &(Option<String>, usize, f64)| e.0 == name);
+                        let eliminated = var.is_some() && first;
+                        if let (Some(i), Some(_), true) = (idx, var, first) {
                             eliminations.push((name.clone(), i, target_hz));
                         }
                         constraints.push(Constraint::Antiresonance {
@@ -833,7 +839,8 @@ impl Problem {
                 .ok_or_else(|| Error::NoTuning {
                     reason: "isolator not found".into(),
                 })?;
-            let md = iso.pendulum_mass_for(*target)?.exact_kg;
+            // Eq. 2/5 less the stages' dynamic mass at the target (two-frequency isolators).
+            let md = crate::tuning::pendulum_mass_for(iso, *target)?.exact_kg;
             // Outside the physical range the model build below says so.
             changes.push((*idx, md));
         }
@@ -864,14 +871,7 @@ impl Problem {
                     let f = if *eliminated && skip_eliminated {
                         *target_hz
                     } else {
-                        evaluate(
-                            model,
-                            &[Metric::Antiresonance {
-                                isolator: isolator.clone(),
-                                damped: false,
-                            }],
-                            &opts,
-                        )?[0]
+                        nearest_undamped_zero_hz(model, isolator.as_deref(), *target_hz)?
                     };
                     (f, tolerance_hz - (f - target_hz).abs(), *target_hz)
                 }
@@ -937,7 +937,9 @@ impl Problem {
         Ok(match self.objective {
             Objective::MinIsolatorMass => isolators(model)
                 .iter()
-                .map(|(_, i)| i.pendulum_mass())
+                .map(|(_, i)| {
+                    i.pendulum_mass() + crate::stage::stages_of(i).iter().map(|s| s.m).sum::<f64>()
+                })
                 .sum(),
             Objective::MaxWorstIsolation { axis } => self.worst_isolation(model, axis)?,
             Objective::MinPeakTransmissibility { axis } => {
@@ -948,7 +950,11 @@ impl Problem {
 
     fn objective_name(&self) -> (String, &'static str, &'static str) {
         match self.objective {
-            Objective::MinIsolatorMass => ("isolator mass Σ M_D".into(), "kg", "minimise"),
+            Objective::MinIsolatorMass => (
+                "isolator mass Σ (M_D + stage masses)".into(),
+                "kg",
+                "minimise",
+            ),
             Objective::MaxWorstIsolation { axis } => (
                 format!(
                     "worst isolation over the band{}",
@@ -1486,4 +1492,27 @@ pub fn design_from_toml(model_source: &str, design_source: &str) -> Result<Desig
     let space = ParameterSpace::from_toml(model_source)?;
     let p = Problem::new(&file, space, None, None)?;
     design(&p, &|_| {})
+}
+
+/// The undamped antiresonance of `isolator`'s path nearest `target_hz`, Hz: an isolator with
+/// stages has several (two-frequency isolation), and each target is met by its own zero; for a
+/// one-zero isolator this is `antiresonance_undamped_hz`.
+fn nearest_undamped_zero_hz(model: &Model, isolator: Option<&str>, target_hz: f64) -> Result<f64> {
+    let tunings = crate::tuning::tune(model, None)?;
+    let t = tunings
+        .iter()
+        .find(|t| isolator.is_none_or(|n| t.name == n))
+        .ok_or_else(|| Error::InvalidArgument {
+            what: format!("isolator `{}`", isolator.unwrap_or("isolator")),
+            expected: "an isolator of the model".into(),
+        })?;
+    t.model_undamped_all_hz()
+        .into_iter()
+        .min_by(|a, b| (a - target_hz).abs().total_cmp(&(b - target_hz).abs()))
+        .ok_or_else(|| Error::NoTuning {
+            reason: format!(
+                "the model of `{}` has no antiresonance on the transmissibility path",
+                t.name
+            ),
+        })
 }

@@ -20,7 +20,11 @@
 
 use toml::Spanned;
 
-use crate::config::{Model, Number, OneOrMany, RawFile, RawIsolator, RawRig, RawRotor};
+use std::cell::RefCell;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use crate::config::{Model, Number, OneOrMany, RawFile, RawIsolator, RawRig, RawRotor, Resolver};
 use crate::error::{Error, Result};
 
 type P = Option<Spanned<Number>>;
@@ -136,6 +140,9 @@ pub struct ParameterSpace {
     raw: RawFile,
     base: Model,
     parameters: Vec<Parameter>,
+    /// The bytes of the files the model names (`modes_from`, `[matrices]` files), read once
+    /// through the caller's resolver, so every design rebuilds from the same data.
+    files: Arc<BTreeMap<String, Vec<u8>>>,
 }
 
 impl ParameterSpace {
@@ -148,15 +155,57 @@ impl ParameterSpace {
         Self::from_raw(raw)
     }
 
-    /// Validates an already parsed file and lists its parameters.
+    /// As [`ParameterSpace::from_toml`], reading the files the model names (`[fuselage]
+    /// modes_from`, `[matrices]` files) through `resolve` (as [`Model::from_toml_with`]).
+    /// Each file is read once; every design is rebuilt from those bytes.
+    pub fn from_toml_with(source: &str, resolve: &Resolver<'_>) -> Result<Self> {
+        let raw: RawFile = toml::from_str(source).map_err(|e| Error::Parse {
+            message: e.message().to_string(),
+            span: e.span(),
+        })?;
+        let files = RefCell::new(BTreeMap::new());
+        let recording = |name: &str| {
+            let bytes = resolve(name)?;
+            files.borrow_mut().insert(name.to_string(), bytes.clone());
+            Ok(bytes)
+        };
+        let base = Model::from_raw_with(raw.clone(), &recording)?;
+        Ok(Self::assemble(raw, base, Arc::new(files.into_inner())))
+    }
+
+    /// Validates an already parsed file (naming no other file) and lists its parameters.
     pub fn from_raw(raw: RawFile) -> Result<Self> {
         let base = Model::from_raw(raw.clone())?;
+        Ok(Self::assemble(raw, base, Arc::default()))
+    }
+
+    fn assemble(raw: RawFile, base: Model, files: Arc<BTreeMap<String, Vec<u8>>>) -> Self {
         let parameters = list(&raw);
-        Ok(Self {
+        Self {
             raw,
             base,
             parameters,
+            files,
+        }
+    }
+
+    /// Validates `raw` as the file is, the named files from the bytes read at the start.
+    fn build(&self, raw: RawFile) -> Result<Model> {
+        if self.files.is_empty() {
+            return Model::from_raw(raw);
+        }
+        let files = &self.files;
+        Model::from_raw_with(raw, &|name: &str| {
+            files
+                .get(name)
+                .cloned()
+                .ok_or_else(|| format!("`{name}` was not read with the model"))
         })
+    }
+
+    fn rebuilt(&self, raw: RawFile) -> Result<Self> {
+        let base = self.build(raw.clone())?;
+        Ok(Self::assemble(raw, base, self.files.clone()))
     }
 
     /// The file's own model.
@@ -186,7 +235,7 @@ impl ParameterSpace {
             phases_deg: None,
             input: None,
         }));
-        Self::from_raw(self.raw)
+        self.rebuilt(self.raw.clone())
     }
 
     /// The index of the parameter at `path`; an unknown path is an error listing the valid
@@ -214,7 +263,7 @@ impl ParameterSpace {
         for &(i, v) in changes {
             set(&mut raw, &self.parameters[i].loc, v);
         }
-        Self::from_raw(raw)
+        self.rebuilt(raw)
     }
 
     /// The model with the parameters `changes` (index, value) set, validated as the file is.
@@ -226,7 +275,7 @@ impl ParameterSpace {
         for &(i, v) in changes {
             set(&mut raw, &self.parameters[i].loc, v);
         }
-        Model::from_raw(raw)
+        self.build(raw)
     }
 }
 

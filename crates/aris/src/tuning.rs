@@ -64,8 +64,9 @@ fn sorted(z: &PathZeros) -> Vec<f64> {
 }
 
 /// The pendulum mass for a target, with the stages' dynamic mass taken off (see
-/// [`IsolatorTuning::pendulum_mass`]).
-fn pendulum_mass_for(iso: &Isolator, target_hz: f64) -> Result<PendulumMass> {
+/// [`IsolatorTuning::pendulum_mass`]): Eq. (2)/(5)'s mass less `Σ m k/(k − m ω²)` at the
+/// target, exact because the stages enter the tuning condition only through it.
+pub fn pendulum_mass_for(iso: &Isolator, target_hz: f64) -> Result<PendulumMass> {
     let mut p = iso.pendulum_mass_for(target_hz)?;
     let stages = stage::stages_of(iso);
     if stages.is_empty() {

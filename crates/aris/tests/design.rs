@@ -291,3 +291,36 @@ fn example_design_files_validate() {
     }
     assert!(n >= 3);
 }
+
+/// A two-frequency design (examples/designs/two-frequency-hydraulic.toml): least M_D + stage
+/// mass with undamped zeros at 4Ω and 8Ω. Checked on the designed model by `tune` (the
+/// model's own transmission zeros, independent of the design's bookkeeping): each target has a
+/// zero within its tolerance (plus the documented 1e-6 feasibility slack), and the objective
+/// equals M_D + m of the designed model.
+#[test]
+fn two_frequency_design_meets_both_targets_by_the_models_zeros() {
+    const TWO: &str = include_str!("../../../examples/two-frequency-hydraulic.toml");
+    const DESIGN: &str = include_str!("../../../examples/designs/two-frequency-hydraulic.toml");
+    let r = run(TWO, DESIGN);
+    assert_eq!(r.status, Status::Converged, "{:?}", r.status);
+    let m = designed(TWO, &r, None);
+    let t = &aris::tuning::tune(&m, None).unwrap()[0];
+    let zeros = t.model_undamped_all_hz();
+    for target in [4.0 * 383.0 / 60.0, 8.0 * 383.0 / 60.0] {
+        let near = zeros
+            .iter()
+            .map(|z| (z - target).abs())
+            .fold(f64::INFINITY, f64::min);
+        assert!(near <= 0.01 + 1e-6 * target, "{target}: {zeros:?}");
+    }
+    let Kind::Rig(rig) = &m.kind else {
+        panic!("a rig file")
+    };
+    let stages = aris::stage::stages_of(&rig.isolator);
+    let mass = rig.isolator.pendulum_mass() + stages.iter().map(|s| s.m).sum::<f64>();
+    assert!(rel(r.objective_after, mass) < 1e-12);
+    assert!(
+        r.objective_after < 1.2775,
+        "no lighter than the file's design"
+    );
+}
