@@ -202,7 +202,7 @@ pub fn sensitivities_with(
             Metric::Antiresonance {
                 isolator,
                 damped: false,
-            } => {
+            } if !has_stages(model, isolator.as_deref()) => {
                 let (w, dw) = undamped_by_equation(model, isolator.as_deref(), &p.path)?;
                 p.value * dw / w
             }
@@ -247,7 +247,15 @@ fn dual_rig(
             Isolator::Mechanical(_) => Mechanical::KEYS,
             Isolator::Hydraulic(_) => Hydraulic::KEYS,
         };
-        if !(known.contains(&key) || (key == "zeta_tot" && zeta.is_some())) {
+        let stage = key
+            .strip_prefix("stage.")
+            .and_then(|r| r.split_once('.'))
+            .is_some_and(|(n, q)| {
+                n.parse::<usize>()
+                    .is_ok_and(|n| n >= 1 && n <= crate::stage::stages_of(iso).len())
+                    && ["m", "k", "c"].contains(&q)
+            });
+        if !(known.contains(&key) || stage || (key == "zeta_tot" && zeta.is_some())) {
             return Err(refused(
                 path,
                 "it is not a value of the isolator's element model",
@@ -562,6 +570,17 @@ fn derivative(
             isolator,
             damped: false,
         } => {
+            if has_stages(model, isolator.as_deref()) {
+                // Eq. (2)/(5) describe the isolator without its stages: with stages the zero
+                // moves with the stages' values too, so differentiate the model's own zero.
+                return antiresonance_by_implicit_function(
+                    model,
+                    zeta_paths,
+                    isolator.as_deref(),
+                    true,
+                    path,
+                );
+            }
             let (w, dw) = undamped_by_equation(model, isolator.as_deref(), path)?;
             Ok(dw / w * value)
         }
@@ -575,6 +594,19 @@ fn derivative(
             let tg = tangents(model, zeta_paths, path)?;
             at_frequency(model, zeta_paths, &tg, metric, path, value, options)
         }
+    }
+}
+
+/// Whether the metric's isolator carries spring–mass stages (two-frequency isolation).
+fn has_stages(model: &Model, isolator: Option<&str>) -> bool {
+    match (&model.kind, isolator) {
+        (Kind::Rig(r), None) => !crate::stage::stages_of(&r.isolator).is_empty(),
+        (Kind::System(s), Some(name)) => s.isolators.iter().any(|i| {
+            i.name == name
+                && matches!(&i.link, crate::nodal::Link::Isolator(iso)
+                    if !crate::stage::stages_of(iso).is_empty())
+        }),
+        _ => false,
     }
 }
 

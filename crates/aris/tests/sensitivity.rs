@@ -274,3 +274,48 @@ fn a_generic_file_s_element_values_equal_central_differences() {
         }
     }
 }
+
+/// Two-frequency isolators (examples/two-frequency-hydraulic.toml): Eq. (2)/(5) describe the
+/// isolator without its stages, so the undamped antiresonance's S must come from the model's
+/// own zero. Checked against (a) Richardson central differences of the model's zero (1e-6),
+/// and (b) dimensional homogeneity, independent of both: every zero of K − ω²M scales as
+/// √(k/m), so the S of all masses sum to −1/2 and those of all stiffnesses to +1/2
+/// (masses: m_d and the stage's m; the areas enter as a ratio, so S(a_p) + S(a_s) = 0).
+#[test]
+fn two_frequency_antiresonance_sensitivity_is_the_models_zero_not_eq5() {
+    let space = ParameterSpace::from_toml(&example("two-frequency-hydraulic.toml")).unwrap();
+    let model = space.base();
+    let metric = Metric::parse("antiresonance_undamped_hz", model).unwrap();
+    let all: Vec<usize> = (0..space.parameters().len())
+        .filter(|&i| {
+            let p = &space.parameters()[i].path;
+            p.starts_with("isolator.") && !p.ends_with("zeta_tot")
+        })
+        .collect();
+    let s = sensitivities(&space, &metric, &all).unwrap();
+    let get = |path: &str| s.ranked.iter().find(|(p, _)| p == path).unwrap().1;
+    for (j, &i) in all.iter().enumerate() {
+        let path = &space.parameters()[i].path;
+        let cd = central(&space, &metric, i, 1e-3);
+        let exact = get(path);
+        assert!(
+            (exact - cd).abs() <= 1e-6 * cd.abs().max(1e-3),
+            "{j}: {path}: exact {exact} vs central {cd}"
+        );
+    }
+    let stage_m = get("isolator.stage.1.m");
+    assert!(stage_m < -1e-2, "the stage mass moves the zero: {stage_m}");
+    let masses = get("isolator.m_d") + stage_m;
+    assert!((masses + 0.5).abs() < 1e-9, "Σ S(masses) = {masses}");
+    let stiff: f64 = s
+        .ranked
+        .iter()
+        .filter(|(p, _)| {
+            let k = p.rsplit('.').next().unwrap();
+            k.starts_with('k')
+        })
+        .map(|(_, v)| v)
+        .sum();
+    assert!((stiff - 0.5).abs() < 1e-9, "Σ S(stiffnesses) = {stiff}");
+    assert!((get("isolator.a_p") + get("isolator.a_s")).abs() < 1e-9);
+}
