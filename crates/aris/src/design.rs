@@ -858,6 +858,8 @@ impl Problem {
     ) -> Result<Vec<(f64, f64, f64)>> {
         let nomega = model.rotor.as_ref().map_or(0.0, |r| r.blade_passage_hz());
         let opts = MetricOptions::default();
+        // The model's zeros, found once for all its antiresonance requirements.
+        let mut tunings: Option<Vec<crate::tuning::IsolatorTuning>> = None;
         let mut out = Vec::with_capacity(self.constraints.len());
         for c in &self.constraints {
             // (value, margin, scale)
@@ -871,7 +873,13 @@ impl Problem {
                     let f = if *eliminated && skip_eliminated {
                         *target_hz
                     } else {
-                        nearest_undamped_zero_hz(model, isolator.as_deref(), *target_hz)?
+                        {
+                            if tunings.is_none() {
+                                tunings = Some(crate::tuning::tune(model, None)?);
+                            }
+                            let t = tunings.as_deref().expect("set above");
+                            nearest_undamped_zero_hz(t, isolator.as_deref(), *target_hz)?
+                        }
                     };
                     (f, tolerance_hz - (f - target_hz).abs(), *target_hz)
                 }
@@ -1497,8 +1505,11 @@ pub fn design_from_toml(model_source: &str, design_source: &str) -> Result<Desig
 /// The undamped antiresonance of `isolator`'s path nearest `target_hz`, Hz: an isolator with
 /// stages has several (two-frequency isolation), and each target is met by its own zero; for a
 /// one-zero isolator this is `antiresonance_undamped_hz`.
-fn nearest_undamped_zero_hz(model: &Model, isolator: Option<&str>, target_hz: f64) -> Result<f64> {
-    let tunings = crate::tuning::tune(model, None)?;
+fn nearest_undamped_zero_hz(
+    tunings: &[crate::tuning::IsolatorTuning],
+    isolator: Option<&str>,
+    target_hz: f64,
+) -> Result<f64> {
     let t = tunings
         .iter()
         .find(|t| isolator.is_none_or(|n| t.name == n))

@@ -599,20 +599,12 @@ fn derivative(
 
 /// Whether the metric's isolator carries spring–mass stages (two-frequency isolation).
 fn has_stages(model: &Model, isolator: Option<&str>) -> bool {
-    match (&model.kind, isolator) {
-        (Kind::Rig(r), None) => !crate::stage::stages_of(&r.isolator).is_empty(),
-        (Kind::System(s), Some(name)) => s.isolators.iter().any(|i| {
-            i.name == name
-                && matches!(&i.link, crate::nodal::Link::Isolator(iso)
-                    if !crate::stage::stages_of(iso).is_empty())
-        }),
-        _ => false,
-    }
+    !crate::stage::stages_of(metric_isolator(model, isolator).0).is_empty()
 }
 
-/// The undamped antiresonance by Eq. (2)/(5) with dual numbers: (ω_a, ∂ω_a/∂p), rad/s.
-fn undamped_by_equation(model: &Model, isolator: Option<&str>, path: &str) -> Result<(f64, f64)> {
-    let (iso, prefix): (&Isolator, String) = match (&model.kind, isolator) {
+/// The isolator an antiresonance metric names, and the path prefix of its parameters.
+fn metric_isolator<'m>(model: &'m Model, isolator: Option<&str>) -> (&'m Isolator, String) {
+    match (&model.kind, isolator) {
         (Kind::Rig(r), None) => (&r.isolator, "isolator.".into()),
         (Kind::System(s), Some(name)) => {
             let placed = s
@@ -626,7 +618,12 @@ fn undamped_by_equation(model: &Model, isolator: Option<&str>, path: &str) -> Re
             }
         }
         _ => unreachable!("validated by Metric::parse"),
-    };
+    }
+}
+
+/// The undamped antiresonance by Eq. (2)/(5) with dual numbers: (ω_a, ∂ω_a/∂p), rad/s.
+fn undamped_by_equation(model: &Model, isolator: Option<&str>, path: &str) -> Result<(f64, f64)> {
+    let (iso, prefix) = metric_isolator(model, isolator);
     let f0 = antiresonance_dual(iso, None).re;
     if !(f0.is_finite() && f0 > 0.0) {
         return Err(Error::NoTuning {
