@@ -75,7 +75,6 @@ pub mod statespace;
 pub mod study;
 pub mod study_file;
 pub mod system;
-mod system_config;
 pub mod tangent;
 pub mod time;
 pub mod tuning;

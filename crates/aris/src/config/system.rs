@@ -1,19 +1,82 @@
-//! Validation of a system file (`[gearbox]`, `[fuselage]`, `[[isolator]]` with points and
-//! axes) into a [`NodalSystem`]. Every error names its key and points at its line.
+//! The system file: `[gearbox]`, `[fuselage]` (points, modes or `modes_from`) and
+//! `[[isolator]]`s with points and axes, validated into a [`NodalSystem`]. Every error names
+//! its key and points at its line. Uses [`super::common`] and [`super::isolator_table`].
 
 use std::collections::BTreeMap;
 use std::ops::Range;
 
 use nalgebra::{Matrix3, Vector3};
+use serde::Deserialize;
 use toml::Spanned;
 
-use crate::config::{
-    isolator, OneOrMany, PhysicalRange, Range_, RawFile, RawFuselage, RawIsolator, Resolver, Table,
-};
+use super::common::{OneOrMany, PhysicalRange, Range_, Resolver, Table};
+use super::isolator_table::{isolator, system_key_span, RawIsolator};
 use crate::error::{Error, Result};
 use crate::nodal::{
     ElasticMode, Fuselage, Gearbox, Link, NodalSystem, PlacedIsolator, Point, RigidBody,
 };
+
+/// `[gearbox]` of a system file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGearbox {
+    /// Mass, kg.
+    pub mass: Spanned<f64>,
+    /// Inertia tensor about the c.g., kg m²: `[ixx, iyy, izz]` or a 3×3 array.
+    pub inertia: Spanned<toml::Value>,
+    /// C.g. position, m.
+    pub cg: Spanned<toml::Value>,
+    /// Rotor hub position, m.
+    pub hub: Spanned<toml::Value>,
+}
+
+/// `[[fuselage.point]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPoint {
+    /// Name.
+    pub name: Spanned<String>,
+    /// Position, m.
+    pub position: Spanned<toml::Value>,
+}
+
+/// `[[fuselage.mode]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMode {
+    /// Natural frequency, Hz.
+    pub frequency_hz: Spanned<f64>,
+    /// Modal damping ratio (default 0).
+    pub damping_ratio: Option<Spanned<f64>>,
+    /// Modal mass, kg (default 1: mass-normalised shapes).
+    pub modal_mass: Option<Spanned<f64>>,
+    /// Shape per point name: `[tx, ty, tz]` or `[tx, ty, tz, rx, ry, rz]`.
+    pub shape: Spanned<BTreeMap<String, Spanned<Vec<f64>>>>,
+}
+
+/// `[fuselage]` of a system file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFuselage {
+    /// Mass, kg.
+    pub mass: Option<Spanned<f64>>,
+    /// Inertia about the c.g., kg m².
+    pub inertia: Option<Spanned<toml::Value>>,
+    /// C.g. position, m.
+    pub cg: Option<Spanned<toml::Value>>,
+    /// Clamped to ground.
+    pub fixed: Option<bool>,
+    /// Named points.
+    pub point: Option<Vec<Spanned<RawPoint>>>,
+    /// Elastic modes.
+    pub mode: Option<Vec<Spanned<RawMode>>>,
+    /// A UFF file (dataset 55) to read the elastic modes from, relative to the model file.
+    pub modes_from: Option<Spanned<String>>,
+    /// The UFF mode numbers to take from `modes_from` (default: every mode in the file).
+    pub modes: Option<Spanned<Vec<Spanned<i64>>>>,
+    /// Point name (or isolator name) → UFF node number, for `modes_from`.
+    pub nodes: Option<Spanned<BTreeMap<String, Spanned<i64>>>>,
+}
 
 fn bad(message: String, span: Range<usize>) -> Error {
     Error::InvalidModel {
@@ -133,20 +196,25 @@ fn positive(v: &Spanned<f64>, key: &str, what: &str) -> Result<f64> {
     Ok(x)
 }
 
-/// Builds and validates the system of a file that has `[gearbox]` or `[fuselage]`; `resolve`
-/// gives the bytes of a `[fuselage] modes_from` file (without it, such a file is refused).
-pub(crate) fn system(raw: &RawFile, resolve: Option<&Resolver<'_>>) -> Result<NodalSystem> {
-    let gb = raw
-        .gearbox
-        .as_ref()
-        .ok_or_else(|| Error::MissingParameter {
-            key: "gearbox".into(),
-            expected: "a `[gearbox]` table: mass, inertia, cg, hub".into(),
-            span: raw.fuselage.as_ref().map(|f| f.span()),
-        })?;
-    let fu = raw.fuselage.as_ref().ok_or_else(|| Error::MissingParameter {
+/// Builds and validates the system of a file that has `[gearbox]` or `[fuselage]` from its
+/// `[gearbox]`, `[fuselage]` and `[[isolator]]` tables; `resolve` gives the bytes of a
+/// `[fuselage] modes_from` file (without it, such a file is refused).
+pub(crate) fn system(
+    raw_gearbox: Option<&Spanned<RawGearbox>>,
+    raw_fuselage: Option<&Spanned<RawFuselage>>,
+    raw_isolators: Option<&Spanned<OneOrMany<RawIsolator>>>,
+    resolve: Option<&Resolver<'_>>,
+) -> Result<NodalSystem> {
+    let gb = raw_gearbox.ok_or_else(|| Error::MissingParameter {
+        key: "gearbox".into(),
+        expected: "a `[gearbox]` table: mass, inertia, cg, hub".into(),
+        span: raw_fuselage.map(|f| f.span()),
+    })?;
+    let fu = raw_fuselage.ok_or_else(|| Error::MissingParameter {
         key: "fuselage".into(),
-        expected: "a `[fuselage]` table: mass, inertia, cg (or fixed = true), optional points and modes".into(),
+        expected:
+            "a `[fuselage]` table: mass, inertia, cg (or fixed = true), optional points and modes"
+                .into(),
         span: Some(gb.span()),
     })?;
     let g = gb.get_ref();
@@ -252,7 +320,7 @@ pub(crate) fn system(raw: &RawFile, resolve: Option<&Resolver<'_>>) -> Result<No
             shapes,
         });
     }
-    let list: Vec<(RawIsolator, Range<usize>)> = match &raw.isolator {
+    let list: Vec<(RawIsolator, Range<usize>)> = match raw_isolators {
         None => vec![],
         Some(s) => match s.get_ref() {
             OneOrMany::One(i) => vec![(i.clone(), s.span())],
@@ -381,7 +449,7 @@ pub(crate) fn system(raw: &RawFile, resolve: Option<&Resolver<'_>>) -> Result<No
             }
         } else {
             for k in ["k", "c"] {
-                if let Some(s) = crate::config::system_key_span(&ri, k) {
+                if let Some(s) = system_key_span(&ri, k) {
                     return Err(bad(format!("isolator `{name}`: `{k}` is a strut's parameter; an isolator takes k_d, c_d, ..."), s));
                 }
             }
