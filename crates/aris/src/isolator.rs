@@ -1,6 +1,6 @@
 //! The paper's two antiresonance isolators: their elements and their tuning equations.
 //!
-//! Both are assembled from [`Element`]s between a gearbox-side coordinate `z_R` and a
+//! Both are assembled from [`Element`](crate::system::Element)s between a gearbox-side coordinate `z_R` and a
 //! fuselage-side coordinate `z_F`; the paper's closed-form tuning equations live beside them
 //! and are tested against the assembled model's transmission zeros (`tests/tuning.rs`).
 //!
