@@ -46,6 +46,94 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// What the binary parses: the analysis commands ([`Command`], run by `commands::run`) and
+/// `serve`, which runs the web studio (`aris-serve`) instead.
+#[derive(Debug, Parser)]
+#[command(name = "aris", version, about, long_about = None)]
+struct Top {
+    /// Print machine-readable JSON instead of tables.
+    #[arg(long, global = true)]
+    json: bool,
+    /// Worker threads for the frequency sweeps (0 or absent: one per core).
+    #[arg(long, global = true, value_parser = parse_threads)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    command: TopCommand,
+}
+
+#[derive(Debug, Subcommand)]
+enum TopCommand {
+    #[command(flatten)]
+    Run(Command),
+    /// A local web studio for FILE: parameters as sliders, the transmissibility, tuning and
+    /// a time history redrawn live; edits to FILE on disk reload the page. Prints the URL.
+    Serve(ServeArgs),
+}
+
+/// `aris serve`.
+#[derive(Debug, clap::Args)]
+struct ServeArgs {
+    /// The model file (TOML).
+    file: PathBuf,
+    /// Port (0: any free port; the URL printed says which).
+    #[arg(long, default_value_t = 8080)]
+    port: u16,
+    /// Address to listen on; the default serves this machine only.
+    #[arg(long, default_value = "127.0.0.1")]
+    host: std::net::IpAddr,
+    /// Open the page in the default browser (xdg-open).
+    #[arg(long)]
+    open: bool,
+}
+
+/// Runs `aris serve` until Ctrl-C: exit 2 if the file cannot be read, 1 if the server fails.
+fn run_serve(a: &ServeArgs) -> ExitCode {
+    if let Err(e) = aris_serve::AppState::open(&a.file) {
+        let _ = writeln!(std::io::stderr(), "error: {e}");
+        return ExitCode::from(2);
+    }
+    let open = a.open;
+    let on_bound: aris_serve::OnBound = Box::new(move |addr| {
+        let url = format!("http://{addr}/");
+        let mut out = std::io::stdout();
+        let _ = writeln!(
+            out,
+            "aris studio at {url} (port {}); Ctrl-C stops it",
+            addr.port()
+        );
+        let _ = out.flush();
+        if open {
+            if let Err(e) = std::process::Command::new("xdg-open").arg(&url).spawn() {
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "note: --open: cannot start xdg-open: {e}"
+                );
+            }
+        }
+    });
+    let opts = aris_serve::ServeOptions {
+        on_bound: Some(on_bound),
+    };
+    let result = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| format!("cannot start the server's runtime: {e}"))
+        .and_then(|rt| {
+            rt.block_on(aris_serve::serve(
+                &a.file,
+                std::net::SocketAddr::new(a.host, a.port),
+                opts,
+            ))
+        });
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let _ = writeln!(std::io::stderr(), "error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
@@ -389,8 +477,8 @@ fn classify(e: &anyhow::Error) -> Failure {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    if let Some(n) = cli.threads.filter(|&n| n > 0) {
+    let top = Top::parse();
+    if let Some(n) = top.threads.filter(|&n| n > 0) {
         // Only fails if a pool was built already, which nothing here does first.
         if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -400,6 +488,14 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     }
+    let cli = match top.command {
+        TopCommand::Serve(a) => return run_serve(&a),
+        TopCommand::Run(command) => Cli {
+            json: top.json,
+            threads: top.threads,
+            command,
+        },
+    };
     write::install_signal_cleanup();
     let Err(e) = commands::run(&cli).and_then(|()| out::flush()) else {
         return ExitCode::SUCCESS;
