@@ -294,7 +294,7 @@ pub fn save_target(state: &AppState, name: &str, overwrite: bool) -> Result<Path
         )));
     }
     let target = state.dir.join(name);
-    if let Ok(meta) = std::fs::symlink_metadata(&target) {
+    if std::fs::symlink_metadata(&target).is_ok() {
         let real = target
             .canonicalize()
             .map_err(|e| ApiError::forbidden(format!("save as `{name}`: {e}")))?;
@@ -304,7 +304,7 @@ pub fn save_target(state: &AppState, name: &str, overwrite: bool) -> Result<Path
                 real.display()
             )));
         }
-        if !meta.is_file() && !meta.file_type().is_symlink() || !real.is_file() {
+        if !real.is_file() {
             return Err(ApiError::forbidden(format!(
                 "save as `{name}`: not a regular file"
             )));
