@@ -61,6 +61,8 @@ struct Top {
     command: TopCommand,
 }
 
+// Parsed once per run: the size difference of the variants costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Subcommand)]
 enum TopCommand {
     #[command(flatten)]

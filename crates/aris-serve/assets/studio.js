@@ -142,13 +142,13 @@
     if (!amp) {
       amp = new uPlot({
         width: w, height: 260, plugins: [markerPlugin()],
-        scales: { x: { time: false, distr: 3 }, y: { distr: 3 } },
+        scales: { x: { time: false, distr: 3, range: (u, lo, hi) => [lo, hi] }, y: { distr: 3 } },
         axes: [{ label: "frequency (Hz)" }, { label: "|" + ev.frf.channel + "| (" + ev.frf.unit + ")", size: 70 }],
         series: [{}, { label: "|T|", stroke: "#1f3b57", width: 1.5 }],
       }, [[], []], $("amp"));
       phase = new uPlot({
         width: w, height: 180, plugins: [markerPlugin()],
-        scales: { x: { time: false, distr: 3 } },
+        scales: { x: { time: false, distr: 3, range: (u, lo, hi) => [lo, hi] } },
         axes: [{ label: "frequency (Hz)" }, { label: "phase (°)", size: 70 }],
         series: [{}, { label: "arg T", stroke: "#7a3b1f", width: 1.5 }],
       }, [[], []], $("phase"));

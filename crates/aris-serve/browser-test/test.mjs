@@ -79,7 +79,8 @@ try {
     const y = box.y + box.height / 2;
     await page.mouse.move(box.x + box.width * 0.5, y);
     await page.mouse.down();
-    for (let i = 1; i <= 10; i++) await page.mouse.move(box.x + box.width * (0.5 + 0.03 * i), y);
+    // To about 1.43 kg: the notch moves from 27.1 Hz onto 4Ω of the 383 rpm rotor (25.5 Hz).
+    for (let i = 1; i <= 10; i++) await page.mouse.move(box.x + box.width * (0.5 + 0.0027 * i), y);
     await page.mouse.up();
     await settle();
     const value = await field.inputValue();

@@ -86,8 +86,8 @@ pub struct ApiError {
     pub status: StatusCode,
     /// The message.
     pub message: String,
-    /// The located file error, when there is one.
-    pub file_error: Option<FileError>,
+    /// The located file error, when there is one (boxed: keeps `Result<_, ApiError>` small).
+    pub file_error: Option<Box<FileError>>,
 }
 
 impl ApiError {
@@ -105,7 +105,7 @@ impl ApiError {
         Self {
             status: StatusCode::UNPROCESSABLE_ENTITY,
             message: e.text.clone(),
-            file_error: Some(e),
+            file_error: Some(Box::new(e)),
         }
     }
 
@@ -114,7 +114,7 @@ impl ApiError {
         Self {
             status: StatusCode::CONFLICT,
             message: e.text.clone(),
-            file_error: Some(e),
+            file_error: Some(Box::new(e)),
         }
     }
 
@@ -149,7 +149,7 @@ impl ApiError {
 #[derive(Serialize)]
 struct Body<'a> {
     error: &'a str,
-    file_error: &'a Option<FileError>,
+    file_error: &'a Option<Box<FileError>>,
 }
 
 impl IntoResponse for ApiError {

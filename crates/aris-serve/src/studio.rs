@@ -4,7 +4,7 @@
 //! steady-state time history. Plain data (serde), so the API and its tests read the same value.
 //!
 //! Nothing here does physics of its own: every number comes from `aris` (`tuning::tune`,
-//! `frf::frequency_response`, `metrics::evaluate`, `time::simulate`); this module only picks
+//! `frf::frequency_response`, `frf::peak`, `time::simulate`); this module only picks
 //! the requests and formats the equations' inputs as text.
 
 use std::collections::BTreeMap;
@@ -13,7 +13,6 @@ use std::time::Instant;
 
 use aris::config::{Kind, Model};
 use aris::isolator::Isolator;
-use aris::metrics::{Metric, MetricOptions};
 use aris::params::ParameterSpace;
 use aris::time::{Excitation, Start, TimeOptions};
 use serde::{Deserialize, Serialize};
@@ -377,23 +376,29 @@ pub fn evaluate(
     timing.frf_ms = ms(t);
 
     let t = Instant::now();
-    let (resonance, resonance_note) = match model.kind {
-        Kind::Rig(_) => {
-            let m = [
-                Metric::ResonanceHz { axis: None },
-                Metric::PeakTransmissibility { axis: None },
-            ];
-            match aris::metrics::evaluate(&model, &m, &MetricOptions::default()) {
-                Ok(v) => (
+    // The isolation-system resonance: the largest |T| between f_a/4 and f_a, by
+    // `frf::peak` on the band `metrics`' `resonance_hz` and `aris report` use.
+    let (resonance, resonance_note) = match (&model.kind, tuning.first().and_then(|t| t.model_hz)) {
+        (Kind::Rig(_), Some(fa)) => {
+            let input = model
+                .linear
+                .input_index(aris::rig::INPUT)
+                .map_err(analysis)?;
+            match aris::frf::peak(&model.linear, out, input, 0.25 * fa, fa) {
+                Ok((f, peak)) => (
                     Some(ResonanceView {
-                        frequency_hz: v[0],
-                        peak: v[1],
+                        frequency_hz: f,
+                        peak,
                     }),
                     None,
                 ),
                 Err(e) => (None, Some(e.to_string())),
             }
         }
+        (Kind::Rig(_), None) => (
+            None,
+            Some("no antiresonance on the transmissibility path, so no resonance band".to_string()),
+        ),
         _ => (
             None,
             Some("the resonance mark is drawn for rig files".to_string()),

@@ -472,3 +472,45 @@ async fn an_edited_file_reloads_and_an_invalid_one_shows_its_error_until_fixed()
     let (s, _) = post(&f.state, "/api/evaluate", json!({})).await;
     assert_eq!(s, StatusCode::OK);
 }
+
+/// Server time per evaluation (no assertion on time: printed for the README, run with
+/// `--nocapture`). The medians of 15 requests, each a different pendulum mass as a slider
+/// sends them, and the result still equal to the edited file's tuning.
+#[tokio::test]
+async fn server_time_per_request() {
+    let f = fixture();
+    let mut parts: Vec<[f64; 4]> = Vec::new();
+    for k in 0..15 {
+        let m_d = 1.0 + 0.02 * k as f64;
+        let (s, e) = post(
+            &f.state,
+            "/api/evaluate",
+            json!({ "values": { "isolator.m_d": m_d } }),
+        )
+        .await;
+        assert_eq!(s, StatusCode::OK);
+        assert!(
+            (e["tuning"][0]["model_hz"].as_f64().unwrap() / tune_edited(m_d) - 1.0).abs() < 1e-12
+        );
+        let t = &e["timing"];
+        let g = |k: &str| t[k].as_f64().unwrap();
+        parts.push([
+            g("total_ms"),
+            g("frf_ms"),
+            g("tuning_ms") + g("marks_ms"),
+            g("time_ms"),
+        ]);
+    }
+    let median = |j: usize| {
+        let mut v: Vec<f64> = parts.iter().map(|p| p[j]).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    println!(
+        "server time per request (median of 15, this build): total {:.2} ms; 2000-point sweep {:.2} ms; tuning + marks {:.2} ms; time history {:.2} ms",
+        median(0),
+        median(1),
+        median(2),
+        median(3)
+    );
+}
