@@ -514,3 +514,48 @@ async fn server_time_per_request() {
         median(3)
     );
 }
+
+/// Every example file (rig, two-frequency, generic, matrices, systems) is served: its model
+/// view lists its parameters and an evaluation with no changes succeeds, the tuning equal to
+/// `aris::tuning::tune` of the file. Served in place (nothing is written).
+#[tokio::test]
+async fn every_example_is_served() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let state = Arc::new(AppState::open(&path).unwrap());
+        let (s, m) = get(&state, "/api/model").await;
+        assert_eq!(s, StatusCode::OK, "{}: {m}", path.display());
+        assert!(
+            !m["parameters"].as_array().unwrap().is_empty(),
+            "{}",
+            path.display()
+        );
+        let (s, e) = post(&state, "/api/evaluate", json!({})).await;
+        assert_eq!(s, StatusCode::OK, "{}: {e}", path.display());
+        let space = state.loaded().space.unwrap();
+        let tunings = match space.base().kind {
+            aris::config::Kind::Generic => vec![],
+            _ => aris::tuning::tune(space.base(), None).unwrap(),
+        };
+        assert_eq!(e["tuning"].as_array().unwrap().len(), tunings.len());
+        for (t, v) in tunings.iter().zip(e["tuning"].as_array().unwrap()) {
+            // JSON text to f64 may be 1 ulp off without serde_json's float_roundtrip.
+            match (v["model_hz"].as_f64(), t.model_hz()) {
+                (Some(a), Some(b)) => assert!(
+                    (a / b - 1.0).abs() < 1e-15,
+                    "{}: {a} vs {b}",
+                    path.display()
+                ),
+                (a, b) => assert_eq!(a, b, "{}", path.display()),
+            }
+        }
+        assert_eq!(e["frf"]["magnitude"].as_array().unwrap().len(), 2000);
+        seen += 1;
+    }
+    assert!(seen >= 8, "{seen} examples");
+}
