@@ -205,6 +205,12 @@
       ", sweep of " + ev.frf.frequencies_hz.length + " points " + fmt(tm.frf_ms, 1) + ", marks " + fmt(tm.marks_ms, 1) + ", time " + fmt(tm.time_ms, 1) + ")";
   }
 
+  function roundUp(x) {
+    if (!(x > 0) || !isFinite(x)) return 1;
+    const p = Math.pow(10, Math.floor(Math.log10(x)));
+    return [1, 2, 5, 10].find((k) => k * p >= x) * p;
+  }
+
   function renderTime(ev) {
     const sel = $("time-channel");
     if (!ev.time.Ok) { $("excitation").textContent = "no time history: " + ev.time.Err; return; }
@@ -220,8 +226,9 @@
     if (!time) {
       time = new uPlot({
         width: width(), height: 200,
-        scales: { x: { time: false } },
-        axes: [{ label: "time (s)" }, { label: c.name + " (" + c.unit + ")", size: 70 }],
+        // Symmetric about zero, ends at a round 1, 2 or 5 × 10^k, so ±end are ticks.
+        scales: { x: { time: false }, y: { range: (u, lo, hi) => { const m = roundUp(1.1 * Math.max(Math.abs(lo), Math.abs(hi))); return [-m, m]; } } },
+        axes: [{ label: "time (s)" }, { label: c.name + " (" + c.unit + ")", size: 70, values: (u, splits) => splits.map((v) => String(Number(v.toPrecision(3)))) }],
         series: [{}, { label: c.name, stroke: "#1f3b57", width: 1.5 }],
       }, [[], []], $("time"));
     }
