@@ -24,7 +24,8 @@
 //! unknown parameter path: 400 with the library's message (unknown paths list the valid ones,
 //! closest first); a save-as name outside the model's directory (separators, `..`, a symlink
 //! leading out): 403; overwriting the model file or an existing file without `overwrite`:
-//! 403; a body over [`BODY_LIMIT`]: 413. The file on disk is only ever read, except by an
+//! 403; a body over [`BODY_LIMIT`]: 413; a body not declared `application/json`: 415 (so
+//! another site's page cannot post here without a CORS preflight, which is never granted). The file on disk is only ever read, except by an
 //! explicit save-as. While the file is invalid, `/api/evaluate` answers 409 with its error.
 //!
 //! ## Watching the file
@@ -253,16 +254,34 @@ async fn status(State(state): State<Arc<AppState>>) -> Json<Status> {
     })
 }
 
-/// Reads a JSON body, turning a malformed one into a 400 with serde's message.
-fn parse_body<T: serde::de::DeserializeOwned>(body: &[u8]) -> Result<T, ApiError> {
+/// Reads a JSON body, turning a malformed one into a 400 with serde's message. The body must
+/// be declared `application/json` (else 415): a page of another origin cannot send that
+/// without a CORS preflight, which this server does not grant, so no other site can make a
+/// visitor's browser evaluate or save here.
+fn parse_body<T: serde::de::DeserializeOwned>(
+    headers: &axum::http::HeaderMap,
+    body: &[u8],
+) -> Result<T, ApiError> {
+    let json = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|v| v.trim_start().starts_with("application/json"));
+    if !json {
+        return Err(ApiError {
+            status: StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            message: "the request body must be JSON (content-type: application/json)".into(),
+            file_error: None,
+        });
+    }
     serde_json::from_slice(body).map_err(|e| ApiError::bad_request(format!("request body: {e}")))
 }
 
 async fn evaluate(
     State(state): State<Arc<AppState>>,
+    headers: axum::http::HeaderMap,
     body: axum::body::Bytes,
 ) -> Result<Json<Evaluation>, ApiError> {
-    let req: EvalRequest = parse_body(&body)?;
+    let req: EvalRequest = parse_body(&headers, &body)?;
     let (l, space) = current(&state)?;
     let st = state.clone();
     tokio::task::spawn_blocking(move || {
@@ -326,9 +345,10 @@ pub fn save_target(state: &AppState, name: &str, overwrite: bool) -> Result<Path
 
 async fn save(
     State(state): State<Arc<AppState>>,
+    headers: axum::http::HeaderMap,
     body: axum::body::Bytes,
 ) -> Result<Json<Saved>, ApiError> {
-    let req: SaveRequest = parse_body(&body)?;
+    let req: SaveRequest = parse_body(&headers, &body)?;
     let (l, space) = current(&state)?;
     let target = save_target(&state, &req.name, req.overwrite)?;
     let changes = studio::changes(&space, &req.values)?;

@@ -316,6 +316,18 @@ async fn bad_requests_are_4xx_with_a_message() {
         assert_eq!(s, StatusCode::BAD_REQUEST, "{body}: {e}");
         assert!(!e["error"].as_str().unwrap().is_empty());
     }
+    // A body not declared JSON (what a form of another site could send): 415, nothing saved.
+    for uri in ["/api/evaluate", "/api/save"] {
+        let req = Request::builder()
+            .method("POST")
+            .uri(uri)
+            .header("content-type", "text/plain")
+            .body(Body::from(r#"{"name": "x.toml"}"#))
+            .unwrap();
+        let resp = app(f.state.clone()).oneshot(req).await.unwrap();
+        assert_eq!(resp.status(), StatusCode::UNSUPPORTED_MEDIA_TYPE, "{uri}");
+    }
+    assert!(!f.dir.join("x.toml").exists());
     // An oversized body: 413, and the server goes on.
     let big = format!(
         "{{\"values\": {{}}, \"pad\": \"{}\"}}",
