@@ -321,10 +321,60 @@ pub fn monte_carlo(
     options: &MetricOptions,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<MonteCarloResult> {
+    let all = monte_carlo_samples(
+        space,
+        parameters,
+        metrics,
+        requirements,
+        samples,
+        seed,
+        sampling,
+        0..samples,
+        options,
+        progress,
+    )?;
+    monte_carlo_from_samples(space, parameters, metrics, requirements, all)
+}
+
+/// The metrics a study evaluates: the requested ones, then any only a requirement names.
+fn all_metrics(metrics: &[Metric], requirements: &[Requirement]) -> Vec<Metric> {
+    let mut all: Vec<Metric> = metrics.to_vec();
+    for r in requirements {
+        if !all.contains(&r.metric) {
+            all.push(r.metric.clone());
+        }
+    }
+    all
+}
+
+/// Samples `range` of the study [`monte_carlo`] runs with the same arguments: the same draws
+/// (sample `i` from its own stream, the Latin-hypercube strata of all `samples`), each
+/// evaluated alone, so the chunks `0..a`, `a..b`, …, concatenated, are bit for bit the
+/// samples of the whole study (how a study is split over processes or machines; the parts
+/// are put together by [`monte_carlo_from_samples`]).
+#[allow(clippy::too_many_arguments)]
+pub fn monte_carlo_samples(
+    space: &ParameterSpace,
+    parameters: &[(usize, Distribution)],
+    metrics: &[Metric],
+    requirements: &[Requirement],
+    samples: usize,
+    seed: u64,
+    sampling: Sampling,
+    range: std::ops::Range<usize>,
+    options: &MetricOptions,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Vec<Sample>> {
     if !(1..=MAX_SAMPLES).contains(&samples) {
         return Err(Error::InvalidArgument {
             what: format!("{samples} samples"),
             expected: format!("from 1 to {MAX_SAMPLES} samples"),
+        });
+    }
+    if range.start > range.end || range.end > samples {
+        return Err(Error::InvalidArgument {
+            what: format!("samples {}..{} of {samples}", range.start, range.end),
+            expected: format!("a range inside 0..{samples}"),
         });
     }
     if parameters.is_empty() {
@@ -336,12 +386,7 @@ pub fn monte_carlo(
     for (_, d) in parameters {
         d.check()?;
     }
-    let mut all: Vec<Metric> = metrics.to_vec();
-    for r in requirements {
-        if !all.contains(&r.metric) {
-            all.push(r.metric.clone());
-        }
-    }
+    let all = all_metrics(metrics, requirements);
     if all.is_empty() {
         return Err(Error::InvalidArgument {
             what: "a Monte Carlo study with no metric".into(),
@@ -349,7 +394,9 @@ pub fn monte_carlo(
         });
     }
     let dists: Vec<Distribution> = parameters.iter().map(|p| p.1).collect();
-    let values = draw(&dists, samples, seed, sampling);
+    let mut values = draw(&dists, samples, seed, sampling);
+    values.truncate(range.end);
+    let values = values.split_off(range.start);
     let design = |i: usize| -> Vec<(usize, f64)> {
         parameters
             .iter()
@@ -357,12 +404,45 @@ pub fn monte_carlo(
             .map(|(p, &v)| (p.0, v))
             .collect()
     };
-    let results = run_designs(space, samples, &design, &all, options, progress);
+    let results = run_designs(space, values.len(), &design, &all, options, progress);
+    Ok(values.into_iter().zip(results).collect())
+}
+
+/// The result of a Monte Carlo study from all its samples (in sample order, as
+/// [`monte_carlo_samples`] gives them): statistics, yield and failures exactly as
+/// [`monte_carlo`] computes them.
+pub fn monte_carlo_from_samples(
+    space: &ParameterSpace,
+    parameters: &[(usize, Distribution)],
+    metrics: &[Metric],
+    requirements: &[Requirement],
+    samples: Vec<Sample>,
+) -> Result<MonteCarloResult> {
+    let all = all_metrics(metrics, requirements);
+    if samples.is_empty() {
+        return Err(Error::InvalidArgument {
+            what: "a Monte Carlo study with 0 samples".into(),
+            expected: format!("from 1 to {MAX_SAMPLES} samples"),
+        });
+    }
+    if let Some((k, _)) = samples.iter().enumerate().find(|(_, s)| {
+        s.0.len() != parameters.len() || s.1.as_ref().is_ok_and(|v| v.len() != all.len())
+    }) {
+        return Err(Error::InvalidArgument {
+            what: format!("sample {k}"),
+            expected: format!(
+                "{} parameter values and {} metric values",
+                parameters.len(),
+                all.len()
+            ),
+        });
+    }
+    let n = samples.len();
     let summaries = (0..all.len())
         .map(|m| {
-            let mut v: Vec<f64> = results
+            let mut v: Vec<f64> = samples
                 .iter()
-                .filter_map(|r| r.as_ref().ok().map(|v| v[m]))
+                .filter_map(|r| r.1.as_ref().ok().map(|v| v[m]))
                 .collect();
             summary(&mut v)
         })
@@ -377,8 +457,8 @@ pub fn monte_carlo(
         .collect();
     let mut failures = Vec::new();
     let mut pass = 0;
-    for (i, r) in results.iter().enumerate() {
-        match r {
+    for (i, r) in samples.iter().enumerate() {
+        match &r.1 {
             Err(_) => failures.push((i, None, f64::INFINITY)),
             Ok(v) => {
                 let worst = requirements
@@ -403,10 +483,10 @@ pub fn monte_carlo(
             .collect(),
         metrics: all.iter().map(|m| m.name()).collect(),
         metric_units: all.iter().map(|m| m.unit(base)).collect(),
-        samples: values.into_iter().zip(results).collect(),
+        samples,
         summaries,
         requirements: requirements.iter().map(|r| r.text()).collect(),
-        yield_fraction: pass as f64 / samples as f64,
+        yield_fraction: pass as f64 / n as f64,
         failures,
     })
 }

@@ -417,3 +417,45 @@ fn band_responses_equal_the_frequency_response_of_each_edited_file_at_1_and_2_th
         assert!(err <= 1e-9 * scale, "design {i}: {err:e} of {scale:e}");
     }
 }
+
+#[test]
+fn monte_carlo_in_chunks_is_bit_identical_to_the_whole_study() {
+    // How aris.dask splits a study: samples a..b evaluated alone, concatenated, then put
+    // together; reference: the one-call study with the same seed (plain and Latin hypercube).
+    use aris::montecarlo::{
+        monte_carlo, monte_carlo_from_samples, monte_carlo_samples, Distribution, Requirement,
+        Sampling,
+    };
+    let space = ParameterSpace::from_toml(&example("braun1980-hydraulic.toml")).unwrap();
+    let m = [Metric::parse("antiresonance_hz", space.base()).unwrap()];
+    let req = [Requirement::parse("antiresonance_hz <= 27.2", space.base()).unwrap()];
+    let p = space.index("isolator.m_d").unwrap();
+    let m_d = space.parameters()[p].value;
+    let params = [(
+        p,
+        Distribution::Normal {
+            mean: m_d,
+            sigma: 0.01 * m_d,
+        },
+    )];
+    let opts = MetricOptions::default();
+    for sampling in [Sampling::Plain, Sampling::LatinHypercube] {
+        let whole =
+            monte_carlo(&space, &params, &m, &req, 37, 5, sampling, &opts, &|_| {}).unwrap();
+        let mut parts = Vec::new();
+        for r in [0..10, 10..11, 11..11, 11..37] {
+            parts.extend(
+                monte_carlo_samples(&space, &params, &m, &req, 37, 5, sampling, r, &opts, &|_| {})
+                    .unwrap(),
+            );
+        }
+        let joined = monte_carlo_from_samples(&space, &params, &m, &req, parts).unwrap();
+        assert_eq!(joined, whole);
+        assert!(whole.yield_fraction > 0.0 && whole.yield_fraction < 1.0);
+    }
+    // A range outside the study is refused, not truncated.
+    assert!(
+        monte_carlo_samples(&space, &params, &m, &req, 37, 5, Sampling::Plain, 30..38, &opts, &|_| {})
+            .is_err()
+    );
+}
