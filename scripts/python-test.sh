@@ -22,7 +22,7 @@ cargo build -p aris-cli --locked
 echo "== maturin build (crates/aris-py, abi3 wheel)"
 rm -rf target/wheels
 "$bindir/maturin" build --manifest-path crates/aris-py/Cargo.toml --profile dev \
-    --interpreter "$py" --out target/wheels --locked
+    --interpreter "$py" --out target/wheels --locked --strip
 "$py" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps \
     target/wheels/aris-*.whl
 echo "== pytest crates/aris-py/tests"

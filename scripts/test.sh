@@ -8,7 +8,10 @@
 #    from scripts/requirements-dev.txt, through pip from the registry). Set ARIS_SKIP_PYTHON=1
 #    to run without it: the Python cross-checks then say SKIPPED instead of failing.
 # 2. `cargo test --workspace --locked`.
-# 3. The benchmark script's smoke run (bench/peers.py --smoke): tiny sizes, every peer (numpy,
+# 3. The Python package `aris` (scripts/python-test.sh): its wheel built with maturin into the
+#    same environment, then its pytest suite (against the debug binary's JSON; Dask on a
+#    LocalCluster). Skipped with ARIS_SKIP_PYTHON=1.
+# 4. The benchmark script's smoke run (bench/peers.py --smoke): tiny sizes, every peer (numpy,
 #    scipy, python-control, the C kernels) checked to agree with aris; no speed claims. It
 #    reuses the debug build of step 2 and the environment of step 1. Skipped with
 #    ARIS_SKIP_PYTHON=1.
@@ -24,6 +27,10 @@ else
 fi
 echo "== cargo test --workspace"
 cargo test --workspace --locked "$@"
+if [ "${ARIS_SKIP_PYTHON:-0}" != 1 ]; then
+    echo "== scripts/python-test.sh (the Python package aris: wheel, pytest)"
+    bash scripts/python-test.sh
+fi
 if [ "${ARIS_SKIP_PYTHON:-0}" != 1 ]; then
     echo "== bench/peers.py --smoke (agreement of aris with its peers)"
     ARIS_BENCH_VENV="$(dirname "$(dirname "$ARIS_PYTHON")")" ARIS_BENCH_PROFILE=dev \

@@ -27,9 +27,9 @@ pub fn frequencies(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>>
                 arr.getattr("shape")?.str()?
             )));
         }
-        let a = arr.cast_into::<PyArray1<f64>>().map_err(|e| {
-            PyValueError::new_err(format!("freqs: not a float64 array: {e}"))
-        })?;
+        let a = arr
+            .cast_into::<PyArray1<f64>>()
+            .map_err(|e| PyValueError::new_err(format!("freqs: not a float64 array: {e}")))?;
         let ro = a.readonly();
         debug_assert_eq!(ro.ndim(), 1);
         ro.as_array().to_vec()
@@ -53,7 +53,7 @@ pub fn names(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
         Some(o) if o.is_none() => Ok(vec![]),
         Some(o) => {
             if let Ok(s) = o.cast::<PyString>() {
-                return Ok(vec![s.to_str()?.to_string()]);
+                return Ok(vec![s.to_cow()?.into_owned()]);
             }
             o.try_iter()?
                 .map(|x| x?.extract::<String>())
@@ -76,7 +76,7 @@ pub fn toml_value(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
         return Ok(toml::Value::Float(obj.extract()?));
     }
     if let Ok(s) = obj.cast::<PyString>() {
-        return Ok(toml::Value::String(s.to_str()?.to_string()));
+        return Ok(toml::Value::String(s.to_cow()?.into_owned()));
     }
     if let Ok(d) = obj.cast::<PyDict>() {
         let mut t = toml::Table::new();
@@ -96,10 +96,18 @@ pub fn toml_value(obj: &Bound<'_, PyAny>, at: &str) -> PyResult<toml::Value> {
         }
         return Ok(toml::Value::Table(t));
     }
-    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() || obj.hasattr("__array__")? {
+    if obj.is_instance_of::<PyList>()
+        || obj.is_instance_of::<PyTuple>()
+        || obj.hasattr("__array__")?
+    {
         // numpy arrays and sequences; a numpy scalar has `__array__` too but is 0-d.
         if let Ok(x) = obj.extract::<f64>() {
-            if obj.getattr("ndim").and_then(|n| n.extract::<usize>()).unwrap_or(1) == 0 {
+            if obj
+                .getattr("ndim")
+                .and_then(|n| n.extract::<usize>())
+                .unwrap_or(1)
+                == 0
+            {
                 return Ok(toml::Value::Float(x));
             }
         }

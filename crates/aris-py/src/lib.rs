@@ -42,10 +42,17 @@ pyo3::create_exception!(
 /// The library's error rendered against the text it came from, as the CLI renders a file's:
 /// `FILE:LINE:COL: message`, the line and a caret; `FILE: message` without a position.
 fn render(label: &str, source: &str, e: &aris_lib::Error) -> String {
-    let at = e.span().filter(|s| s.end > 0 && s.start <= source.len()).map(|span| {
-        let (line, col) = aris_lib::error::line_col(source, span.start);
-        (line, col, source.lines().nth(line - 1).unwrap_or("").to_string())
-    });
+    let at = e
+        .span()
+        .filter(|s| s.end > 0 && s.start <= source.len())
+        .map(|span| {
+            let (line, col) = aris_lib::error::line_col(source, span.start);
+            (
+                line,
+                col,
+                source.lines().nth(line - 1).unwrap_or("").to_string(),
+            )
+        });
     match at {
         Some((line, col, text)) => {
             let gutter = line.to_string().len();
@@ -131,7 +138,9 @@ impl Model {
         let m = self.model();
         let lm = &m.linear;
         if lm.inputs().is_empty() {
-            return Err(err("the model has no inputs: add an `[[input]]` to the file"));
+            return Err(err(
+                "the model has no inputs: add an `[[input]]` to the file",
+            ));
         }
         let input = match input {
             Some(name) => lm.input_index(name).map_err(lib_err)?,
@@ -143,7 +152,9 @@ impl Model {
             channels.to_vec()
         };
         if names.is_empty() {
-            return Err(err("the model has no outputs: add an `[[output]]` to the file"));
+            return Err(err(
+                "the model has no outputs: add an `[[output]]` to the file",
+            ));
         }
         let outs = names
             .iter()
@@ -157,7 +168,7 @@ impl Model {
     /// label and text for error messages.
     fn study_source(spec: &Bound<'_, PyAny>) -> PyResult<(String, String)> {
         if let Ok(s) = spec.cast::<PyString>() {
-            let s = s.to_str()?.to_string();
+            let s = s.to_cow()?.into_owned();
             if s.contains('\n') || s.contains('[') || s.contains('=') {
                 return Ok(("<study>".into(), s));
             }
@@ -184,7 +195,9 @@ impl Model {
             ),
             None => self.space.clone(),
         };
-        let plan = sf.plan(&space).map_err(|e| err(render(&label, &text, &e)))?;
+        let plan = sf
+            .plan(&space)
+            .map_err(|e| err(render(&label, &text, &e)))?;
         Ok((space, plan))
     }
 }
@@ -229,14 +242,20 @@ fn sweep_dict<'py>(py: Python<'py>, r: &SweepResult) -> PyResult<Bound<'py, PyDi
     d.set_item("axis_values", axes)?;
     let cols = PyDict::new(py);
     for (k, p) in r.parameters.iter().enumerate() {
-        cols.set_item(p, vector(py, r.rows.iter().map(|x| x.parameters[k]).collect()))?;
+        cols.set_item(
+            p,
+            vector(py, r.rows.iter().map(|x| x.parameters[k]).collect()),
+        )?;
     }
     let rows: Vec<_> = r.rows.iter().map(|x| &x.metrics).collect();
     metric_columns(py, &cols, &r.metrics, &rows)?;
     d.set_item("columns", cols)?;
     d.set_item(
         "error",
-        r.rows.iter().map(|x| x.metrics.as_ref().err().cloned()).collect::<Vec<_>>(),
+        r.rows
+            .iter()
+            .map(|x| x.metrics.as_ref().err().cloned())
+            .collect::<Vec<_>>(),
     )?;
     Ok(d)
 }
@@ -258,7 +277,10 @@ fn mc_dict<'py>(py: Python<'py>, r: &MonteCarloResult, seed: u64) -> PyResult<Bo
     d.set_item("columns", cols)?;
     d.set_item(
         "error",
-        r.samples.iter().map(|s| s.1.as_ref().err().cloned()).collect::<Vec<_>>(),
+        r.samples
+            .iter()
+            .map(|s| s.1.as_ref().err().cloned())
+            .collect::<Vec<_>>(),
     )?;
     let sums = PyDict::new(py);
     for (name, s) in r.metrics.iter().zip(&r.summaries) {
@@ -367,7 +389,12 @@ impl Model {
             files.set_item(k, PyBytes::new(py, v))?;
         }
         let ctor = py.get_type::<Model>().getattr("_from_parts")?;
-        let args = (me.label.clone(), me.source.clone(), files, me.changes.clone())
+        let args = (
+            me.label.clone(),
+            me.source.clone(),
+            files,
+            me.changes.clone(),
+        )
             .into_pyobject(py)?
             .into_any();
         Ok((ctor, args))
@@ -421,7 +448,12 @@ impl Model {
     /// Every output of the model by name (the channels `frf` and the studies' `frf:` metrics
     /// take), in file order.
     fn channels(&self) -> Vec<String> {
-        self.model().linear.outputs().iter().map(|o| o.name.clone()).collect()
+        self.model()
+            .linear
+            .outputs()
+            .iter()
+            .map(|o| o.name.clone())
+            .collect()
     }
 
     /// The channels `frf` gives when none is asked for (the rig's transmissibility, a system's
@@ -432,7 +464,12 @@ impl Model {
 
     /// Every input of the model by name; the first is the default input.
     fn inputs(&self) -> Vec<String> {
-        self.model().linear.inputs().iter().map(|o| o.name.clone()).collect()
+        self.model()
+            .linear
+            .inputs()
+            .iter()
+            .map(|o| o.name.clone())
+            .collect()
     }
 
     /// Every output's unit per unit input, by channel name (`1` for the transmissibility).
@@ -472,7 +509,8 @@ impl Model {
     /// `file`, plus `method`: which eigenproblem was solved).
     fn modes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let space = self.space.clone();
-        let v = py.detach(move || aris_lib::modes::modes(&space.base().linear).map(|m| json::modes(&m)));
+        let v = py
+            .detach(move || aris_lib::modes::modes(&space.base().linear).map(|m| json::modes(&m)));
         json::to_py(py, &v.map_err(lib_err)?)
     }
 
@@ -534,10 +572,9 @@ impl Model {
         let n = f.len();
         let h = py.detach(move || {
             let pairs: Vec<(usize, usize)> = outs.iter().map(|&o| (o, i)).collect();
-            frequency_response_with(&space.base().linear, &pairs, &f, &FrfOptions::default())
-                .map(|r| {
-                    Array2::from_shape_fn((r.channels.len(), n), |(c, k)| r.channels[c].values[k])
-                })
+            frequency_response_with(&space.base().linear, &pairs, &f, &FrfOptions::default()).map(
+                |r| Array2::from_shape_fn((r.channels.len(), n), |(c, k)| r.channels[c].values[k]),
+            )
         });
         Ok(h.map_err(lib_err)?.into_pyarray(py))
     }
@@ -607,12 +644,13 @@ impl Model {
     /// output; `proper[k]` False marks an output with no such form, its rows zero).
     fn matrices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let space = self.space.clone();
-        let (asm, ss) = py.detach(move || {
-            let lm = &space.base().linear;
-            let asm = lm.assemble();
-            aris_lib::statespace::StateSpace::new(lm).map(|ss| (asm, ss))
-        })
-        .map_err(lib_err)?;
+        let (asm, ss) = py
+            .detach(move || {
+                let lm = &space.base().linear;
+                let asm = lm.assemble();
+                aris_lib::statespace::StateSpace::new(lm).map(|ss| (asm, ss))
+            })
+            .map_err(lib_err)?;
         let lm = &self.model().linear;
         let d = PyDict::new(py);
         d.set_item("coordinates", lm.coordinates().to_vec())?;
@@ -648,20 +686,22 @@ impl Model {
     }
 
     fn __getitem__(&self, path: &str) -> PyResult<f64> {
-        let i = self.space.index(path).map_err(|e| {
-            pyo3::exceptions::PyKeyError::new_err(format!("{}: {e}", self.label))
-        })?;
+        let i = self
+            .space
+            .index(path)
+            .map_err(|e| pyo3::exceptions::PyKeyError::new_err(format!("{}: {e}", self.label)))?;
         Ok(self.space.parameters()[i].value)
     }
 
     fn __setitem__(&mut self, py: Python<'_>, path: &str, value: f64) -> PyResult<()> {
-        let i = self.space.index(path).map_err(|e| {
-            pyo3::exceptions::PyKeyError::new_err(format!("{}: {e}", self.label))
-        })?;
+        let i = self
+            .space
+            .index(path)
+            .map_err(|e| pyo3::exceptions::PyKeyError::new_err(format!("{}: {e}", self.label)))?;
         let space = self.space.clone();
         let next = py
             .detach(move || space.with_values(&[(i, value)]))
-            .map_err(|e| err(format!("{}: `{path}` = {value}: {e}", self.label)))?;
+            .map_err(|e| err(format!("{}: {e}", self.label)))?;
         self.space = Arc::new(next);
         self.changes.push((path.to_string(), value));
         Ok(())
@@ -672,11 +712,11 @@ impl Model {
     }
 
     /// The metric names studies take for this model (`antiresonance_hz`,
-    /// `isolation_efficiency.4P`, `frf:CHANNEL@F`, …) with their units, as `aris params`.
+    /// `isolation_efficiency.4P`, `frf:CHANNEL@F`, …): (name, unit, what it is), as `aris params`.
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let l = PyList::empty(py);
-        for (name, unit) in aris_lib::metrics::available(self.model()) {
-            l.append((name, unit))?;
+        for (name, unit, what) in aris_lib::metrics::available(self.model()) {
+            l.append((name, unit, what))?;
         }
         Ok(l)
     }
@@ -686,36 +726,73 @@ impl Model {
     /// path. Validated as `aris study` validates a file (its messages); returns a dict with
     /// `kind` and, for a sweep or Monte Carlo, `columns` (parameter and metric arrays per
     /// design, NaN where `error` names why a design could not be evaluated).
-    fn study<'py>(&self, py: Python<'py>, spec: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    fn study<'py>(
+        &self,
+        py: Python<'py>,
+        spec: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let (space, plan) = self.plan(spec)?;
         match plan {
-            Plan::Sweep { axes, metrics, requirements } => {
-                let r = py.detach(|| {
-                    aris_lib::study::sweep(&space, &axes, &metrics, &MetricOptions::default(), &|_| {})
-                })
-                .map_err(lib_err)?;
+            Plan::Sweep {
+                axes,
+                metrics,
+                requirements,
+            } => {
+                let r = py
+                    .detach(|| {
+                        aris_lib::study::sweep(
+                            &space,
+                            &axes,
+                            &metrics,
+                            &MetricOptions::default(),
+                            &|_| {},
+                        )
+                    })
+                    .map_err(lib_err)?;
                 let d = sweep_dict(py, &r)?;
-                d.set_item("requirements", requirements.iter().map(|q| q.text()).collect::<Vec<_>>())?;
+                d.set_item(
+                    "requirements",
+                    requirements.iter().map(|q| q.text()).collect::<Vec<_>>(),
+                )?;
                 Ok(d)
             }
-            Plan::MonteCarlo { parameters, metrics, requirements, samples, seed, sampling } => {
-                let r = py.detach(|| {
-                    aris_lib::montecarlo::monte_carlo(
-                        &space, &parameters, &metrics, &requirements, samples, seed, sampling,
-                        &MetricOptions::default(), &|_| {},
-                    )
-                })
-                .map_err(lib_err)?;
+            Plan::MonteCarlo {
+                parameters,
+                metrics,
+                requirements,
+                samples,
+                seed,
+                sampling,
+            } => {
+                let r = py
+                    .detach(|| {
+                        aris_lib::montecarlo::monte_carlo(
+                            &space,
+                            &parameters,
+                            &metrics,
+                            &requirements,
+                            samples,
+                            seed,
+                            sampling,
+                            &MetricOptions::default(),
+                            &|_| {},
+                        )
+                    })
+                    .map_err(lib_err)?;
                 mc_dict(py, &r, seed)
             }
-            Plan::Sensitivity { metrics, parameters } => {
-                let r = py.detach(|| {
-                    metrics
-                        .iter()
-                        .map(|m| aris_lib::sensitivity::sensitivities(&space, m, &parameters))
-                        .collect::<aris_lib::Result<Vec<_>>>()
-                })
-                .map_err(lib_err)?;
+            Plan::Sensitivity {
+                metrics,
+                parameters,
+            } => {
+                let r = py
+                    .detach(|| {
+                        metrics
+                            .iter()
+                            .map(|m| aris_lib::sensitivity::sensitivities(&space, m, &parameters))
+                            .collect::<aris_lib::Result<Vec<_>>>()
+                    })
+                    .map_err(lib_err)?;
                 let d = PyDict::new(py);
                 d.set_item("kind", "sensitivity")?;
                 let l = PyList::empty(py);
@@ -729,11 +806,25 @@ impl Model {
                 d.set_item("metrics", l)?;
                 Ok(d)
             }
-            Plan::Rpm { axis, from, to, points, requirement } => {
-                let r = py.detach(|| {
-                    aris_lib::robustness::rpm_robustness(space.base(), axis, from, to, points, requirement)
-                })
-                .map_err(lib_err)?;
+            Plan::Rpm {
+                axis,
+                from,
+                to,
+                points,
+                requirement,
+            } => {
+                let r = py
+                    .detach(|| {
+                        aris_lib::robustness::rpm_robustness(
+                            space.base(),
+                            axis,
+                            from,
+                            to,
+                            points,
+                            requirement,
+                        )
+                    })
+                    .map_err(lib_err)?;
                 let d = PyDict::new(py);
                 d.set_item("kind", "rpm")?;
                 d.set_item("detail", format!("{r:?}"))?;
@@ -753,16 +844,35 @@ impl Model {
         stop: usize,
     ) -> PyResult<Vec<WireSample>> {
         let (space, plan) = self.plan(spec)?;
-        let Plan::MonteCarlo { parameters, metrics, requirements, samples, seed, sampling } = plan else {
-            return Err(err("<study>: `kind` must be \"monte_carlo\" to split a study into chunks"));
+        let Plan::MonteCarlo {
+            parameters,
+            metrics,
+            requirements,
+            samples,
+            seed,
+            sampling,
+        } = plan
+        else {
+            return Err(err(
+                "<study>: `kind` must be \"monte_carlo\" to split a study into chunks",
+            ));
         };
-        let r = py.detach(|| {
-            aris_lib::montecarlo::monte_carlo_samples(
-                &space, &parameters, &metrics, &requirements, samples, seed, sampling,
-                start..stop, &MetricOptions::default(), &|_| {},
-            )
-        })
-        .map_err(lib_err)?;
+        let r = py
+            .detach(|| {
+                aris_lib::montecarlo::monte_carlo_samples(
+                    &space,
+                    &parameters,
+                    &metrics,
+                    &requirements,
+                    samples,
+                    seed,
+                    sampling,
+                    start..stop,
+                    &MetricOptions::default(),
+                    &|_| {},
+                )
+            })
+            .map_err(lib_err)?;
         Ok(r.into_iter().map(to_wire).collect())
     }
 
@@ -770,7 +880,9 @@ impl Model {
     fn _sweep_axes(&self, spec: &Bound<'_, PyAny>) -> PyResult<Vec<Vec<f64>>> {
         match self.plan(spec)?.1 {
             Plan::Sweep { axes, .. } => Ok(axes.into_iter().map(|a| a.values).collect()),
-            _ => Err(err("<study>: `kind` must be \"sweep\" to split a sweep into chunks")),
+            _ => Err(err(
+                "<study>: `kind` must be \"sweep\" to split a sweep into chunks",
+            )),
         }
     }
 
@@ -778,7 +890,9 @@ impl Model {
     fn _mc_samples(&self, spec: &Bound<'_, PyAny>) -> PyResult<usize> {
         match self.plan(spec)?.1 {
             Plan::MonteCarlo { samples, .. } => Ok(samples),
-            _ => Err(err("<study>: `kind` must be \"monte_carlo\" to split a study into chunks")),
+            _ => Err(err(
+                "<study>: `kind` must be \"monte_carlo\" to split a study into chunks",
+            )),
         }
     }
 
@@ -791,8 +905,18 @@ impl Model {
         samples: Vec<WireSample>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let (space, plan) = self.plan(spec)?;
-        let Plan::MonteCarlo { parameters, metrics, requirements, seed, samples: n, .. } = plan else {
-            return Err(err("<study>: `kind` must be \"monte_carlo\" to assemble a study"));
+        let Plan::MonteCarlo {
+            parameters,
+            metrics,
+            requirements,
+            seed,
+            samples: n,
+            ..
+        } = plan
+        else {
+            return Err(err(
+                "<study>: `kind` must be \"monte_carlo\" to assemble a study",
+            ));
         };
         if samples.len() != n {
             return Err(err(format!(
@@ -800,11 +924,21 @@ impl Model {
                 samples.len()
             )));
         }
-        let samples = samples.into_iter().map(from_wire).collect::<PyResult<Vec<_>>>()?;
-        let r = py.detach(|| {
-            aris_lib::montecarlo::monte_carlo_from_samples(&space, &parameters, &metrics, &requirements, samples)
-        })
-        .map_err(lib_err)?;
+        let samples = samples
+            .into_iter()
+            .map(from_wire)
+            .collect::<PyResult<Vec<_>>>()?;
+        let r = py
+            .detach(|| {
+                aris_lib::montecarlo::monte_carlo_from_samples(
+                    &space,
+                    &parameters,
+                    &metrics,
+                    &requirements,
+                    samples,
+                )
+            })
+            .map_err(lib_err)?;
         mc_dict(py, &r, seed)
     }
 }
@@ -872,7 +1006,9 @@ fn excitation(
     // The isolation case: the lowest antiresonance of the default channel's path.
     let lm = &model.linear;
     let name = model.default_channels().into_iter().next().ok_or_else(|| {
-        PyValueError::new_err("the model has no outputs, so no antiresonance to excite at; give freq")
+        PyValueError::new_err(
+            "the model has no outputs, so no antiresonance to excite at; give freq",
+        )
     })?;
     let o = lm.output_index(&name).map_err(lib_err)?;
     let z = aris_lib::zeros::path_zeros(lm, o, 0).map_err(lib_err)?;
@@ -904,11 +1040,21 @@ fn time_run(
     harmonics: &[f64],
 ) -> PyResult<TimeRun> {
     if !amplitude.is_finite() {
-        return Err(PyValueError::new_err(format!("amplitude = {amplitude}: must be finite")));
+        return Err(PyValueError::new_err(format!(
+            "amplitude = {amplitude}: must be finite"
+        )));
     }
     let exc = excitation(model, freq, rotor, rotor_rpm, blades, harmonics, amplitude)?;
-    let fmin = exc.harmonics.iter().map(|h| h.frequency_hz).fold(f64::INFINITY, f64::min);
-    let fmax = exc.harmonics.iter().map(|h| h.frequency_hz).fold(0.0, f64::max);
+    let fmin = exc
+        .harmonics
+        .iter()
+        .map(|h| h.frequency_hz)
+        .fold(f64::INFINITY, f64::min);
+    let fmax = exc
+        .harmonics
+        .iter()
+        .map(|h| h.frequency_hz)
+        .fold(0.0, f64::max);
     let tau = slowest_time_constant(&model.linear).map_err(lib_err)?;
     let duration = match duration {
         Some(d) => d,
@@ -931,7 +1077,10 @@ fn time_run(
                 all.iter().find(|c| &c.name == n).cloned().ok_or_else(|| {
                     PyValueError::new_err(format!(
                         "unknown channel `{n}`; available: {}",
-                        all.iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
+                        all.iter()
+                            .map(|c| c.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
                     ))
                 })
             })
@@ -946,7 +1095,11 @@ fn time_run(
     let opts = TimeOptions {
         dt,
         duration,
-        start: if from_rest { Start::FromRest } else { Start::SteadyState },
+        start: if from_rest {
+            Start::FromRest
+        } else {
+            Start::SteadyState
+        },
     };
     let th = simulate(&model.linear, &exc, &opts).map_err(lib_err)?;
     let ys = steady_state(&model.linear, &exc).map_err(lib_err)?;
@@ -962,7 +1115,11 @@ fn time_run(
                     .collect(),
             ),
             Source::Output(o) => (
-                th.output(o).map_err(lib_err)?.iter().map(|v| v * c.scale).collect(),
+                th.output(o)
+                    .map_err(lib_err)?
+                    .iter()
+                    .map(|v| v * c.scale)
+                    .collect(),
                 ys[o].iter().map(|y| y * c.scale).collect(),
             ),
         };

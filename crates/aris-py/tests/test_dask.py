@@ -45,14 +45,16 @@ def equal(a, b):
 def test_monte_carlo_on_two_worker_processes_is_identical_to_one_process(client, sampling):
     m = aris.load(EXAMPLES / "braun1980-hydraulic.toml")
     m["isolator.k_z"] = 1.35e4  # a value set after loading travels with the model
-    kw = dict(requirements=["isolation_efficiency.4P >= 0.99"], samples=60, seed=11,
+    # About half the samples meet a requirement at the nominal antiresonance.
+    f0 = m.tune()["isolators"][0]["antiresonance_hz"]["model"]
+    kw = dict(requirements=[f"antiresonance_hz <= {f0!r}"], samples=60, seed=11,
               sampling=sampling, rotor=ROTOR)
     one = m.monte_carlo(PARAMS, METRICS, **kw)
     many = aris.dask.monte_carlo(m, PARAMS, METRICS, client=client, n_chunks=7, **kw)
     equal(one, many)
     # The workers really were separate processes.
     assert len(client.scheduler_info()["workers"]) == 2
-    assert 0.0 < one["yield_fraction"] <= 1.0
+    assert 0.0 < one["yield_fraction"] < 1.0
 
 
 def test_sweep_on_two_worker_processes_is_identical_to_one_process(client):
@@ -67,7 +69,7 @@ def test_sweep_on_two_worker_processes_is_identical_to_one_process(client):
 def test_a_bad_study_fails_before_anything_is_sent(client):
     m = aris.load(EXAMPLES / "braun1980-hydraulic.toml")
     with pytest.raises(aris.ArisError, match="samples"):
-        aris.dask.monte_carlo(m, PARAMS, METRICS, samples=0, client=client)
+        aris.dask.monte_carlo(m, PARAMS, METRICS, samples=0, rotor=ROTOR, client=client)
 
 
 def test_chunks_cover_the_range_once():

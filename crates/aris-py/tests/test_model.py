@@ -189,10 +189,12 @@ def test_get_and_set_a_parameter_rebuilds_the_model_through_the_files_validation
     before = m.tune()
     h_before = m.frf([10.0, 27.0])
     # Refused values leave the model as it was.
-    for bad in (-1.0, 0.0, float("nan"), float("inf")):
-        with pytest.raises(aris.ArisError, match="isolator.k_d"):
-            m["isolator.k_d"] = bad
-        assert m["isolator.k_d"] == k_d
+    m_d = m["isolator.m_d"]
+    for path, bad in [("isolator.k_d", -1.0), ("isolator.k_d", float("nan")),
+                      ("isolator.k_d", float("inf")), ("isolator.m_d", 0.0)]:
+        with pytest.raises(aris.ArisError, match=re.escape(path)):
+            m[path] = bad
+        assert m["isolator.k_d"] == k_d and m["isolator.m_d"] == m_d
         assert m.changes == []
         close(m.tune(), before)
         assert np.array_equal(m.frf([10.0, 27.0]), h_before)
@@ -235,9 +237,10 @@ def test_matrices_give_the_same_response_as_the_direct_solve():
 
 
 def test_a_pickled_model_is_the_same_model():
+    # A model naming a file (the fuselage modes from UFF): the pickle carries its bytes.
     m = aris.load(EXAMPLES / "five-axis-system-uff.toml")
-    m["isolator.front_left.m_d" if "isolator.front_left.m_d" in m else m.parameters()[0]["path"]] = \
-        m.parameters()[0]["value"] * 1.01 if "isolator.front_left.m_d" not in m else 1.3
+    p = m.parameters()[0]
+    m[p["path"]] = 1.01 * p["value"]
     m2 = pickle.loads(pickle.dumps(m))
     assert m2.changes == m.changes and m2.label == m.label
     f = np.linspace(5, 40, 30)
@@ -265,7 +268,7 @@ def test_studies_equal_the_cli_study_json(tmp_path):
         requirements=["isolation_efficiency.4P >= 0.99"],
         samples=24, seed=3, sampling="latin_hypercube", rotor={"blades": 4, "rpm": 383.0},
     )
-    assert got == m.study(str(study)) or True  # same spec by path: compared below
+    # The same study given as the file's path: the same samples.
     by_path = m.study(str(study))
     for k in got["columns"]:
         assert np.array_equal(got["columns"][k], by_path["columns"][k])

@@ -445,8 +445,19 @@ fn monte_carlo_in_chunks_is_bit_identical_to_the_whole_study() {
         let mut parts = Vec::new();
         for r in [0..10, 10..11, 11..11, 11..37] {
             parts.extend(
-                monte_carlo_samples(&space, &params, &m, &req, 37, 5, sampling, r, &opts, &|_| {})
-                    .unwrap(),
+                monte_carlo_samples(
+                    &space,
+                    &params,
+                    &m,
+                    &req,
+                    37,
+                    5,
+                    sampling,
+                    r,
+                    &opts,
+                    &|_| {},
+                )
+                .unwrap(),
             );
         }
         let joined = monte_carlo_from_samples(&space, &params, &m, &req, parts).unwrap();
@@ -454,8 +465,17 @@ fn monte_carlo_in_chunks_is_bit_identical_to_the_whole_study() {
         assert!(whole.yield_fraction > 0.0 && whole.yield_fraction < 1.0);
     }
     // A range outside the study is refused, not truncated.
-    assert!(
-        monte_carlo_samples(&space, &params, &m, &req, 37, 5, Sampling::Plain, 30..38, &opts, &|_| {})
-            .is_err()
-    );
+    assert!(monte_carlo_samples(
+        &space,
+        &params,
+        &m,
+        &req,
+        37,
+        5,
+        Sampling::Plain,
+        30..38,
+        &opts,
+        &|_| {}
+    )
+    .is_err());
 }
