@@ -31,28 +31,27 @@ study = dict(requirements=["isolation_efficiency.4P >= 0.9"], samples=400, seed=
              sampling="latin_hypercube", rotor={"blades": 4, "rpm": 383.0})
 
 
+def run(client):
+    t0 = time.perf_counter()
+    r = aris.dask.monte_carlo(model, params, metrics, client=client, **study)
+    t1 = time.perf_counter()
+    print(f"{r['samples']} samples on {len(client.scheduler_info()['workers'])} workers "
+          f"in {t1 - t0:.1f} s; yield {100 * r['yield_fraction']:.1f} %")
+    for name, s in r["summaries"].items():
+        print(f"  {name:28s} mean {s['mean']:.6g}  std {s['std']:.3g}")
+    one = model.monte_carlo(params, metrics, **study)
+    same = all((one["columns"][k] == r["columns"][k]).all() for k in one["columns"])
+    print("identical to the one-process run:", same and one["summaries"] == r["summaries"])
+
+
 def main():
     if len(sys.argv) > 1:
-        client, cluster = Client(sys.argv[1]), None
-    else:
-        cluster = LocalCluster(processes=True, n_workers=2, threads_per_worker=1,
-                               dashboard_address=None)
-        client = Client(cluster)
-    try:
-        t0 = time.perf_counter()
-        r = aris.dask.monte_carlo(model, params, metrics, client=client, **study)
-        t1 = time.perf_counter()
-        print(f"{r['samples']} samples on {len(client.scheduler_info()['workers'])} workers "
-              f"in {t1 - t0:.1f} s; yield {100 * r['yield_fraction']:.1f} %")
-        for name, s in r["summaries"].items():
-            print(f"  {name:28s} mean {s['mean']:.6g}  std {s['std']:.3g}")
-        one = model.monte_carlo(params, metrics, **study)
-        same = all((one["columns"][k] == r["columns"][k]).all() for k in one["columns"])
-        print("identical to the one-process run:", same and one["summaries"] == r["summaries"])
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        with Client(sys.argv[1]) as client:
+            run(client)
+        return
+    with LocalCluster(processes=True, n_workers=2, threads_per_worker=1,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        run(client)
 
 
 if __name__ == "__main__":

@@ -32,7 +32,7 @@ use pyo3::types::{PyBytes, PyDict, PyList, PyString};
 use serde_json::json;
 
 pyo3::create_exception!(
-    _aris,
+    aris,
     ArisError,
     PyValueError,
     "An aris model, study or request at fault, or a result aris cannot trust. The message is \
