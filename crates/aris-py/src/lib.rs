@@ -477,7 +477,7 @@ impl Model {
         let lm = &self.model().linear;
         let d = PyDict::new(py);
         for o in lm.outputs() {
-            d.set_item(&o.name, channel_unit(lm, &o.name))?;
+            d.set_item(&o.name, &o.unit)?;
         }
         Ok(d)
     }
@@ -722,8 +722,9 @@ impl Model {
     }
 
     /// Runs a study given as a study file's content: a dict with the study file's keys
-    /// (`kind`, `metrics`, `parameter` = list of dicts, `samples`, `seed`, …), TOML text, or a
-    /// path. Validated as `aris study` validates a file (its messages); returns a dict with
+    /// (`kind`, `metrics`, `parameter` = list of dicts, `samples`, `seed`, …), TOML text (a
+    /// string with a newline, `[` or `=`), or a path. Kinds: sweep, monte_carlo,
+    /// sensitivity, rpm (per harmonic |T| and η over the rpm band, worst point, bandwidth). Validated as `aris study` validates a file (its messages); returns a dict with
     /// `kind` and, for a sweep or Monte Carlo, `columns` (parameter and metric arrays per
     /// design, NaN where `error` names why a design could not be evaluated).
     fn study<'py>(
@@ -827,7 +828,23 @@ impl Model {
                     .map_err(lib_err)?;
                 let d = PyDict::new(py);
                 d.set_item("kind", "rpm")?;
-                d.set_item("detail", format!("{r:?}"))?;
+                d.set_item("rpm", vector(py, r.rpm.clone()))?;
+                d.set_item("nominal_rpm", r.nominal_rpm)?;
+                d.set_item("requirement", r.requirement)?;
+                let l = PyList::empty(py);
+                for h in &r.harmonics {
+                    let e = PyDict::new(py);
+                    e.set_item("multiple", h.multiple)?;
+                    e.set_item("transmissibility", vector(py, h.transmissibility.clone()))?;
+                    e.set_item(
+                        "isolation_efficiency",
+                        vector(py, h.isolation_efficiency.clone()),
+                    )?;
+                    e.set_item("worst", h.worst)?;
+                    e.set_item("bandwidth_rpm", h.bandwidth_rpm)?;
+                    l.append(e)?;
+                }
+                d.set_item("harmonics", l)?;
                 Ok(d)
             }
         }
@@ -941,20 +958,6 @@ impl Model {
             .map_err(lib_err)?;
         mc_dict(py, &r, seed)
     }
-}
-
-/// The unit of an output per unit input (as the frequency response reports it).
-fn channel_unit(lm: &aris_lib::system::LinearModel, name: &str) -> String {
-    let Ok(o) = lm.output_index(name) else {
-        return String::new();
-    };
-    if lm.inputs().is_empty() {
-        return String::new();
-    }
-    // The unit is fixed by the output and input kinds; one frequency of a response gives it.
-    aris_lib::frf::frequency_response(lm, &[(o, 0)], &[1.0])
-        .map(|r| r.channels[0].unit.clone())
-        .unwrap_or_default()
 }
 
 /// A time run's result: the CLI's JSON document, the sample times and each channel's samples.

@@ -334,3 +334,23 @@ def test_report_says_it_is_not_there_yet(tmp_path):
     m = aris.load(EXAMPLES / "braun1980-hydraulic.toml")
     with pytest.raises(NotImplementedError, match="aris report"):
         m.report(tmp_path / "r")
+
+
+def test_an_rpm_study_file_by_path_equals_the_cli_json():
+    f = EXAMPLES / "braun1980-hydraulic.toml"
+    study = EXAMPLES / "studies" / "rpm-robustness.toml"
+    r = aris.load(f).study(str(study))
+    ref = cli_json("study", f, study)
+    assert r["kind"] == "rpm"
+    close(r["rpm"].tolist(), ref["rpm"])
+    close([r["nominal_rpm"], r["requirement"]], [ref["nominal_rpm"], ref["requirement"]])
+    assert len(r["harmonics"]) == len(ref["harmonics"])
+    for h, g in zip(r["harmonics"], ref["harmonics"]):
+        assert h["multiple"] == g["multiple"]
+        close(h["transmissibility"].tolist(), g["transmissibility"])
+        close(h["isolation_efficiency"].tolist(), g["isolation_efficiency"])
+        close(list(h["worst"]), [g["worst"]["rpm"], g["worst"]["isolation_efficiency"]])
+        if g["bandwidth_rpm"] is None:
+            assert h["bandwidth_rpm"] is None
+        else:
+            close(list(h["bandwidth_rpm"]), [g["bandwidth_rpm"]["from"], g["bandwidth_rpm"]["to"]])
