@@ -337,7 +337,7 @@ def test_report_says_it_is_not_there_yet(tmp_path):
 
 
 def test_an_rpm_study_file_by_path_equals_the_cli_json():
-    f = EXAMPLES / "braun1980-hydraulic.toml"
+    f = EXAMPLES / "five-axis-system.toml"  # the study names a system's axis
     study = EXAMPLES / "studies" / "rpm-robustness.toml"
     r = aris.load(f).study(str(study))
     ref = cli_json("study", f, study)
