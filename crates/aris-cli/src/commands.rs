@@ -828,7 +828,7 @@ fn cmd_frf(
             .iter()
             .zip(mags.iter().zip(&phases))
             .map(|(c, (m, p))| crate::plot::Series {
-                color: None,
+                color_slot: None,
                 label: format!("{} [{}]", c.output, c.unit),
                 magnitude: m,
                 phase_deg: p,
@@ -1216,7 +1216,19 @@ fn cmd_time(
             model.title.clone().unwrap_or_else(|| "time history".into()),
             describe_excitation(exc)
         );
-        let fig = crate::plot::TimePlot::of_channels(title, &th.t, &data);
+        let fig = crate::plot::TimePlot {
+            title,
+            t: &th.t,
+            channels: data
+                .iter()
+                .map(|d| {
+                    (
+                        format!("{} / {}", d.channel.name, d.channel.unit),
+                        d.samples.as_slice(),
+                    )
+                })
+                .collect(),
+        };
         crate::plot::write(&fig, path).map_err(after(&written))?;
         written.push(path.display().to_string());
     }

@@ -204,13 +204,13 @@ fn plot(space: &ParameterSpace, r: &FitResult, m: &Measured, path: &Path) -> Res
         series: vec![
             Series {
                 label: "measured".into(),
-                color: None,
+                color_slot: None,
                 magnitude: &dm,
                 phase_deg: &dp,
             },
             Series {
                 label: "fitted model".into(),
-                color: None,
+                color_slot: None,
                 magnitude: &hm,
                 phase_deg: &hp,
             },

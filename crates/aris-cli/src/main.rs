@@ -19,9 +19,7 @@ mod mat5;
 mod out;
 mod plot;
 mod report;
-mod report_system;
 mod study_cmd;
-mod study_plot;
 mod study_report;
 mod uff_out;
 mod write;
@@ -32,7 +30,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-/// Antiresonance vibration isolators: tuning, modes and frequency response from a TOML model.
+/// Antiresonance vibration isolators (Braun 1980) from a TOML model. Commands: report, tune,
+/// frf, modes, zeros, time, export, fit, study, sweep, design, params.
 #[derive(Debug, Parser)]
 #[command(name = "aris", version, about, long_about = None)]
 pub struct Cli {

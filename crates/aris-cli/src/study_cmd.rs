@@ -361,7 +361,7 @@ fn present_sweep(ctx: &Ctx, r: &SweepResult, requirements: &[Requirement]) -> Re
         .iter()
         .map(|q| (q.metric.name(), requirement_text(q), q.limit))
         .collect();
-    let fig = crate::study_plot::SweepFigure::of_sweep(file, r, &reqs);
+    let fig = aris_render::study_plot::SweepFigure::of_sweep(file, r, &reqs);
     if let Some(path) = &ctx.out.plot {
         crate::plot::write(&fig, path)?;
     }
@@ -397,10 +397,10 @@ fn present_sweep(ctx: &Ctx, r: &SweepResult, requirements: &[Requirement]) -> Re
         use crate::study_report::{esc_cell, figure, n, table};
         write_sweep_csv(&d.join("designs.csv"), r)?;
         let caption = match &fig {
-            crate::study_plot::SweepFigure::Heat(_) => {
+            aris_render::study_plot::SweepFigure::Heat(_) => {
                 "Each metric over the grid of both parameters (colour bar at the right; grey: not evaluated); black line: where a requirement on the metric is met exactly (linear interpolation in the grid cells)."
             }
-            crate::study_plot::SweepFigure::Stack(_) => {
+            aris_render::study_plot::SweepFigure::Stack(_) => {
                 "Each metric over the swept parameter (one curve per value of a second parameter)."
             }
         };
@@ -643,7 +643,7 @@ fn present_mc(ctx: &Ctx, r: &MonteCarloResult) -> Result<()> {
             )
         })
         .collect();
-    let plot = crate::study_plot::StackPlot {
+    let plot = aris_render::study_plot::StackPlot {
         title: format!("Monte Carlo of {}: histograms", file.display()),
         x_label: "metric value (see legend)".into(),
         panels,
@@ -834,7 +834,7 @@ fn present_sensitivity(ctx: &Ctx, r: &[Sensitivities]) -> Result<()> {
     if let Some(path) = &ctx.out.csv {
         write_sensitivity_csv(path, r)?;
     }
-    let plot = crate::study_plot::TornadoPlot {
+    let plot = aris_render::study_plot::TornadoPlot {
         title: format!("sensitivities, {}", file.display()),
         panels: r
             .iter()
@@ -959,7 +959,7 @@ fn present_rpm(ctx: &Ctx, r: &RpmRobustness) -> Result<()> {
             )
         })
         .collect();
-    let plot = crate::study_plot::StackPlot {
+    let plot = aris_render::study_plot::StackPlot {
         title: format!("isolation over rotor speed, {}", file.display()),
         x_label: "rotor speed / rpm".into(),
         panels,

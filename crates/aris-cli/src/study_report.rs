@@ -8,7 +8,7 @@ use std::path::Path;
 
 use anyhow::Result;
 
-use crate::report::{esc, g, page, svg_inline};
+use aris_render::html::{esc, g, page, svg_inline};
 
 /// An HTML table: a header and rows of cells (already escaped).
 pub fn table(header: &[String], rows: impl IntoIterator<Item = Vec<String>>) -> String {
@@ -49,7 +49,8 @@ pub fn figure<F: crate::plot::Figure>(
     fig: &F,
     caption: &str,
 ) -> Result<String> {
-    let svg = crate::report::write_figure(dir, name, fig)?;
+    crate::plot::write(fig, &dir.join(format!("{name}.png")))?;
+    let svg = aris_render::plot::to_svg(fig)?;
     Ok(format!(
         "<figure>{}<figcaption>{}</figcaption></figure>",
         svg_inline(&svg),

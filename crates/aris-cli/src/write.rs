@@ -298,6 +298,7 @@ impl Temp {
     }
 
     /// The temporary file's path (for writers that open the file themselves).
+    #[allow(dead_code)] // plots are now rendered in memory; kept for writers that need a path
     pub fn path(&self) -> &Path {
         &self.path
     }
@@ -356,6 +357,7 @@ pub fn stream(path: &Path, fill: impl FnOnce(&mut dyn Write) -> Result<()>) -> R
 
 /// Writes `path` atomically with a writer that opens the file by name (`fill` gets the
 /// temporary path, `.aris-XXXXXX.tmp.EXT` with the destination's extension).
+#[allow(dead_code)] // plots are now rendered in memory; kept for writers that need a path
 pub fn with_temp_path(path: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     let suffix = match path.extension().and_then(|e| e.to_str()) {
         Some(ext) => format!(".tmp.{ext}"),

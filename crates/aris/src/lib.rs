@@ -67,6 +67,7 @@ pub mod nodal;
 pub mod params;
 pub mod problems;
 mod psd;
+pub mod report;
 pub mod rig;
 pub mod robustness;
 pub mod sensitivity;

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use anyhow::{anyhow, Result};
+use crate::{Error, Result};
 use aris::study::SweepResult;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -138,7 +138,9 @@ impl Figure for StackPlot {
     where
         DB::ErrorType: 'static,
     {
-        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("cannot render the plot: {e:?}");
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| {
+            Error::Render(format!("cannot render the plot: {e:?}"))
+        };
         root.fill(&WHITE).map_err(err)?;
         let root = root
             .titled(
@@ -230,7 +232,9 @@ impl Figure for TornadoPlot {
     where
         DB::ErrorType: 'static,
     {
-        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("cannot render the plot: {e:?}");
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| {
+            Error::Render(format!("cannot render the plot: {e:?}"))
+        };
         root.fill(&WHITE).map_err(err)?;
         let root = root
             .titled(
@@ -452,7 +456,9 @@ impl Figure for HeatMap {
     where
         DB::ErrorType: 'static,
     {
-        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("cannot render the plot: {e:?}");
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| {
+            Error::Render(format!("cannot render the plot: {e:?}"))
+        };
         root.fill(&WHITE).map_err(err)?;
         let root = root
             .titled(
