@@ -172,7 +172,7 @@ impl Requirement {
 }
 
 /// Statistics of one metric over the evaluated samples.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Summary {
     /// Samples evaluated.
     pub count: usize,
@@ -192,7 +192,7 @@ pub struct Summary {
 pub type Sample = (Vec<f64>, std::result::Result<Vec<f64>, String>);
 
 /// The result of a Monte Carlo study.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct MonteCarloResult {
     /// Parameter paths.
     pub parameters: Vec<String>,

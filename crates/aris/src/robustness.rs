@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::metrics::transmissibility;
 
 /// One harmonic's curve over the band.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct HarmonicCurve {
     /// m of m·Ω.
     pub multiple: u32,
@@ -28,7 +28,7 @@ pub struct HarmonicCurve {
 }
 
 /// The robustness of one design.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct RpmRobustness {
     /// The rotor speeds, rpm.
     pub rpm: Vec<f64>,

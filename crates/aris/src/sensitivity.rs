@@ -158,7 +158,7 @@ pub fn antiresonance_dual(iso: &Isolator, key: Option<&str>) -> Dual64 {
 }
 
 /// One metric's sensitivities.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Sensitivities {
     /// The metric's name.
     pub metric: String,

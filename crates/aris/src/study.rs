@@ -101,7 +101,7 @@ impl Spacing {
 }
 
 /// One swept parameter: its index in the [`ParameterSpace`] and its values.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Axis {
     /// Index of the parameter.
     pub parameter: usize,
@@ -110,7 +110,7 @@ pub struct Axis {
 }
 
 /// One design's outcome.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Row {
     /// The design's parameter values, one per axis.
     pub parameters: Vec<f64>,
@@ -119,7 +119,7 @@ pub struct Row {
 }
 
 /// The result of a sweep.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SweepResult {
     /// Parameter paths, one per axis.
     pub parameters: Vec<String>,
