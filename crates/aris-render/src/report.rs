@@ -1,6 +1,8 @@
 //! The files of a report: `index.html` (self-contained, figures inline as SVG), a PNG and a
 //! CSV behind every figure, `summary.json`; all from an [`aris::report::Report`].
 
+#![allow(clippy::needless_range_loop)] // indices pair the six hub loads with the six fuselage loads
+
 use std::fmt::Write as _;
 
 use aris::nodal::{FUSELAGE_OUTPUTS, HUB_INPUTS};
@@ -699,10 +701,10 @@ fn system(
         (MarkerKind::Resonance, "resonances"),
         (MarkerKind::Harmonic, "rotor harmonics"),
     ]);
-    let e_fz = k
-        .harmonics
-        .first()
-        .map_or(f64::NAN, |h| h.isolation_efficiency[2]);
+    let e_fz = 100.0
+        * k.harmonics
+            .first()
+            .map_or(f64::NAN, |h| h.isolation_efficiency[2]);
     let body = format!(
         "<h1>{t}</h1><p class=\"lead\">Multi-axis nodal isolation system (D. Braun 1980, section 2 and Fig. 1): gearbox {gm} kg on {ni} isolators, fuselage {fm} kg{el}. Model file <code>{f}</code>.</p>\
          <div class=\"keys\"><div><b>{common}</b><span>isolator tuning (undamped model)</span></div>\
