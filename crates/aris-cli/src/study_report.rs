@@ -8,39 +8,9 @@ use std::path::Path;
 
 use anyhow::Result;
 
-use aris_render::html::{esc, g, page, svg_inline};
+use aris_render::html::{esc, page, svg_inline};
 
-/// An HTML table: a header and rows of cells (already escaped).
-pub fn table(header: &[String], rows: impl IntoIterator<Item = Vec<String>>) -> String {
-    let mut h = String::from("<table><thead><tr>");
-    for c in header {
-        h.push_str(&format!("<th>{}</th>", esc(c)));
-    }
-    h.push_str("</tr></thead><tbody>");
-    for r in rows {
-        h.push_str("<tr>");
-        for c in r {
-            let numeric = c.starts_with(|ch: char| ch.is_ascii_digit() || "+-–.".contains(ch));
-            if numeric {
-                h.push_str(&format!("<td class=\"num\">{c}</td>"));
-            } else {
-                h.push_str(&format!("<td>{c}</td>"));
-            }
-        }
-        h.push_str("</tr>");
-    }
-    h.push_str("</tbody></table>");
-    h
-}
-
-/// A number as the page shows it.
-pub fn n(v: f64) -> String {
-    if v.is_nan() {
-        "–".into()
-    } else {
-        g(v)
-    }
-}
+pub use aris_render::html::{n, table};
 
 /// A figure: written as `NAME.png` into the report, inlined as SVG in the page.
 pub fn figure<F: crate::plot::Figure>(
@@ -80,14 +50,11 @@ pub fn write(
     let staging = crate::write::TempDir::for_report(dir)?;
     let build = staging.path();
     let sections = fill(build)?;
-    let body = format!(
-        "<h1>{t}</h1><p class=\"lead\">Model file <code>{m}</code>. Data: <a href=\"summary.json\">summary.json</a> and the CSV files beside this page.</p>\
-         {sections}\
-         <h2>Settings</h2><p>{what}:</p><pre>{text}</pre>",
-        t = esc(title),
-        m = esc(&settings.model),
-        what = esc(&settings.what.0),
-        text = esc(&settings.what.1),
+    let body = aris_render::html::study_body(
+        title,
+        &settings.model,
+        (&settings.what.0, &settings.what.1),
+        &sections,
     );
     crate::write::atomic(
         &build.join("summary.json"),

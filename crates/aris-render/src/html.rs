@@ -128,3 +128,50 @@ figure{margin:1em 0}figcaption{font-size:0.9em;color:#444;margin-top:4px}\
 .keys b{display:block;font-size:1.4em}.keys span{color:#555;font-size:0.88em}\
 footer{margin-top:3em;color:#888;font-size:0.85em}code{background:#f3f3f3;padding:0 3px}\
 @media print{body{background:#fff}main{padding:0;max-width:none}h2{break-after:avoid}figure,table{break-inside:avoid}}";
+
+/// An HTML table: a header and rows of cells (already escaped).
+pub fn table(header: &[String], rows: impl IntoIterator<Item = Vec<String>>) -> String {
+    let mut h = String::from("<table><thead><tr>");
+    for c in header {
+        h.push_str(&format!("<th>{}</th>", esc(c)));
+    }
+    h.push_str("</tr></thead><tbody>");
+    for r in rows {
+        h.push_str("<tr>");
+        for c in r {
+            let numeric = c.starts_with(|ch: char| ch.is_ascii_digit() || "+-–.".contains(ch));
+            if numeric {
+                h.push_str(&format!("<td class=\"num\">{c}</td>"));
+            } else {
+                h.push_str(&format!("<td>{c}</td>"));
+            }
+        }
+        h.push_str("</tr>");
+    }
+    h.push_str("</tbody></table>");
+    h
+}
+
+/// A number as the page shows it.
+pub fn n(v: f64) -> String {
+    if v.is_nan() {
+        "–".into()
+    } else {
+        g(v)
+    }
+}
+
+/// The body of a study's page (`aris sweep` / `aris study --report`): heading, the model file,
+/// the sections, and the settings (`(what, text)`: "study file NAME" and its text, or
+/// "command" and the command line).
+pub fn study_body(title: &str, model: &str, settings: (&str, &str), sections: &str) -> String {
+    format!(
+        "<h1>{t}</h1><p class=\"lead\">Model file <code>{m}</code>. Data: <a href=\"summary.json\">summary.json</a> and the CSV files beside this page.</p>\
+         {sections}\
+         <h2>Settings</h2><p>{what}:</p><pre>{text}</pre>",
+        t = esc(title),
+        m = esc(model),
+        what = esc(settings.0),
+        text = esc(settings.1),
+    )
+}
