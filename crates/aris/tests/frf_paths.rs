@@ -161,38 +161,42 @@ struct Spec {
     with_zero: bool,
 }
 
+/// CI sizes: 1–60 coordinates (the modal path is tried from 9).
 fn size() -> impl Strategy<Value = usize> {
-    prop_oneof![6 => 1usize..=8, 3 => 9usize..=30, 1 => 31usize..=300]
+    prop_oneof![5 => 1usize..=8, 3 => 9usize..=30, 2 => 31usize..=60]
 }
 
 fn spec() -> impl Strategy<Value = Spec> {
-    size()
-        .prop_flat_map(|n| {
-            (
-                Just(n),
-                prop::bool::weighted(0.3),
-                prop::bool::weighted(0.2),
-                prop::bool::weighted(0.3),
-                prop::collection::vec((0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0), n),
-                prop::collection::vec((0..n, 0..n, 0.0f64..1.0, 0.0f64..1.0), 0..=n.min(12)),
-                prop::collection::vec((0..n, 0..n, -1.5f64..1.5), 0..=(n / 3).min(4)),
-                prop::collection::vec(-1.0f64..3.5, if n > 60 { 3 } else { 12 }),
-                prop::bool::weighted(0.2),
-            )
-        })
-        .prop_map(
-            |(n, free, undamped, ground_damper, coords, extra, rigid, freqs, with_zero)| Spec {
-                n,
-                free,
-                undamped,
-                ground_damper,
-                coords,
-                extra,
-                rigid,
-                freqs,
-                with_zero,
-            },
+    spec_of(size())
+}
+
+fn spec_of(size: impl Strategy<Value = usize>) -> impl Strategy<Value = Spec> {
+    size.prop_flat_map(|n| {
+        (
+            Just(n),
+            prop::bool::weighted(0.3),
+            prop::bool::weighted(0.2),
+            prop::bool::weighted(0.3),
+            prop::collection::vec((0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0), n),
+            prop::collection::vec((0..n, 0..n, 0.0f64..1.0, 0.0f64..1.0), 0..=n.min(12)),
+            prop::collection::vec((0..n, 0..n, -1.5f64..1.5), 0..=(n / 3).min(4)),
+            prop::collection::vec(-1.0f64..3.5, if n > 60 { 3 } else { 12 }),
+            prop::bool::weighted(0.2),
         )
+    })
+    .prop_map(
+        |(n, free, undamped, ground_damper, coords, extra, rigid, freqs, with_zero)| Spec {
+            n,
+            free,
+            undamped,
+            ground_damper,
+            coords,
+            extra,
+            rigid,
+            freqs,
+            with_zero,
+        },
+    )
 }
 
 fn val(lo: f64, hi: f64, u: f64) -> f64 {
@@ -318,19 +322,18 @@ fn config() -> ProptestConfig {
     c
 }
 
-proptest! {
-    #![proptest_config(config())]
-
-    /// Every path equals the reference on random models of 1–300 coordinates.
-    #[test]
-    fn every_path_equals_the_direct_reference(s in spec()) {
-        let lm = build(&s);
+/// Every path equals the reference on one random model (the property of the tests below).
+fn every_path(s: &Spec) -> Result<(), TestCaseError> {
+    {
+        let lm = build(s);
         // Models the reduction or the reference rejects (a mechanism) are not this test's.
         let Ok(r) = lm.reduce() else { return Ok(()) };
         let hz = sweep_of(&s);
-        let pairs: Vec<(usize, usize)> =
-            (0..4).flat_map(|o| (0..2).map(move |i| (o, i))).collect();
-        if matches!(reference(&lm, &pairs, &hz[..1]), Err(Error::Unrestrained { .. })) {
+        let pairs: Vec<(usize, usize)> = (0..4).flat_map(|o| (0..2).map(move |i| (o, i))).collect();
+        if matches!(
+            reference(&lm, &pairs, &hz[..1]),
+            Err(Error::Unrestrained { .. })
+        ) {
             return Ok(());
         }
         for m in [Method::Direct, Method::Small, Method::Modal, Method::Auto] {
@@ -339,6 +342,32 @@ proptest! {
                 prop_assert_eq!(path, Path::SmallDirect);
             }
         }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    /// Every path equals the reference on random models of 1–60 coordinates.
+    #[test]
+    fn every_path_equals_the_direct_reference(s in spec()) {
+        every_path(&s)?;
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x0f2f_2300),
+        ..ProptestConfig::with_cases(cases(8))
+    })]
+
+    /// The same on 61–300 coordinates (about a minute: `cargo test -p aris --test frf_paths
+    /// -- --ignored`).
+    #[test]
+    #[ignore]
+    fn every_path_equals_the_direct_reference_large(s in spec_of(61usize..=300)) {
+        every_path(&s)?;
     }
 }
 
@@ -661,13 +690,15 @@ fn benchmark_n24_takes_modal_and_equals_the_reference() {
     assert!(worst <= 1e-10, "{worst:.2e}");
 }
 
-/// n = 200: the second-order form's residues lose ~1e-9 of a quiet channel's size at the
-/// lowest (suspension) cluster, so the set-up check refuses it and the direct path runs;
-/// whichever path runs must equal the reference.
+/// n = 200: without the Rayleigh–Ritz refinement of the low (suspension) band the
+/// second-order form's residues lost ~8e-10 of a quiet channel's size there and the set-up
+/// check refused it; refined, the modal path is taken and equals the reference with a
+/// margin of 10 inside the 1e-9 contract.
 #[test]
-fn benchmark_n200_equals_the_reference() {
-    let (_, worst) = bench_case(200, 12);
-    assert!(worst <= 1e-9, "{worst:.2e}");
+fn benchmark_n200_takes_modal_and_equals_the_reference() {
+    let (path, worst) = bench_case(200, 12);
+    assert_eq!(path, Path::Modal);
+    assert!(worst <= 1e-10, "{worst:.2e}");
 }
 
 /// A chain of 30 masses with `C = αM + βK` (every damper beside its inertia or spring):

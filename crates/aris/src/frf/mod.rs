@@ -27,6 +27,7 @@
 
 mod direct;
 pub(crate) mod modal;
+mod modal_kernel;
 mod plan;
 mod small;
 

@@ -27,7 +27,11 @@
 //!    (the root of `λ² φᵀMφ + λ φᵀCφ + φᵀKφ = 0` nearest the eigensolver's λ_k), which is
 //!    accurate to `O(‖δφ‖²)`: the eigensolver's absolute error `ε‖A‖` (set by the highest
 //!    mode) would otherwise be a relative error `ε·ω_max/(ζ_k ω_k)` at a low, lightly damped
-//!    resonance — 1e-10..4e-9 on the benchmark models. Refused when an eigenvalue is
+//!    resonance — 1e-10..4e-9 on the benchmark models. The vectors of low bands (poles
+//!    below a gap `|λ_{j+1}| ≥ 3|λ_j|`, `|λ_j| ≤ 0.1 max|λ|`) are then refined by one step of
+//!    subspace iteration and Rayleigh–Ritz on the band ([`ritz_bands`]): the eigensolver's
+//!    vector error `ε‖A‖/gap`, which a quiet channel reads as a relative error of its small
+//!    components, becomes `ε|λ_band|²/gap`. Refused when an eigenvalue is
 //!    ill-conditioned: Tisseur's relative condition number
 //!    `κ(λ) = (|λ|²‖M‖ + |λ|‖C‖ + ‖K‖)‖φ‖² / (|λ|·|φᵀ(2λM + C)φ|) > 1e6` (a defective or
 //!    nearly defective root: critical damping).
@@ -41,15 +45,37 @@
 //!    with `w_k` the rows of V⁻¹; refused when `κ₁(V) = ‖V‖₁‖V⁻¹‖₁ > 1e6` (a defective or
 //!    nearly defective system, whose modal sum loses about `ε·κ(V)` of the channel's size).
 //!
-//! A frequency costs one complex reciprocal per mode (shared by the channels) and one complex
-//! (forms 2, 3) or real-times-complex (form 1) multiply-add per mode and channel: cost linear
-//! in the number of modes. Undamped rigid-body directions are split off exactly first
-//! (`split_rigid`). Refused altogether (the caller falls back to the direct path and says
-//! why) when an output is improper or every form fails.
+//! A frequency costs one complex reciprocal per pole (shared by the channels) and, per
+//! conjugate pair of poles and channel, two real-times-complex multiply-adds (`modal_kernel.rs`:
+//! `r q(λ) + r̄ q(λ̄) = a u + b v` with real `a`, `b`; eight frequencies per register): cost
+//! linear in the number of modes, and only the requested channels. Undamped rigid-body
+//! directions are split off exactly first (`split_rigid`). Refused altogether (the caller
+//! falls back to the direct path and says why) when an output is improper or every form
+//! fails.
+//!
+//! # Error budget (the contract: the direct solve's value to 1e-9 of the channel's size)
+//!
+//! * Poles: the eigensolver's absolute error `ε‖A‖` (‖A‖ ≈ ω_max²) is a relative error
+//!   `ε‖A‖/(|λ|·ζ)` near a low, lightly damped resonance; the Rayleigh quotient makes it
+//!   `O(‖δφ‖²)`. Reported as `max κ(λ)·η` (condition × backward error of each refined pair).
+//! * Residues: first order in the vector error `δφ`, which the band refinement brings from
+//!   `ε‖A‖/gap` to `ε|λ_band|²/gap` (n = 200 benchmark: worst error over every channel
+//!   2.4e-10 → 1.4e-11 of the channel's size, measured against the direct solve; n = 24:
+//!   3.7e-11 → 1.4e-12).
+//! * Summation: `n_poles·ε` of the largest term, below 1e-13 here.
+//! * Near a pole (within `1e-6|λ| + 1e3·n_x ε max|λ|`) the point is solved directly.
+//!
+//! The budget's sum is checked, not assumed: the plan compares the modal sum with the direct
+//! solve at set-up (just above the lowest pole, and at the pole the indicator `κ(λ)·η` finds
+//! worst) and at one point of each sweep, to 3e-10 of the channel's size (a factor 3 inside
+//! the contract, for the points in between), and falls back to the direct path, saying why,
+//! when either check fails. The first-order and proportional forms, without the indicator,
+//! are checked at up to 8 poles at set-up and three points per sweep.
 
 use faer::linalg::solvers::DenseSolveCore;
 use nalgebra::DMatrix;
 
+use super::modal_kernel::{Basis, Kernel, Part, Scratch, LANES};
 use super::C64;
 use crate::statespace::StateSpace;
 use crate::system::{symmetrize, LinearModel, Reduced, ReducedOutput};
@@ -236,7 +262,11 @@ pub(crate) fn symmetric_modes(
 /// symmetric, so φᵀ is the left vector) nearest `l0[k]`, kept only as a correction (a root
 /// that moves by more than 1e-6 of its size belongs to a cluster the vector does not
 /// resolve: `l0[k]` stays). Returns the roots and `φᵀMφ`, `φᵀCφ` (for the residues'
-/// denominators `φᵀ(2λM + C)φ`).
+/// denominators `φᵀ(2λM + C)φ`), and the backward errors
+/// `η_k = ‖(λ_k²M + λ_kC + K)φ_k‖/((|λ_k|²‖M‖ + |λ_k|‖C‖ + ‖K‖)‖φ_k‖)` of the returned pairs
+/// (`norms`: ‖M‖, ‖C‖, ‖K‖; `φ_k` of unit 2-norm).
+type Rayleigh = (Vec<C64>, Vec<C64>, Vec<C64>, Vec<f64>);
+
 fn rayleigh(
     mf: &faer::Mat<f64>,
     cf: &faer::Mat<f64>,
@@ -244,11 +274,12 @@ fn rayleigh(
     fr: &faer::Mat<f64>,
     fi: &faer::Mat<f64>,
     l0: &[C64],
-) -> (Vec<C64>, Vec<C64>, Vec<C64>) {
+    norms: [f64; 3],
+) -> Rayleigh {
     let (n, nx) = (fr.nrows(), fr.ncols());
+    let (pm, pc, pk) = ((mf * fr, mf * fi), (cf * fr, cf * fi), (kf * fr, kf * fi));
     // φᵀ X φ for all modes at once: X·Φ by blocked products.
-    let quad = |x: &faer::Mat<f64>| {
-        let (xr, xi) = (x * fr, x * fi);
+    let quad = |(xr, xi): &(faer::Mat<f64>, faer::Mat<f64>)| {
         (0..nx)
             .map(|k| {
                 let mut s = C64::new(0.0, 0.0);
@@ -263,8 +294,8 @@ fn rayleigh(
             })
             .collect::<Vec<C64>>()
     };
-    let (qm, qc, qk) = (quad(mf), quad(cf), quad(kf));
-    let lam = (0..nx)
+    let (qm, qc, qk) = (quad(&pm), quad(&pc), quad(&pk));
+    let lam: Vec<C64> = (0..nx)
         .map(|k| {
             let (m, c, kk, l0) = (qm[k], qc[k], qk[k], l0[k]);
             // Cancellation-free roots.
@@ -291,27 +322,193 @@ fn rayleigh(
             }
         })
         .collect();
-    (lam, qm, qc)
+    let [nm, nc, nk] = norms;
+    let bw = (0..nx)
+        .map(|k| {
+            let (l, l2) = (lam[k], lam[k] * lam[k]);
+            let mut r2 = 0.0;
+            for i in 0..n {
+                let z = l2 * C64::new(pm.0[(i, k)], pm.1[(i, k)])
+                    + l * C64::new(pc.0[(i, k)], pc.1[(i, k)])
+                    + C64::new(pk.0[(i, k)], pk.1[(i, k)]);
+                r2 += z.norm_sqr();
+            }
+            let ln = l.norm();
+            let e = r2.sqrt() / (ln * ln * nm + ln * nc + nk);
+            if e.is_nan() {
+                f64::INFINITY
+            } else {
+                e
+            }
+        })
+        .collect();
+    (lam, qm, qc, bw)
 }
 
-/// The evaluated form.
-#[derive(Debug, Clone)]
-enum Form {
-    /// `D + Σ r_k/(iω − λ_k)`.
-    Poles {
-        /// Real and imaginary parts of the poles.
-        lr: Vec<f64>,
-        li: Vec<f64>,
-        /// Per channel: residues (re, im per pole) and the feedthrough.
-        res: Vec<(Vec<f64>, Vec<f64>, f64)>,
-    },
-    /// `Σ (g_d + iω g_v − ω² g_a)_k / (ω_k² − ω² + iω d_k)`.
-    Real {
-        w2: Vec<f64>,
-        d: Vec<f64>,
-        /// Per channel: `g_d`, `g_v`, `g_a` (an empty vector for a zero part).
-        res: Vec<[Vec<f64>; 3]>,
-    },
+/// Ratio of consecutive pole magnitudes that separates a low band from the modes above it.
+const BAND_GAP: f64 = 3.0;
+
+/// Rayleigh–Ritz on the low bands of the quadratic problem.
+///
+/// The eigensolver's vectors carry an absolute error of about `ε‖A‖/gap` (‖A‖ ≈ ω_max²: set
+/// by the stiffest mode), which for a low cluster (the suspension modes of the benchmark's
+/// n = 200 model at 0.7 Hz beside fuselage modes up to 2.5 kHz) is 1e-9 of the small
+/// components that a quiet channel reads, and it mixes the cluster's vectors among
+/// themselves (gap ≪ ‖A‖). A band is every pole with `|λ| ≤ |λ_j|` where
+/// `|λ_{j+1}| ≥ 3|λ_j|` and `|λ_j| ≤ 0.1 max|λ|`. For it:
+///
+/// 1. one step of subspace (inverse) iteration of the first-order operator at shift 0,
+///    `X ← −K⁻¹(M X Λ + C X)`, shrinks each vector's components along modes above the band
+///    by at least the gap 3 (along the stiff modes by `|λ_j/λ_k|`, orders of magnitude);
+/// 2. `Q`: an orthonormal basis of `span[Re X, Im X]` (thin SVD, directions below 1e-14 of
+///    the largest dropped), and the projected problem `(λ² QᵀMQ + λ QᵀCQ + QᵀKQ) c = 0`,
+///    solved by eigen of its balanced companion matrix, whose norm is the band's `|λ|²`, not
+///    ω_max²: its vectors are accurate to `ε|λ_band|²/gap`, and the cluster's members are
+///    separated;
+/// 3. each pole of the band takes the Ritz pair nearest it (each Ritz pair once, moved by at
+///    most 1e-6 of |λ|; else the pole keeps its vector), `φ = Q c`.
+///
+/// Bands are refined from the widest to the narrowest, so each pole ends with the smallest
+/// band holding it. The caller refines λ by the Rayleigh quotient afterwards. Measured on
+/// the n = 200 benchmark model (numpy prototype of the same steps): the modal sum's worst
+/// error against the direct solve, over the check points of every channel, from 2.4e-10 to
+/// 1.0e-11 of the channel's size. Returns whether any vector changed.
+fn ritz_bands(
+    mf: &faer::Mat<f64>,
+    cf: &faer::Mat<f64>,
+    kf: &faer::Mat<f64>,
+    kinv: &faer::Mat<f64>,
+    fr: &mut faer::Mat<f64>,
+    fi: &mut faer::Mat<f64>,
+    lam: &mut [C64],
+) -> bool {
+    let (n, nx) = (fr.nrows(), fr.ncols());
+    if nx < 2 {
+        return false;
+    }
+    let mut order: Vec<usize> = (0..nx).collect();
+    order.sort_by(|&a, &b| lam[a].norm().total_cmp(&lam[b].norm()));
+    let mags: Vec<f64> = order.iter().map(|&k| lam[k].norm()).collect();
+    let lmax = mags[nx - 1];
+    let cuts: Vec<usize> = (0..nx - 1)
+        .filter(|&j| {
+            mags[j] > 0.0 && mags[j + 1] >= BAND_GAP * mags[j] && mags[j] <= 0.1 * lmax && j + 1 < n
+        })
+        .collect();
+    let mut changed = false;
+    for &j in cuts.iter().rev() {
+        let band = &order[..=j];
+        let b = band.len();
+        // X ← −K⁻¹(M X Λ + C X) on the band's vectors.
+        let xr = faer::Mat::<f64>::from_fn(n, b, |i, c| fr[(i, band[c])]);
+        let xi = faer::Mat::<f64>::from_fn(n, b, |i, c| fi[(i, band[c])]);
+        let (mr, mi, cr, ci) = (mf * &xr, mf * &xi, cf * &xr, cf * &xi);
+        let yr = faer::Mat::<f64>::from_fn(n, b, |i, c| {
+            let l = lam[band[c]];
+            l.re * mr[(i, c)] - l.im * mi[(i, c)] + cr[(i, c)]
+        });
+        let yi = faer::Mat::<f64>::from_fn(n, b, |i, c| {
+            let l = lam[band[c]];
+            l.re * mi[(i, c)] + l.im * mr[(i, c)] + ci[(i, c)]
+        });
+        let (ur, ui) = (kinv * &yr, kinv * &yi);
+        // [Re X, Im X] with unit columns (a zero column, e.g. Im of a real pole, stays 0).
+        let mut w = faer::Mat::<f64>::zeros(n, 2 * b);
+        for c in 0..b {
+            let nrm = (0..n)
+                .map(|i| ur[(i, c)] * ur[(i, c)] + ui[(i, c)] * ui[(i, c)])
+                .sum::<f64>()
+                .sqrt();
+            if !(nrm > 0.0 && nrm.is_finite()) {
+                return changed;
+            }
+            for i in 0..n {
+                w[(i, c)] = ur[(i, c)] / nrm;
+                w[(i, b + c)] = ui[(i, c)] / nrm;
+            }
+        }
+        let Ok(svd) = w.thin_svd() else {
+            return changed;
+        };
+        let sv = svd.S();
+        let ns = n.min(2 * b);
+        let smax = (0..ns).map(|c| sv[c]).fold(0.0_f64, f64::max);
+        let keep: Vec<usize> = (0..ns).filter(|&c| sv[c] > 1e-14 * smax).collect();
+        let p = keep.len();
+        if p == 0 || p >= n {
+            continue;
+        }
+        let su = svd.U();
+        let q = faer::Mat::<f64>::from_fn(n, p, |i, c| su[(i, keep[c])]);
+        let qt = q.transpose();
+        let proj = |x: &faer::Mat<f64>| {
+            let y = qt * (x * &q);
+            DMatrix::from_fn(p, p, |i, c| 0.5 * (y[(i, c)] + y[(c, i)]))
+        };
+        let (mq, cq, kq) = (proj(mf), proj(cf), proj(kf));
+        let Some(mqi) = crate::psd::spd_inverse(&mq) else {
+            continue;
+        };
+        let (mk, mc) = (&mqi * &kq, &mqi * &cq);
+        let mut a = DMatrix::zeros(2 * p, 2 * p);
+        for c in 0..p {
+            a[(c, p + c)] = 1.0;
+            for i in 0..p {
+                a[(p + i, c)] = -mk[(i, c)];
+                a[(p + i, p + c)] = -mc[(i, c)];
+            }
+        }
+        if a.iter().any(|x| !x.is_finite()) {
+            continue;
+        }
+        let scale = crate::statespace::balance(&a);
+        let ab = faer::Mat::<f64>::from_fn(2 * p, 2 * p, |i, c| a[(i, c)] * scale[c] / scale[i]);
+        let Ok(evd) = ab.eigen() else {
+            continue;
+        };
+        let (s, u) = (evd.S(), evd.U());
+        let mut used = vec![false; 2 * p];
+        for &k in band {
+            let l0 = lam[k];
+            let mut best = None;
+            let mut bd = f64::INFINITY;
+            for t in 0..2 * p {
+                let d = (C64::new(s[t].re, s[t].im) - l0).norm();
+                if !used[t] && d < bd {
+                    bd = d;
+                    best = Some(t);
+                }
+            }
+            let Some(t) = best else { continue };
+            if !(bd <= 1e-6 * l0.norm()) {
+                continue;
+            }
+            used[t] = true;
+            let cvec: Vec<C64> = (0..p)
+                .map(|i| {
+                    let z = u[(i, t)];
+                    C64::new(z.re, z.im) * scale[i]
+                })
+                .collect();
+            let mut v = vec![C64::new(0.0, 0.0); n];
+            for (i, vi) in v.iter_mut().enumerate() {
+                for (c, &cc) in cvec.iter().enumerate() {
+                    *vi += cc * q[(i, c)];
+                }
+            }
+            let nrm = v.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
+            if !(nrm > 0.0 && nrm.is_finite()) {
+                continue;
+            }
+            for (i, z) in v.iter().enumerate() {
+                fr[(i, k)] = z.re / nrm;
+                fi[(i, k)] = z.im / nrm;
+            }
+            lam[k] = C64::new(s[t].re, s[t].im);
+            changed = true;
+        }
+    }
+    changed
 }
 
 /// Which of the three forms a plan uses (for the report).
@@ -328,12 +525,18 @@ pub(crate) enum FormKind {
 /// Poles and residues of the requested channels.
 #[derive(Debug, Clone)]
 pub(crate) struct ModalPlan {
-    form: Form,
+    /// Basis, coefficients and the nearness limits (points closer to a pole use the direct
+    /// path).
+    kernel: Kernel,
     /// Which form.
     pub kind: FormKind,
-    /// Points closer than this to a pole (relative part, absolute part) use the direct path.
-    near_rel: f64,
-    near_abs: f64,
+    /// `max_k κ(λ_k)·η_k` (second-order form; 0 for the others): Tisseur's condition times
+    /// the backward error `η_k = ‖(λ²M + λC + K)φ‖/((|λ|²‖M‖ + |λ|‖C‖ + ‖K‖)‖φ‖)` of every
+    /// refined pair, a first-order estimate of the poles' relative error (the Rayleigh
+    /// quotient's is of second order), reported.
+    bound: f64,
+    /// The half-power frequency of the pole with the largest `κ(λ_k)·η_k`.
+    worst: Option<f64>,
     /// The form's condition number, for the report (`κ₁(V)`, `max κ(λ)`, or 1).
     pub kappa: f64,
     /// Split-off rigid-body part per channel, `(ρ_d, ρ_v, ρ_a)`: `ρ_d/s² + ρ_v/s + ρ_a`,
@@ -494,13 +697,28 @@ impl ModalPlan {
             .map(|x| x.sqrt())
             .filter(|&x| x > 0.0)
             .fold(f64::INFINITY, f64::min);
+        let mut columns = Vec::new();
+        for (ch, [gd, gv, ga]) in res.into_iter().enumerate() {
+            for (part, g) in [(Part::One, gd), (Part::IOmega, gv), (Part::MinusOmega2, ga)] {
+                if !g.is_empty() {
+                    columns.push((ch, part, g));
+                }
+            }
+        }
+        let kernel = Kernel::new(
+            Basis::Real { w2, d },
+            columns,
+            vec![0.0; pairs.len()],
+            1e-6,
+            // ω_k² is resolved to about n·ε·max ω² (absolutely).
+            1e3 * n as f64 * f64::EPSILON * w2max,
+        );
         Ok(ModalPlan {
             kind: FormKind::Proportional,
             rigid: rigid_res.map(|rr| (rr, 1e-6 * if lmin.is_finite() { lmin } else { 1.0 })),
-            form: Form::Real { w2, d, res },
-            near_rel: 1e-6,
-            // ω_k² is resolved to about n·ε·max ω² (absolutely).
-            near_abs: 1e3 * n as f64 * f64::EPSILON * w2max,
+            kernel,
+            bound: 0.0,
+            worst: None,
             kappa: 1.0,
         })
     }
@@ -561,15 +779,21 @@ impl ModalPlan {
         if l0.iter().any(|l| !(l.re.is_finite() && l.im.is_finite())) {
             return Err("the eigensolver returned a non-finite eigenvalue".into());
         }
-        let (mut lam, mut qm, mut qc) = rayleigh(&mf, &cf, &kf, &fr, &fi, &l0);
+        let norm1 = |x: &DMatrix<f64>| {
+            (0..n)
+                .map(|j| (0..n).map(|i| x[(i, j)].abs()).sum::<f64>())
+                .fold(0.0_f64, f64::max)
+        };
+        let norms = [norm1(&r.m), norm1(&r.c), norm1(&r.k)];
+        let (mut lam, mut qm, mut qc, mut bw) = rayleigh(&mf, &cf, &kf, &fr, &fi, &l0, norms);
         // Small components of a low mode's vector carry the eigensolver's absolute error
         // ε‖A‖ (set by the highest mode), which the residues of channels that the mode
         // barely moves would show. One step of the fixed-point (inverse) iteration
         // `φ ← −K⁻¹(λ²M + λC)φ` shrinks the components along mode j by about |λ_k/λ_j|²;
         // it is kept for a mode only where it contracts (a second step moves the vector by
         // less than half the first), i.e. where no lower mode's component grows.
-        if let Some(kinv) = crate::psd::spd_inverse(&r.k) {
-            let kinv = to_f(&kinv);
+        let kinv = crate::psd::spd_inverse(&r.k).map(|x| to_f(&x));
+        if let Some(kinv) = &kinv {
             let step = |fr: &faer::Mat<f64>, fi: &faer::Mat<f64>, lam: &[C64]| {
                 let (mr, mi, cr, ci) = (&mf * fr, &mf * fi, &cf * fr, &cf * fi);
                 let mut yr = faer::Mat::<f64>::zeros(n, nx);
@@ -583,7 +807,7 @@ impl ModalPlan {
                         yi[(i, k)] = -y.im;
                     }
                 }
-                let (mut xr, mut xi) = (&kinv * &yr, &kinv * &yi);
+                let (mut xr, mut xi) = (kinv * &yr, kinv * &yi);
                 // Unit norm, phase aligned with the previous vector; the step's length.
                 let mut moved = vec![0.0; nx];
                 for k in 0..nx {
@@ -610,7 +834,7 @@ impl ModalPlan {
                 (xr, xi, moved)
             };
             let (x1r, x1i, d0) = step(&fr, &fi, &lam);
-            let (l1, _, _) = rayleigh(&mf, &cf, &kf, &x1r, &x1i, &lam);
+            let (l1, ..) = rayleigh(&mf, &cf, &kf, &x1r, &x1i, &lam, norms);
             let (x2r, x2i, d1) = step(&x1r, &x1i, &l1);
             for k in 0..nx {
                 if d1[k].is_finite() && d0[k].is_finite() && d1[k] <= 0.5 * d0[k] {
@@ -620,22 +844,28 @@ impl ModalPlan {
                     }
                 }
             }
-            (lam, qm, qc) = rayleigh(&mf, &cf, &kf, &fr, &fi, &lam);
+            (lam, qm, qc, bw) = rayleigh(&mf, &cf, &kf, &fr, &fi, &lam, norms);
         }
-        let norm1 = |x: &DMatrix<f64>| {
-            (0..n)
-                .map(|j| (0..n).map(|i| x[(i, j)].abs()).sum::<f64>())
-                .fold(0.0_f64, f64::max)
-        };
-        let (nm_, nc_, nk_) = (norm1(&r.m), norm1(&r.c), norm1(&r.k));
+        if let Some(kinv) = &kinv {
+            if ritz_bands(&mf, &cf, &kf, kinv, &mut fr, &mut fi, &mut lam) {
+                (lam, qm, qc, bw) = rayleigh(&mf, &cf, &kf, &fr, &fi, &lam, norms);
+            }
+        }
+        let [nm_, nc_, nk_] = norms;
         let mut den = Vec::with_capacity(nx);
         let mut kappa = 0.0_f64;
+        let (mut bound, mut worst) = (0.0_f64, None);
         for k in 0..nx {
             let l = lam[k];
             let dk = 2.0 * l * qm[k] + qc[k];
             let ln = l.norm();
             let kk = (ln * ln * nm_ + ln * nc_ + nk_) / (ln * dk.norm());
-            kappa = kappa.max(if kk.is_nan() { f64::INFINITY } else { kk });
+            let kk = if kk.is_nan() { f64::INFINITY } else { kk };
+            kappa = kappa.max(kk);
+            if kk * bw[k] > bound || worst.is_none() {
+                bound = kk * bw[k];
+                worst = Some(l.im.abs() + l.re.abs());
+            }
             den.push(dk);
         }
         if !(kappa.is_finite() && kappa <= KAPPA_MAX) {
@@ -687,13 +917,10 @@ impl ModalPlan {
             }
             res.push((rr, ri, d));
         }
-        Ok(Self::poles(
-            FormKind::SecondOrder,
-            lam,
-            res,
-            kappa,
-            rigid_res,
-        ))
+        let mut plan = Self::poles(FormKind::SecondOrder, lam, res, kappa, rigid_res);
+        plan.bound = bound;
+        plan.worst = worst.filter(|w| w.is_finite() && *w > 0.0);
+        Ok(plan)
     }
 
     /// The plan of a pole-residue form.
@@ -712,18 +939,84 @@ impl ModalPlan {
             .filter(|&x| x > 0.0)
             .fold(f64::INFINITY, f64::min);
         let rigid = rigid_res.map(|rr| (rr, 1e-6 * if lmin.is_finite() { lmin } else { 1.0 }));
+        // Conjugate pairs (each upper pole with the lower one nearest its conjugate, within
+        // 1e-8 of |λ|), averaged so the pair is exactly conjugate, residues likewise; the
+        // rest (real poles, unpaired ones) as single poles.
+        let mut partner = vec![usize::MAX; nx];
+        let mut taken = vec![false; nx];
+        for k in 0..nx {
+            if lam[k].im <= 0.0 {
+                continue;
+            }
+            let target = lam[k].conj();
+            let mut best = None;
+            let mut bd = f64::INFINITY;
+            for j in 0..nx {
+                if lam[j].im < 0.0 && !taken[j] {
+                    let dd = (lam[j] - target).norm();
+                    if dd < bd {
+                        bd = dd;
+                        best = Some(j);
+                    }
+                }
+            }
+            if let Some(j) = best {
+                if bd <= 1e-8 * lam[k].norm() {
+                    partner[k] = j;
+                    taken[j] = true;
+                    taken[k] = true;
+                }
+            }
+        }
+        let pr: Vec<(usize, usize)> = (0..nx)
+            .filter(|&k| partner[k] != usize::MAX)
+            .map(|k| (k, partner[k]))
+            .collect();
+        let singles: Vec<usize> = (0..nx).filter(|&k| !taken[k]).collect();
+        let mut al = Vec::with_capacity(pr.len() + singles.len());
+        let mut be = Vec::with_capacity(pr.len() + singles.len());
+        for &(k, j) in &pr {
+            al.push(0.5 * (lam[k].re + lam[j].re));
+            be.push(0.5 * (lam[k].im - lam[j].im));
+        }
+        for &k in &singles {
+            al.push(lam[k].re);
+            be.push(lam[k].im);
+        }
+        let mut columns = Vec::with_capacity(res.len());
+        let mut feed = Vec::with_capacity(res.len());
+        for (ch, (rr, ri, d)) in res.iter().enumerate() {
+            let mut g = Vec::with_capacity(2 * al.len());
+            for &(k, j) in &pr {
+                g.push(0.5 * (rr[k] + rr[j]));
+                g.push(0.5 * (ri[k] - ri[j]));
+            }
+            for &k in &singles {
+                g.push(rr[k]);
+                g.push(ri[k]);
+            }
+            columns.push((ch, Part::One, g));
+            feed.push(*d);
+        }
+        let kernel = Kernel::new(
+            Basis::Poles {
+                al,
+                be,
+                npairs: pr.len(),
+            },
+            columns,
+            feed,
+            1e-6,
+            // The eigensolver resolves a pole to about n_x·ε·max|λ| (absolutely); within a
+            // thousand times that of a pole the term's relative error could pass 1e-10.
+            1e3 * nx as f64 * f64::EPSILON * lmax,
+        );
         ModalPlan {
             kind,
             rigid,
-            form: Form::Poles {
-                lr: lam.iter().map(|l| l.re).collect(),
-                li: lam.iter().map(|l| l.im).collect(),
-                res,
-            },
-            near_rel: 1e-6,
-            // The eigensolver resolves a pole to about n_x·ε·max|λ| (absolutely); within a
-            // thousand times that of a pole the term's relative error could pass 1e-10.
-            near_abs: 1e3 * nx as f64 * f64::EPSILON * lmax,
+            kernel,
+            bound: 0.0,
+            worst: None,
             kappa,
         }
     }
@@ -822,9 +1115,11 @@ impl ModalPlan {
                 self.n_poles()
             ),
             FormKind::SecondOrder => format!(
-                "second-order form: {} poles, symmetric residues, max κ(λ) = {:.1e}",
+                "second-order form: {} poles, symmetric residues, max κ(λ) = {:.1e}, \
+                 max κ(λ)·η = {:.1e}",
                 self.n_poles(),
-                self.kappa
+                self.kappa,
+                self.bound
             ),
             FormKind::FirstOrder => format!(
                 "first-order form: {} poles, κ₁(V) = {:.1e}",
@@ -834,173 +1129,89 @@ impl ModalPlan {
         }
     }
 
-    /// The frequencies (rad/s) the plan checks itself at: |λ_k| of every pole, or ω_k of
-    /// every undamped mode.
+    /// The frequencies (rad/s) the set-up check runs at: just above the lowest pole (where a
+    /// low mode's lost digits show first) and, for the second-order form, at the half-power
+    /// point of the pole with the largest a-posteriori error indicator `κ(λ_k)·η_k`
+    /// ([`ModalPlan::bound`]); for the other forms `1.03·|λ|` of up to 8 poles spread over
+    /// the band.
+    pub fn check_omegas(&self) -> Vec<f64> {
+        let mut w: Vec<f64> = self
+            .pole_magnitudes()
+            .into_iter()
+            .filter(|&x| x > 0.0)
+            .collect();
+        w.sort_by(f64::total_cmp);
+        w.dedup();
+        if w.is_empty() {
+            return vec![1.0];
+        }
+        if let Some(wk) = self.worst {
+            let mut v = vec![1.03 * w[0]];
+            if (wk - v[0]).abs() > 1e-3 * wk {
+                v.push(wk);
+            }
+            return v;
+        }
+        let picks = 8.min(w.len());
+        (0..picks).map(|j| 1.03 * w[j * w.len() / picks]).collect()
+    }
+
+    /// The frequency (rad/s) of the worst pole by the a-posteriori indicator, if the form has
+    /// one (the second-order form): where a sweep's own check looks.
+    pub fn worst_omega(&self) -> Option<f64> {
+        self.worst
+    }
+
+    /// The frequencies (rad/s) of the poles (|λ_k|), or ω_k of every undamped mode.
     pub fn pole_magnitudes(&self) -> Vec<f64> {
-        match &self.form {
-            Form::Poles { lr, li, .. } => lr.iter().zip(li).map(|(a, b)| a.hypot(*b)).collect(),
-            Form::Real { w2, .. } => w2.iter().map(|x| x.sqrt()).collect(),
+        match &self.kernel.basis {
+            Basis::Poles { al, be, .. } => al.iter().zip(be).map(|(a, b)| a.hypot(*b)).collect(),
+            Basis::Real { w2, .. } => w2.iter().map(|x| x.sqrt()).collect(),
         }
     }
 
     /// Number of poles (or undamped modes of the proportional form).
     pub fn n_poles(&self) -> usize {
-        match &self.form {
-            Form::Poles { lr, .. } => lr.len(),
-            Form::Real { w2, .. } => w2.len(),
+        match &self.kernel.basis {
+            Basis::Poles { al, npairs, .. } => al.len() + npairs,
+            Basis::Real { w2, .. } => w2.len(),
         }
     }
 
-    /// Every channel at one frequency into `h`, using `scratch` (2·n_poles). Returns false
-    /// when ω is within the resolution of a pole (the caller uses the direct path there, which
-    /// reports a singular point as the reference does).
-    pub fn eval_point(&self, omega: f64, scratch: &mut [f64], h: &mut [C64]) -> bool {
-        if let Some((_, w0)) = &self.rigid {
-            if omega.abs() <= *w0 {
-                return false;
-            }
-        }
-        let ok = match &self.form {
-            Form::Poles { lr, li, res } => {
-                pulp::Arch::new().dispatch(|| self.eval_poles(lr, li, res, omega, scratch, h))
-            }
-            Form::Real { w2, d, res } => {
-                pulp::Arch::new().dispatch(|| self.eval_real(w2, d, res, omega, scratch, h))
-            }
-        };
-        if !ok {
-            return false;
-        }
-        if let Some((rho, _)) = &self.rigid {
-            for (ch, hc) in h.iter_mut().enumerate() {
-                // ρ_d/(iω)² + ρ_v/(iω) + ρ_a
-                let [rd, rv, ra] = rho[ch];
-                *hc += C64::new(ra - rd / (omega * omega), -rv / omega);
-            }
-        }
-        true
+    /// A workspace for [`ModalPlan::eval_block`] (one per chunk of frequencies).
+    pub fn scratch(&self) -> Scratch {
+        self.kernel.scratch()
     }
 
-    /// Form 1 at one frequency: `q_k = 1/(ω_k² − ω² + iω d_k)` once, then per channel
-    /// `Σ g_d q + iω Σ g_v q − ω² Σ g_a q`, each sum in 8 partial sums in a fixed order
-    /// (deterministic), inlined into pulp's instruction-set dispatch so the loops vectorise.
-    #[inline(always)]
-    fn eval_real(
-        &self,
-        w2: &[f64],
-        d: &[f64],
-        res: &[[Vec<f64>; 3]],
-        omega: f64,
-        scratch: &mut [f64],
-        h: &mut [C64],
-    ) -> bool {
-        let np = w2.len();
-        let (qr, qi) = scratch.split_at_mut(np);
-        let o2 = omega * omega;
-        let mut near = 0.0;
-        for k in 0..np {
-            let (a, b) = (w2[k] - o2, omega * d[k]);
-            let m2 = a * a + b * b;
-            let lim = self.near_rel * (w2[k] + omega.abs() * d[k]) + self.near_abs;
-            near += if m2 > lim * lim { 0.0 } else { 1.0 };
-            let q = 1.0 / m2;
-            qr[k] = a * q;
-            qi[k] = -b * q;
-        }
-        if near != 0.0 {
-            return false;
-        }
-        const P: usize = 8;
-        let sum = |g: &[f64]| -> (f64, f64) {
-            let (mut hr, mut hi) = ([0.0; P], [0.0; P]);
-            let full = np / P * P;
-            for k0 in (0..full).step_by(P) {
-                for l in 0..P {
-                    let k = k0 + l;
-                    hr[l] += g[k] * qr[k];
-                    hi[l] += g[k] * qi[k];
+    /// Every channel at up to [`LANES`] frequencies `w` (rad/s) into `h[ch·LANES + l]`.
+    /// Returns per lane whether ω is within the resolution of a pole (the caller uses the
+    /// direct path there, which reports a singular point as the reference does).
+    pub fn eval_block(&self, w: &[f64], s: &mut Scratch, h: &mut [C64]) -> [bool; LANES] {
+        let mut bad = self.kernel.eval_block(w, s, h);
+        if let Some((rho, w0)) = &self.rigid {
+            for (l, &omega) in w.iter().enumerate() {
+                if omega.abs() <= *w0 {
+                    bad[l] = true;
+                    continue;
+                }
+                for (ch, &[rd, rv, ra]) in rho.iter().enumerate() {
+                    // ρ_d/(iω)² + ρ_v/(iω) + ρ_a
+                    h[ch * LANES + l] += C64::new(ra - rd / (omega * omega), -rv / omega);
                 }
             }
-            for k in full..np {
-                hr[k - full] += g[k] * qr[k];
-                hi[k - full] += g[k] * qi[k];
-            }
-            let (mut sr, mut si) = (0.0, 0.0);
-            for l in 0..P {
-                sr += hr[l];
-                si += hi[l];
-            }
-            (sr, si)
-        };
-        for (ch, [gd, gv, ga]) in res.iter().enumerate() {
-            let mut v = C64::new(0.0, 0.0);
-            if !gd.is_empty() {
-                let (a, b) = sum(gd);
-                v += C64::new(a, b);
-            }
-            if !gv.is_empty() {
-                let (a, b) = sum(gv);
-                v += C64::new(-omega * b, omega * a);
-            }
-            if !ga.is_empty() {
-                let (a, b) = sum(ga);
-                v -= C64::new(o2 * a, o2 * b);
-            }
-            h[ch] = v;
         }
-        true
+        bad
     }
 
-    /// Forms 2 and 3 at one frequency (as [`ModalPlan::eval_real`]: 8 partial sums in a fixed
-    /// order, vectorised over poles).
-    #[inline(always)]
-    fn eval_poles(
-        &self,
-        lr: &[f64],
-        li: &[f64],
-        res: &[(Vec<f64>, Vec<f64>, f64)],
-        omega: f64,
-        scratch: &mut [f64],
-        h: &mut [C64],
-    ) -> bool {
-        let np = lr.len();
-        let (qr, qi) = scratch.split_at_mut(np);
-        let mut near = 0.0;
-        for k in 0..np {
-            // 1/(iω − λ) = conj(iω − λ)/|iω − λ|².
-            let (dr, di) = (-lr[k], omega - li[k]);
-            let m2 = dr * dr + di * di;
-            let lim = self.near_rel * (lr[k].abs() + li[k].abs()) + self.near_abs;
-            near += if m2 > lim * lim { 0.0 } else { 1.0 };
-            let q = 1.0 / m2;
-            qr[k] = dr * q;
-            qi[k] = -di * q;
+    /// One frequency into `h` (allocates: for checks). False when ω is within a pole's
+    /// resolution.
+    pub fn eval_point(&self, omega: f64, h: &mut [C64]) -> bool {
+        let mut s = self.scratch();
+        let mut hb = vec![C64::new(0.0, 0.0); h.len() * LANES];
+        let bad = self.eval_block(&[omega], &mut s, &mut hb);
+        for (ch, v) in h.iter_mut().enumerate() {
+            *v = hb[ch * LANES];
         }
-        if near != 0.0 {
-            return false;
-        }
-        const P: usize = 8;
-        for (ch, (rr, ri, d)) in res.iter().enumerate() {
-            let (mut hr, mut hi) = ([0.0; P], [0.0; P]);
-            let full = np / P * P;
-            for k0 in (0..full).step_by(P) {
-                for l in 0..P {
-                    let k = k0 + l;
-                    hr[l] += rr[k] * qr[k] - ri[k] * qi[k];
-                    hi[l] += rr[k] * qi[k] + ri[k] * qr[k];
-                }
-            }
-            for k in full..np {
-                hr[k - full] += rr[k] * qr[k] - ri[k] * qi[k];
-                hi[k - full] += rr[k] * qi[k] + ri[k] * qr[k];
-            }
-            let (mut sr, mut si) = (*d, 0.0);
-            for l in 0..P {
-                sr += hr[l];
-                si += hi[l];
-            }
-            h[ch] = C64::new(sr, si);
-        }
-        true
+        !bad[0]
     }
 }

@@ -5,6 +5,7 @@ use rayon::prelude::*;
 
 use super::direct::{DirectPlan, Row};
 use super::modal::ModalPlan;
+use super::modal_kernel::LANES as MODAL_LANES;
 use super::small::{SmallPlan, LANES, MAX_N};
 use super::{Channel, FrequencyResponse, C64};
 use crate::error::{Error, Result};
@@ -231,9 +232,10 @@ impl FrfPlan {
         Ok(plan)
     }
 
-    /// The modal plan, checked against the direct solve just above each pole's frequency
-    /// (where a lost digit shows first): at most 8 poles spread over the band, to [`CHECK_TOL`] of
-    /// the largest |H| of the check points per channel.
+    /// The modal plan, checked against the direct solve at [`ModalPlan::check_omegas`]: just
+    /// above the lowest pole and at the pole the a-posteriori indicator `κ(λ)·η` finds worst
+    /// (the second-order form; up to 8 poles spread over the band for the others), to
+    /// [`CHECK_TOL`] of the largest |H| of the check points per channel.
     fn modal(
         &self,
         model: &LinearModel,
@@ -241,21 +243,7 @@ impl FrfPlan {
         pairs: &[(usize, usize)],
     ) -> std::result::Result<ModalPlan, String> {
         ModalPlan::new(model, r, pairs, &|m: &ModalPlan| {
-            let mut w: Vec<f64> = m
-                .pole_magnitudes()
-                .into_iter()
-                .filter(|&x| x > 0.0)
-                .collect();
-            w.sort_by(f64::total_cmp);
-            w.dedup();
-            let picks = 8.min(w.len());
-            let mut omegas: Vec<f64> = (0..picks)
-                .map(|j| 1.03 * w[j * w.len() / picks.max(1)])
-                .collect();
-            if omegas.is_empty() {
-                omegas.push(1.0);
-            }
-            self.agrees(m, &omegas)
+            self.agrees(m, &m.check_omegas())
         })
     }
 
@@ -274,14 +262,13 @@ impl FrfPlan {
     ) -> std::result::Result<(), String> {
         let nch = self.names.len();
         let mut wk = self.direct.work();
-        let mut scratch = vec![0.0; 2 * m.n_poles()];
         let (mut hd, mut hm) = (vec![C64::new(0.0, 0.0); nch], vec![C64::new(0.0, 0.0); nch]);
         let mut pts: Vec<(f64, Vec<C64>, Vec<C64>)> = Vec::new();
         for &w in omegas {
             if self.direct.eval_point(&mut wk, w, &mut hd).is_err() {
                 continue;
             }
-            if !m.eval_point(w, &mut scratch, &mut hm) {
+            if !m.eval_point(w, &mut hm) {
                 continue;
             }
             pts.push((w, hd.clone(), hm.clone()));
@@ -327,7 +314,8 @@ impl FrfPlan {
     /// Evaluates every channel at `frequencies_hz`: `out[ch]` is resized to the number of
     /// frequencies and filled with H. Returns the path used: the plan's, or the direct path
     /// when the modal sum fails its check against the direct solve at three points of this
-    /// sweep (first, middle, last; 3e-10 of the channel's largest |H| over the sweep).
+    /// sweep (the frequency nearest the worst pole by `κ(λ)·η`, or first, middle and last for a
+    /// form without that indicator; 3e-10 of the channel's largest |H| over the sweep).
     ///
     /// Errors as [`super::frequency_response`]: `SingularSystem` at the first (lowest-index)
     /// singular frequency, `Untrusted` for an overflow, `InvalidArgument` for a non-finite
@@ -361,7 +349,21 @@ impl FrfPlan {
             .iter()
             .map(|v| v.iter().map(|h| h.norm()).fold(0.0, f64::max))
             .collect();
-        let mut idx = vec![0, nf / 2, nf - 1];
+        // One point where the modal sum is most likely off (the sweep's frequency nearest the
+        // worst pole by κ(λ)·η), or first, middle and last when the form has no indicator.
+        let mut idx = match m.worst_omega() {
+            Some(wk) => {
+                let mut best = 0;
+                for (p, f) in frequencies_hz.iter().enumerate() {
+                    let w = std::f64::consts::TAU * f;
+                    if (w - wk).abs() < (std::f64::consts::TAU * frequencies_hz[best] - wk).abs() {
+                        best = p;
+                    }
+                }
+                vec![best]
+            }
+            None => vec![0, nf / 2, nf - 1],
+        };
         idx.dedup();
         let omegas: Vec<f64> = idx
             .iter()
@@ -443,12 +445,25 @@ impl FrfPlan {
                 }
             }
             Kind::Modal(m) => {
-                let mut scratch = vec![0.0; 2 * m.n_poles()];
-                for (p, &f) in freqs.iter().enumerate() {
-                    if !m.eval_point(tau * f, &mut scratch, &mut hp) {
-                        self.direct.eval_point(&mut wk, tau * f, &mut hp)?;
+                let mut s = m.scratch();
+                let mut hb = vec![C64::new(0.0, 0.0); nch * MODAL_LANES];
+                let mut w = [0.0; MODAL_LANES];
+                for (b, fb) in freqs.chunks(MODAL_LANES).enumerate() {
+                    for (l, &f) in fb.iter().enumerate() {
+                        w[l] = tau * f;
                     }
-                    self.store(out, p, f, &hp)?;
+                    let bad = m.eval_block(&w[..fb.len()], &mut s, &mut hb);
+                    for (l, &f) in fb.iter().enumerate() {
+                        let p = b * MODAL_LANES + l;
+                        if bad[l] {
+                            self.direct.eval_point(&mut wk, tau * f, &mut hp)?;
+                        } else {
+                            for ch in 0..nch {
+                                hp[ch] = hb[ch * MODAL_LANES + l];
+                            }
+                        }
+                        self.store(out, p, f, &hp)?;
+                    }
                 }
             }
             Kind::Small(s) => {
