@@ -328,7 +328,7 @@ fn every_path(s: &Spec) -> Result<(), TestCaseError> {
         let lm = build(s);
         // Models the reduction or the reference rejects (a mechanism) are not this test's.
         let Ok(r) = lm.reduce() else { return Ok(()) };
-        let hz = sweep_of(&s);
+        let hz = sweep_of(s);
         let pairs: Vec<(usize, usize)> = (0..4).flat_map(|o| (0..2).map(move |i| (o, i))).collect();
         if matches!(
             reference(&lm, &pairs, &hz[..1]),

@@ -480,7 +480,7 @@ fn ritz_bands(
                 }
             }
             let Some(t) = best else { continue };
-            if !(bd <= 1e-6 * l0.norm()) {
+            if bd > 1e-6 * l0.norm() {
                 continue;
             }
             used[t] = true;
@@ -542,17 +542,6 @@ pub(crate) struct ModalPlan {
     /// Split-off rigid-body part per channel, `(ρ_d, ρ_v, ρ_a)`: `ρ_d/s² + ρ_v/s + ρ_a`,
     /// and below which ω the double pole at 0 is too near (the direct path decides there).
     rigid: Option<(Vec<[f64; 3]>, f64)>,
-}
-
-/// A complex row vector times a complex vector given as (re, im) parts: `Σ row_p x_p`.
-fn rdot(row: &nalgebra::RowDVector<f64>, xr: &[f64], xi: &[f64]) -> C64 {
-    let mut s = C64::new(0.0, 0.0);
-    for (p, &v) in row.iter().enumerate() {
-        if v != 0.0 {
-            s += C64::new(v * xr[p], v * xi[p]);
-        }
-    }
-    s
 }
 
 impl ModalPlan {
@@ -875,35 +864,52 @@ impl ModalPlan {
             ));
         }
         let mut res = Vec::with_capacity(pairs.len());
-        let mut colr = vec![0.0; n];
-        let mut coli = vec![0.0; n];
+        // φ_kᵀ b / φ_kᵀ(2λ_kM + C)φ_k once per input; output rows by their nonzeros.
+        let mut betas: Vec<(usize, Vec<C64>)> = Vec::new();
+        let nz = |row: &nalgebra::RowDVector<f64>| -> Vec<(usize, f64)> {
+            row.iter()
+                .enumerate()
+                .filter(|(_, &v)| v != 0.0)
+                .map(|(p, &v)| (p, v))
+                .collect()
+        };
+        let ydot = |row: &[(usize, f64)], k: usize| -> C64 {
+            let mut s = C64::new(0.0, 0.0);
+            for &(p, v) in row {
+                s += C64::new(v * fr[(p, k)], v * fi[(p, k)]);
+            }
+            s
+        };
         // a M⁻¹ b per channel: the feedthrough of an acceleration output.
         for &(o, i) in pairs {
             let out = &r.outputs[o];
             let bi = r.b.column(i);
-            let has_v = out.velocity.iter().any(|&x| x != 0.0);
-            let has_a = out.acceleration.iter().any(|&x| x != 0.0);
+            if !betas.iter().any(|(x, _)| *x == i) {
+                let bnz: Vec<(usize, f64)> = (0..n)
+                    .filter(|&p| bi[p] != 0.0)
+                    .map(|p| (p, bi[p]))
+                    .collect();
+                let bk = (0..nx).map(|k| ydot(&bnz, k) / den[k]).collect();
+                betas.push((i, bk));
+            }
+            let beta = &betas.iter().find(|(x, _)| *x == i).expect("just added").1;
+            let (dn, vn, an) = (
+                nz(&out.displacement),
+                nz(&out.velocity),
+                nz(&out.acceleration),
+            );
+            let has_a = !an.is_empty();
             let (mut rr, mut ri) = (vec![0.0; nx], vec![0.0; nx]);
             for k in 0..nx {
-                for p in 0..n {
-                    colr[p] = fr[(p, k)];
-                    coli[p] = fi[(p, k)];
-                }
-                let mut beta = C64::new(0.0, 0.0);
-                for p in 0..n {
-                    if bi[p] != 0.0 {
-                        beta += C64::new(colr[p] * bi[p], coli[p] * bi[p]);
-                    }
-                }
                 let l = lam[k];
-                let mut y = rdot(&out.displacement, &colr, &coli);
-                if has_v {
-                    y += l * rdot(&out.velocity, &colr, &coli);
+                let mut y = ydot(&dn, k);
+                if !vn.is_empty() {
+                    y += l * ydot(&vn, k);
                 }
                 if has_a {
-                    y += l * l * rdot(&out.acceleration, &colr, &coli);
+                    y += l * l * ydot(&an, k);
                 }
-                let rk = y * beta / den[k];
+                let rk = y * beta[k];
                 rr[k] = rk.re;
                 ri[k] = rk.im;
             }

@@ -140,7 +140,12 @@ impl Kernel {
         for l in 0..LANES {
             om[l] = w[l.min(w.len() - 1)];
         }
-        pulp::Arch::new().dispatch(|| self.block(&om, s, h))
+        pulp::Arch::new().dispatch(Block {
+            k: self,
+            om: &om,
+            s,
+            h,
+        })
     }
 
     #[inline(always)]
@@ -247,5 +252,24 @@ impl Kernel {
             bad[l] = near[l] != 0.0;
         }
         bad
+    }
+}
+
+/// One block as a [`pulp::WithSimd`] operation: its `with_simd` is monomorphised and
+/// inlined into pulp's `#[target_feature]` entry, so the lanes vectorise to the detected
+/// instruction set (a closure was compiled apart, for the baseline one: perf showed it).
+struct Block<'a> {
+    k: &'a Kernel,
+    om: &'a [f64; LANES],
+    s: &'a mut Scratch,
+    h: &'a mut [C64],
+}
+
+impl pulp::WithSimd for Block<'_> {
+    type Output = [bool; LANES];
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+        self.k.block(self.om, self.s, self.h)
     }
 }
