@@ -682,7 +682,8 @@ fn bench_case(n: usize, points: usize) -> (Path, f64) {
     (used.path, worst)
 }
 
-/// n = 24: the second-order form is accepted (3.7e-11 of the channel's size measured).
+/// n = 24: the second-order form is accepted (1.4e-12 of the channel's size measured; 3.7e-11
+/// before the band refinement).
 #[test]
 fn benchmark_n24_takes_modal_and_equals_the_reference() {
     let (path, worst) = bench_case(24, 200);
