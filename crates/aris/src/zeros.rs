@@ -17,6 +17,7 @@
 //! velocity or acceleration output) are not antiresonances and are reported separately.
 
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::frf::C64;
@@ -356,12 +357,14 @@ fn zeros_impl(
     let b = ss.b.column(input).into_owned();
     let c = ss.c.row(output).transpose();
     let d = ss.d[(output, input)];
-    let zs = siso_zeros(&ss.a, &b, &c, d).ok_or_else(|| Error::NoTransmission {
+    // The zeros and the poles (the system's own frequency scale, below) are independent
+    // eigenproblems of about the same size: one on each core.
+    let (zs, eig) = rayon::join(|| siso_zeros(&ss.a, &b, &c, d), || eigenvalues(&ss.a));
+    let zs = zs.ok_or_else(|| Error::NoTransmission {
         input: iname.clone(),
         output: oname.clone(),
     })?;
     // Scale for "at the origin" and "real": the system's own frequency scale.
-    let eig = eigenvalues(&ss.a);
     let wmax = eig
         .iter()
         .map(|z| z.norm())
@@ -387,18 +390,27 @@ fn zeros_impl(
         real: vec![],
         at_origin: 0,
     };
-    for z in zs {
-        if z.im < 0.0 && z.im.abs() > 1e-9 * z.norm() {
-            continue; // the conjugate of an upper-half-plane zero
-        }
+    // The conjugate of an upper-half-plane zero is skipped.
+    let zs: Vec<C64> = zs
+        .into_iter()
+        .filter(|z| !(z.im < 0.0 && z.im.abs() > 1e-9 * z.norm()))
+        .collect();
+    // Every zero is checked on the second-order form: one LU when its residual is already at
+    // rounding level, Newton's method otherwise. Each zero's polish is independent of the
+    // others (an O(n³) LU each: most of the work at n = 200), so they run over rayon's pool;
+    // the results are collected in the eigensolver's order, whatever the thread count.
+    let refined: Vec<Refined> = zs
+        .par_iter()
+        .map(|&z| {
+            if z.norm() <= origin_tol || (n_rigid > 0 && z.norm() <= debris_tol) {
+                Refined::Origin
+            } else {
+                refine(r, output, input, z, !polish_all)
+            }
+        })
+        .collect();
+    for (z, refined) in zs.into_iter().zip(refined) {
         let pair = z.im.abs() > 1e-9 * z.norm();
-        let refined = if z.norm() <= origin_tol || (n_rigid > 0 && z.norm() <= debris_tol) {
-            Refined::Origin
-        } else {
-            // Every zero is checked on the second-order form: one LU when its residual is
-            // already at rounding level, Newton's method otherwise.
-            refine(r, output, input, z, !polish_all)
-        };
         let z = match refined {
             Refined::Origin => {
                 out.at_origin += if pair { 2 } else { 1 };

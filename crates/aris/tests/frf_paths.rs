@@ -734,3 +734,72 @@ fn proportional_chain_takes_the_proportional_form() {
         assert!(frf.method.reason.contains(want), "{}", frf.method.reason);
     }
 }
+
+/// The small path's blocks and chunks: a 3-coordinate chain whose first diagonal entry
+/// `k_g + k_ab − ω²m_a` vanishes (to rounding) at 10 Hz while Z stays regular (det ≈ −k_ab²),
+/// so the unpivoted LDLᵀ's growth guard refuses that lane and the pivoted direct path
+/// recomputes it inside an otherwise accepted block. 10 Hz is placed at lanes 3, 4 and 7 of
+/// blocks in the first chunk, the second chunk (past 4096 points) and the tail block (a sweep
+/// of 2·4096 + 3·8 + 5 points, so the last block has 5 lanes); 10 channels (5 outputs × 2
+/// inputs: more channels than the kernel keeps on its stack). Every value equals the
+/// reference to 1e-9 of the channel's size, serial and parallel bit for bit.
+#[test]
+fn small_path_refused_lanes_tail_blocks_and_many_channels() {
+    let mut lm = LinearModel::new();
+    let a = lm.coordinate("a");
+    let b = lm.coordinate("b");
+    let c = lm.coordinate("c");
+    let w0 = TAU * 10.0;
+    let k_ab = 3.0e3;
+    let parts = [
+        ("ma", ElementKind::Inertia(1.0), vec![(a, 1.0)]),
+        ("mb", ElementKind::Inertia(0.4), vec![(b, 1.0)]),
+        ("mc", ElementKind::Inertia(2.5), vec![(c, 1.0)]),
+        ("kg", ElementKind::Spring(w0 * w0 - k_ab), vec![(a, 1.0)]),
+        ("kab", ElementKind::Spring(k_ab), vec![(a, 1.0), (b, -1.0)]),
+        ("kbc", ElementKind::Spring(8.0e3), vec![(b, 1.0), (c, -1.0)]),
+        ("kc", ElementKind::Spring(2.0e4), vec![(c, 1.0)]),
+        ("cbc", ElementKind::Damper(4.0), vec![(b, 1.0), (c, -1.0)]),
+        ("cc", ElementKind::Damper(9.0), vec![(c, 1.0)]),
+    ];
+    for (name, kind, on) in parts {
+        lm.add(Element::new(name, kind, on)).unwrap();
+    }
+    for (name, q) in [("fa", a), ("fc", c)] {
+        lm.add_input(Input {
+            name: name.into(),
+            on: vec![(q, 1.0)],
+        })
+        .unwrap();
+    }
+    for (name, q, quantity) in [
+        ("da", a, Quantity::Displacement),
+        ("db", b, Quantity::Displacement),
+        ("dc", c, Quantity::Displacement),
+        ("vb", b, Quantity::Velocity),
+        ("ac", c, Quantity::Acceleration),
+    ] {
+        lm.add_output(Output::of(name, "", quantity, vec![(q, 1.0)]))
+            .unwrap();
+    }
+    let n = 2 * 4096 + 3 * 8 + 5;
+    let mut hz = aris::frf::sweep(0.5, 80.0, n, false).unwrap();
+    for k in [3, 4 + 8 * 100, 4096 + 8 * 7 + 7, n - 2] {
+        hz[k] = 10.0;
+    }
+    let pairs: Vec<(usize, usize)> = (0..5).flat_map(|o| [(o, 0), (o, 1)]).collect();
+    for method in [Method::Small, Method::Auto] {
+        assert_eq!(check_path(&lm, &pairs, &hz, method), Path::SmallDirect);
+        let par = FrfOptions {
+            method,
+            ..FrfOptions::default()
+        };
+        let ser = FrfOptions {
+            parallel: false,
+            ..par.clone()
+        };
+        let x = frequency_response_with(&lm, &pairs, &hz, &par).unwrap();
+        let y = frequency_response_with(&lm, &pairs, &hz, &ser).unwrap();
+        assert_eq!(x, y);
+    }
+}

@@ -5,7 +5,7 @@ use rayon::prelude::*;
 
 use super::direct::{DirectPlan, Row};
 use super::modal::ModalPlan;
-use super::small::{SmallPlan, LANES, MAX_N};
+use super::small::{SmallPlan, MAX_N};
 use super::{Channel, FrequencyResponse, C64};
 use crate::error::{Error, Result};
 use crate::system::{LinearModel, Reduced};
@@ -345,15 +345,21 @@ impl FrfPlan {
                 expected: "finite frequencies".into(),
             });
         }
+        let nf = frequencies_hz.len();
         for v in out.iter_mut() {
             v.clear();
-            v.resize(frequencies_hz.len(), C64::new(0.0, 0.0));
+            if self.parallel && nf > CHUNK {
+                // Fresh pages are faulted in and zeroed on both threads (a 1e6-point channel
+                // is 16 MB: serially that was a fifth of a small-path sweep).
+                v.par_extend(rayon::iter::repeat_n(C64::new(0.0, 0.0), nf));
+            } else {
+                v.resize(nf, C64::new(0.0, 0.0));
+            }
         }
         self.run(&self.kind, frequencies_hz, out)?;
         let Kind::Modal(m) = &self.kind else {
             return Ok(self.used.clone());
         };
-        let nf = frequencies_hz.len();
         if nf == 0 {
             return Ok(self.used.clone());
         }
@@ -452,24 +458,12 @@ impl FrfPlan {
                 }
             }
             Kind::Small(s) => {
-                let mut hb = vec![C64::new(0.0, 0.0); nch * LANES];
-                let mut w = [0.0; LANES];
-                for (b, fb) in freqs.chunks(LANES).enumerate() {
-                    for (l, &f) in fb.iter().enumerate() {
-                        w[l] = tau * f;
-                    }
-                    let bad = s.eval_block(&w[..fb.len()], &mut hb);
-                    for (l, &f) in fb.iter().enumerate() {
-                        let p = b * LANES + l;
-                        if bad[l] {
-                            self.direct.eval_point(&mut wk, tau * f, &mut hp)?;
-                        } else {
-                            for ch in 0..nch {
-                                hp[ch] = hb[ch * LANES + l];
-                            }
-                        }
-                        self.store(out, p, f, &hp)?;
-                    }
+                let omega: Vec<f64> = freqs.iter().map(|&f| tau * f).collect();
+                let mut refused = Vec::new();
+                s.eval_chunk(&omega, out, &mut refused);
+                for p in refused {
+                    self.direct.eval_point(&mut wk, omega[p], &mut hp)?;
+                    self.store(out, p, freqs[p], &hp)?;
                 }
             }
         }
@@ -509,8 +503,14 @@ impl FrfPlan {
                 values,
             })
             .collect();
+        let mut freqs = Vec::with_capacity(frequencies_hz.len());
+        if self.parallel && frequencies_hz.len() > CHUNK {
+            freqs.par_extend(frequencies_hz.par_iter().copied());
+        } else {
+            freqs.extend_from_slice(frequencies_hz);
+        }
         Ok(FrequencyResponse {
-            frequencies_hz: frequencies_hz.to_vec(),
+            frequencies_hz: freqs,
             channels,
             method,
         })

@@ -42,15 +42,25 @@
 //! | input: `u = L⁻¹b`, `t = D⁻¹u` | 8S + 6n |
 //! | output: `y(ω)`, `g = L⁻¹y`, `h = gᵀt` | 3n + 8S + 8n |
 //!
-//! n = 3: 28 + 68 + 33 + 42 + 57 = **228 flops and 3 divisions per point** (no FMA: the
-//! kernel avoids `mul_add` so its result is the same on every instruction set); each further
-//! channel on the same input adds 11n + 8S (57 at n = 3).
+//! n = 3: 28 + 68 + 33 + 42 + 57 = **228 flops and 3 divisions per point**; the complex
+//! multiply–subtracts of the updates and substitutions, the dot product and `k − ω²m` are
+//! fused (`mul_add`: an FMA is correctly rounded, so the result is the same bit for bit on
+//! every instruction set — with FMA hardware or through libm's `fma` on the baseline); each
+//! further channel on the same input adds 11n + 8S (57 at n = 3).
+//!
+//! **Speed** (measured; `frf_speed` / `workloads`, and BENCHMARKS.md): the loop over blocks
+//! runs inside pulp's instruction-set dispatch (so the kernel is compiled for AVX-512 where
+//! available: a closure would be compiled for the baseline and merely called), and
+//! [`LANES`] = 16 frequencies per block (two AVX-512 registers per scalar of the algorithm):
+//! the three pivots' reciprocals are a dependent chain of divisions, and two independent
+//! registers per operation hide their latency (16 lanes were ~1.3× 8 lanes per CPU-second
+//! in a side-by-side run, FMA another ~1.15×).
 
 use super::direct::Row;
 use super::C64;
 
-/// Frequencies evaluated together (AVX-512 holds 8 doubles).
-pub(crate) const LANES: usize = 8;
+/// Frequencies evaluated together (two AVX-512 registers of 8 doubles per scalar).
+pub(crate) const LANES: usize = 16;
 /// Largest reduced size handled here.
 pub(crate) const MAX_N: usize = 8;
 
@@ -110,33 +120,115 @@ impl SmallPlan {
         }
     }
 
-    /// Evaluates `omega.len()` (≤ [`LANES`]) frequencies: `h[ch * LANES + lane]`; returns a
-    /// mask of lanes the guard refused (to be recomputed by the direct path).
-    pub fn eval_block(&self, omega: &[f64], h: &mut [C64]) -> [bool; LANES] {
-        debug_assert!(!omega.is_empty() && omega.len() <= LANES);
-        // Pad with the last frequency: every lane then runs the same code on a valid point,
-        // and a point's result does not depend on its neighbours.
-        let mut w = [omega[omega.len() - 1]; LANES];
-        w[..omega.len()].copy_from_slice(omega);
-        let arch = pulp::Arch::new();
-        match self.n {
-            1 => arch.dispatch(|| kernel::<1>(self, &w, h)),
-            2 => arch.dispatch(|| kernel::<2>(self, &w, h)),
-            3 => arch.dispatch(|| kernel::<3>(self, &w, h)),
-            4 => arch.dispatch(|| kernel::<4>(self, &w, h)),
-            5 => arch.dispatch(|| kernel::<5>(self, &w, h)),
-            6 => arch.dispatch(|| kernel::<6>(self, &w, h)),
-            7 => arch.dispatch(|| kernel::<7>(self, &w, h)),
-            _ => arch.dispatch(|| kernel::<8>(self, &w, h)),
+    /// Evaluates every frequency of `omega` (rad/s) into `out[ch][p]` (each slice at least
+    /// `omega.len()` long), [`LANES`] at a time, inside one instruction-set dispatch (so the
+    /// kernel is inlined into the loop over blocks with its size known); the indices of the
+    /// points the guard refused are appended to `refused` (their `out` values are meaningless
+    /// and must be recomputed by the direct path).
+    pub fn eval_chunk(&self, omega: &[f64], out: &mut [&mut [C64]], refused: &mut Vec<usize>) {
+        debug_assert!(out.len() == self.channels.len());
+        debug_assert!(out.iter().all(|o| o.len() >= omega.len()));
+        let op = Chunk {
+            p: self,
+            omega,
+            out,
+            refused,
+        };
+        // The op's `with_simd` is `#[inline(always)]` down to the kernel, so the whole loop is
+        // compiled inside pulp's target-feature function (AVX-512 / AVX2 / baseline). A
+        // closure would not do: its body is a separate function, compiled for the baseline
+        // instruction set, that the dispatch merely calls.
+        pulp::Arch::new().dispatch(op);
+    }
+}
+
+/// One chunk's evaluation as a pulp operation (see [`SmallPlan::eval_chunk`]).
+struct Chunk<'a, 'b, 'c> {
+    p: &'a SmallPlan,
+    omega: &'a [f64],
+    out: &'b mut [&'c mut [C64]],
+    refused: &'b mut Vec<usize>,
+}
+
+impl pulp::WithSimd for Chunk<'_, '_, '_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let Chunk {
+            p,
+            omega,
+            out,
+            refused,
+        } = self;
+        match p.n {
+            1 => chunk::<1>(p, omega, out, refused),
+            2 => chunk::<2>(p, omega, out, refused),
+            3 => chunk::<3>(p, omega, out, refused),
+            4 => chunk::<4>(p, omega, out, refused),
+            5 => chunk::<5>(p, omega, out, refused),
+            6 => chunk::<6>(p, omega, out, refused),
+            7 => chunk::<7>(p, omega, out, refused),
+            _ => chunk::<8>(p, omega, out, refused),
         }
     }
 }
 
-/// One block of LANES frequencies for a reduced size N. Every operation is a loop over the
-/// lanes (same code per lane, so a point's value never depends on its block), no `mul_add`
-/// (the result is the same bit for bit whatever the instruction set).
+/// The loop over blocks of [`LANES`] frequencies (inlined into the dispatch's target-feature
+/// context): full blocks store straight into the output, the tail block through a buffer.
 #[inline(always)]
-fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [C64]) -> [bool; LANES] {
+fn chunk<const N: usize>(
+    p: &SmallPlan,
+    omega: &[f64],
+    out: &mut [&mut [C64]],
+    refused: &mut Vec<usize>,
+) {
+    let nch = p.channels.len();
+    let mut hb = [[C64::new(0.0, 0.0); LANES]; MAX_CHANNELS_INLINE];
+    let mut heap: Vec<[C64; LANES]> = Vec::new();
+    if nch > MAX_CHANNELS_INLINE {
+        heap.resize(nch, [C64::new(0.0, 0.0); LANES]);
+    }
+    for (b, wb) in omega.chunks(LANES).enumerate() {
+        let p0 = b * LANES;
+        // Pad with the last frequency: every lane then runs the same code on a valid point,
+        // and a point's result does not depend on its neighbours.
+        let mut w = [wb[wb.len() - 1]; LANES];
+        w[..wb.len()].copy_from_slice(wb);
+        let h = if nch > MAX_CHANNELS_INLINE {
+            &mut heap[..]
+        } else {
+            &mut hb[..nch]
+        };
+        let bad = kernel::<N>(p, &w, h);
+        if wb.len() == LANES {
+            for (o, hc) in out.iter_mut().zip(h.iter()) {
+                o[p0..p0 + LANES].copy_from_slice(hc);
+            }
+        } else {
+            for (o, hc) in out.iter_mut().zip(h.iter()) {
+                o[p0..p0 + wb.len()].copy_from_slice(&hc[..wb.len()]);
+            }
+        }
+        if bad != 0 {
+            for l in 0..wb.len() {
+                if bad & (1 << l) != 0 {
+                    refused.push(p0 + l);
+                }
+            }
+        }
+    }
+}
+
+/// Channels whose block results live on the stack in [`chunk`] (more go to one allocation).
+const MAX_CHANNELS_INLINE: usize = 8;
+
+/// One block of LANES frequencies for a reduced size N: `h[ch][lane]`; returns the mask of
+/// refused lanes (bit l: lane l). Every operation is a loop over the
+/// lanes (same code per lane, so a point's value never depends on its block); `mul_add` is
+/// exact-rounded, so the result is the same bit for bit whatever the instruction set.
+#[inline(always)]
+fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [[C64; LANES]]) -> u32 {
     let zero = [0.0; LANES];
     let mut w2 = zero;
     for l in 0..LANES {
@@ -150,7 +242,7 @@ fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [C64]) -> [bool; LANES] 
             let t = tri(N, i, j);
             let (k, m, c) = (p.k[t], p.m[t], p.c[t]);
             for l in 0..LANES {
-                sr[i][j][l] = k - w2[l] * m;
+                sr[i][j][l] = (-w2[l]).mul_add(m, k);
                 si[i][j][l] = w[l] * c;
             }
         }
@@ -172,8 +264,8 @@ fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [C64]) -> [bool; LANES] 
                 for l in 0..LANES {
                     let (ar, ai) = (sr[i][k][l], si[i][k][l]);
                     let (br, bi) = (lr[j][k][l], li[j][k][l]);
-                    sr[i][j][l] -= ar * br - ai * bi;
-                    si[i][j][l] -= ar * bi + ai * br;
+                    sr[i][j][l] = ai.mul_add(bi, (-ar).mul_add(br, sr[i][j][l]));
+                    si[i][j][l] = (-ai).mul_add(br, (-ar).mul_add(bi, si[i][j][l]));
                 }
             }
         }
@@ -210,8 +302,8 @@ fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [C64]) -> [bool; LANES] 
             for k in 0..i {
                 for l in 0..LANES {
                     let (ar, ai) = (lr[i][k][l], li[i][k][l]);
-                    ur[i][l] -= ar * ur[k][l] - ai * ui[k][l];
-                    ui[i][l] -= ar * ui[k][l] + ai * ur[k][l];
+                    ur[i][l] = ai.mul_add(ui[k][l], (-ar).mul_add(ur[k][l], ur[i][l]));
+                    ui[i][l] = (-ai).mul_add(ur[k][l], (-ar).mul_add(ui[k][l], ui[i][l]));
                 }
             }
         }
@@ -240,16 +332,16 @@ fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [C64]) -> [bool; LANES] 
                 for k in 0..i {
                     for l in 0..LANES {
                         let (ar, ai) = (lr[i][k][l], li[i][k][l]);
-                        gr[i][l] -= ar * gr[k][l] - ai * gi[k][l];
-                        gi[i][l] -= ar * gi[k][l] + ai * gr[k][l];
+                        gr[i][l] = ai.mul_add(gi[k][l], (-ar).mul_add(gr[k][l], gr[i][l]));
+                        gi[i][l] = (-ai).mul_add(gr[k][l], (-ar).mul_add(gi[k][l], gi[i][l]));
                     }
                 }
                 for l in 0..LANES {
-                    hr[l] += gr[i][l] * tr[i][l] - gi[i][l] * ti[i][l];
-                    hi[l] += gr[i][l] * ti[i][l] + gi[i][l] * tr[i][l];
+                    hr[l] = (-gi[i][l]).mul_add(ti[i][l], gr[i][l].mul_add(tr[i][l], hr[l]));
+                    hi[l] = gi[i][l].mul_add(tr[i][l], gr[i][l].mul_add(ti[i][l], hi[l]));
                 }
             }
-            let out = &mut h[ch * LANES..ch * LANES + LANES];
+            let out = &mut h[ch];
             for l in 0..LANES {
                 out[l] = C64::new(hr[l], hi[l]);
                 let fin = hr[l].is_finite() && hi[l].is_finite();
@@ -257,9 +349,9 @@ fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [C64]) -> [bool; LANES] 
             }
         }
     }
-    let mut mask = [false; LANES];
+    let mut mask = 0;
     for l in 0..LANES {
-        mask[l] = bad[l] != 0.0;
+        mask |= u32::from(bad[l] != 0.0) << l;
     }
     mask
 }

@@ -75,7 +75,9 @@ pub(super) fn column_major(m: &DMatrix<f64>) -> Vec<f64> {
 
 /// Index of the first non-finite value in `s`, offset by `base`, unless one is known already.
 pub(super) fn note_non_finite(s: &[f64], base: usize, first: &mut Option<usize>) {
-    if first.is_none() && !s.iter().all(|v| v.is_finite()) {
+    // A branch-free reduction (vectorised: one compare per lane), not a short-circuiting
+    // `all`, which compiles to a branch per sample: this pass touches every output sample.
+    if first.is_none() && !s.iter().fold(true, |ok, v| ok & v.is_finite()) {
         *first = s.iter().position(|v| !v.is_finite()).map(|k| base + k);
     }
 }
