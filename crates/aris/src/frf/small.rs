@@ -1,7 +1,8 @@
 //! The small-system path (reduced size n ≤ 8, the paper's rigs have 3–6): an unpivoted
 //! complex-symmetric LDLᵀ of `Z = K − ω²M + iωC`, [`LANES`] frequencies at a time in a
 //! structure-of-arrays layout (each scalar of the algorithm is a `[f64; LANES]`, one lane per
-//! frequency), which the compiler vectorises; fixed-size stack arrays, no allocation.
+//! frequency), which the compiler vectorises; fixed-size stack arrays, no allocation (beyond
+//! one per chunk of frequencies for the ω's, and one for more than 8 channels).
 //!
 //! Z is complex *symmetric* (`Zᵀ = Z`, not Hermitian), so `Z = L D Lᵀ` and for one output row
 //! `y(ω) = d + iωv − ω²a` and one input column b
@@ -53,8 +54,8 @@
 //! available: a closure would be compiled for the baseline and merely called), and
 //! [`LANES`] = 16 frequencies per block (two AVX-512 registers per scalar of the algorithm):
 //! the three pivots' reciprocals are a dependent chain of divisions, and two independent
-//! registers per operation hide their latency (16 lanes were ~1.3× 8 lanes per CPU-second
-//! in a side-by-side run, FMA another ~1.15×).
+//! registers per operation hide their latency (in one process, one thread, per CPU-second:
+//! 16 lanes ~1.5× 8 lanes, FMA another ~1.2×; together ~1.8× the unfused 8-lane kernel).
 
 use super::direct::Row;
 use super::C64;
