@@ -356,9 +356,28 @@ fn sensitivity_study_ranks_the_parameters_and_refuses_inexact_metrics() {
         dir.path(),
         "kind = \"sensitivity\"\nmetrics = [\"antiresonance_undamped_hz\", \"peak_transmissibility\"]\n",
     );
-    bad(
+    // Every metric has an exact sensitivity, a system's per-axis ones too (nodal tangent).
+    let ok = |args: &[&str], needle: &str| {
+        let out = aris().args(args).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(text.contains(needle), "{args:?}: `{needle}` not in: {text}");
+    };
+    ok(
         &["study", &ex("braun1980-hydraulic.toml"), &st],
-        &["study.toml:2:", "metrics[2]", "no exact sensitivity"],
+        "peak_transmissibility",
+    );
+    let st = study_file(
+        dir.path(),
+        "kind = \"sensitivity\"\nmetrics = [\"isolation.fz.4P\"]\nparameters = [\"gearbox.mass\", \"isolator.front_left.k_d\"]\n",
+    );
+    ok(
+        &["study", &ex("five-axis-system.toml"), &st],
+        "isolator.front_left.k_d",
     );
 }
 

@@ -85,7 +85,8 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use crate::error::{Error, Result};
 use crate::isolator::Isolator;
-use crate::system::{Combination, Element, ElementKind, Input, LinearModel, Output, Quantity};
+use crate::system::{Combination, ElementKind, LinearModel};
+use crate::tangent::{CombinationOf, ElementSink, Part, Scalar};
 
 /// A rigid body's mass properties.
 #[derive(Debug, Clone, PartialEq)]
@@ -193,6 +194,57 @@ pub struct NodalSystem {
     pub isolators: Vec<PlacedIsolator>,
 }
 
+/// The values of a [`NodalSystem`] a study parameter can move, over the builder's scalar `T`
+/// (`f64` for the model, a dual number for its tangent, [`crate::tangent`]); the geometry
+/// (points, axes, inertia tensors, mode shapes) stays the system's `f64`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodalValues<T> {
+    /// Gearbox mass, kg.
+    pub gearbox_mass: T,
+    /// Fuselage mass, kg (unused for a fixed fuselage).
+    pub fuselage_mass: T,
+    /// Per elastic mode.
+    pub modes: Vec<ModeValues<T>>,
+    /// Per placed isolator, in order.
+    pub links: Vec<LinkValues<T>>,
+}
+
+/// An elastic mode's values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModeValues<T> {
+    /// Natural frequency, Hz.
+    pub frequency_hz: T,
+    /// Modal damping ratio.
+    pub damping_ratio: T,
+    /// Modal mass, kg.
+    pub modal_mass: T,
+}
+
+/// A placed isolator's values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkValues<T> {
+    /// The isolator or strut.
+    pub link: LinkOf<T>,
+    /// Quasi-hinge lateral stiffness, N/m.
+    pub hinge_lateral: T,
+    /// Quasi-hinge bending stiffness, N·m/rad.
+    pub hinge_bending: T,
+}
+
+/// [`Link`] over a scalar `T`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LinkOf<T> {
+    /// One of the paper's isolators.
+    Isolator(Isolator<T>),
+    /// A plain axial spring (N/m) and damper (N·s/m).
+    Strut {
+        /// Axial stiffness, N/m.
+        k: T,
+        /// Axial damping, N·s/m.
+        c: T,
+    },
+}
+
 /// Relative tolerance of the grounding check ([`NodalSystem::grounding_check`]). The
 /// rigid-body motions are O(1) (unit translations and rotations, arms of metres) and every
 /// checked row is a unit vector, so a strain-free row evaluates to rounding, about
@@ -293,7 +345,7 @@ struct BodyCoords {
 }
 
 impl BodyCoords {
-    fn add(m: &mut LinearModel, prefix: &str, cg: Vector3<f64>) -> Self {
+    fn add<T, S: ElementSink<T>>(m: &mut S, prefix: &str, cg: Vector3<f64>) -> Self {
         let u = ["ux", "uy", "uz"].map(|s| m.coordinate(&format!("{prefix}.{s}")));
         let r = ["rx", "ry", "rz"].map(|s| m.coordinate(&format!("{prefix}.{s}")));
         Self { u, r, cg }
@@ -316,22 +368,33 @@ impl BodyCoords {
     }
 }
 
-fn add_body(m: &mut LinearModel, name: &str, body: &RigidBody, c: &BodyCoords) -> Result<()> {
+/// A geometric (f64) combination as a combination of the builder's scalar (exact: `T::from`).
+fn lift<T: Scalar>(c: Combination) -> CombinationOf<T> {
+    c.into_iter().map(|(i, a)| (i, T::from(a))).collect()
+}
+
+fn add_body<T: Scalar, S: ElementSink<T>>(
+    m: &mut S,
+    name: &str,
+    mass: T,
+    body: &RigidBody,
+    c: &BodyCoords,
+) -> Result<()> {
     for k in 0..3 {
-        m.add(Element::new(
+        m.element(
             format!("{name}.mass"),
-            ElementKind::Inertia(body.mass),
-            vec![(c.u[k], 1.0)],
-        ))?;
+            Part::Inertia(mass),
+            vec![(c.u[k], T::one())],
+        )?;
     }
     let eig = body.inertia.symmetric_eigen();
     for k in 0..3 {
         let v = eig.eigenvectors.column(k);
-        m.add(Element::new(
+        m.element(
             format!("{name}.inertia"),
-            ElementKind::Inertia(eig.eigenvalues[k].max(0.0)),
-            (0..3).map(|i| (c.r[i], v[i])).collect(),
-        ))?;
+            Part::Inertia(T::from(eig.eigenvalues[k].max(0.0))),
+            (0..3).map(|i| (c.r[i], T::from(v[i]))).collect(),
+        )?;
     }
     Ok(())
 }
@@ -546,46 +609,53 @@ impl NodalSystem {
         c
     }
 
-    fn bodies(&self, m: &mut LinearModel) -> Result<(BodyCoords, Option<BodyCoords>, Vec<usize>)> {
+    fn bodies<T: Scalar, S: ElementSink<T>>(
+        &self,
+        v: &NodalValues<T>,
+        m: &mut S,
+    ) -> Result<(BodyCoords, Option<BodyCoords>, Vec<usize>)> {
         let g = BodyCoords::add(m, "gearbox", self.gearbox.body.cg);
-        add_body(m, "gearbox", &self.gearbox.body, &g)?;
+        add_body(m, "gearbox", v.gearbox_mass, &self.gearbox.body, &g)?;
         let f = if self.fuselage.fixed {
             None
         } else {
             let f = BodyCoords::add(m, "fuselage", self.fuselage.body.cg);
-            add_body(m, "fuselage", &self.fuselage.body, &f)?;
+            add_body(m, "fuselage", v.fuselage_mass, &self.fuselage.body, &f)?;
             Some(f)
         };
         let mut q = Vec::new();
         if f.is_some() {
-            for (j, mode) in self.fuselage.modes.iter().enumerate() {
+            for (j, mode) in v.modes.iter().enumerate() {
                 let qj = m.coordinate(&format!("fuselage.q{}", j + 1));
-                let w = 2.0 * std::f64::consts::PI * mode.frequency_hz;
+                // ω = 2π f, k = m ω², c = 2 ζ ω m (each product in the f64 model's order).
+                let w = mode.frequency_hz * (2.0 * std::f64::consts::PI);
                 let name = format!("fuselage.mode{}", j + 1);
-                m.add(Element::new(
+                let one = vec![(qj, T::one())];
+                m.element(
                     format!("{name}.modal_mass"),
-                    ElementKind::Inertia(mode.modal_mass),
-                    vec![(qj, 1.0)],
-                ))?;
-                m.add(Element::new(
+                    Part::Inertia(mode.modal_mass),
+                    one.clone(),
+                )?;
+                m.element(
                     format!("{name}.stiffness"),
-                    ElementKind::Spring(mode.modal_mass * w * w),
-                    vec![(qj, 1.0)],
-                ))?;
-                m.add(Element::new(
+                    Part::Spring(mode.modal_mass * w * w),
+                    one.clone(),
+                )?;
+                m.element(
                     format!("{name}.damping"),
-                    ElementKind::Damper(2.0 * mode.damping_ratio * w * mode.modal_mass),
-                    vec![(qj, 1.0)],
-                ))?;
+                    Part::Damper(mode.damping_ratio * 2.0 * w * mode.modal_mass),
+                    one,
+                )?;
                 q.push(qj);
             }
         }
         Ok((g, f, q))
     }
 
-    fn hub_inputs_and_outputs(
+    fn hub_inputs_and_outputs<T: Scalar, S: ElementSink<T>>(
         &self,
-        m: &mut LinearModel,
+        v: &NodalValues<T>,
+        m: &mut S,
         g: &BodyCoords,
         f: &Option<BodyCoords>,
         q: &[usize],
@@ -596,52 +666,88 @@ impl NodalSystem {
             let mom = arm.cross(&AXES[k]);
             let mut on: Combination = vec![(g.u[k], 1.0)];
             on.extend((0..3).filter(|&i| mom[i] != 0.0).map(|i| (g.r[i], mom[i])));
-            m.add_input(Input {
-                name: HUB_INPUTS[k].into(),
-                on,
-            })?;
+            m.input(HUB_INPUTS[k], lift(on))?;
         }
         for k in 0..3 {
-            m.add_input(Input {
-                name: HUB_INPUTS[3 + k].into(),
-                on: vec![(g.r[k], 1.0)],
-            })?;
+            m.input(HUB_INPUTS[3 + k], vec![(g.r[k], T::one())])?;
         }
         if let Some(f) = f {
             let b = &self.fuselage.body;
+            let acc = |m: &mut S, name: &str, unit: &str, on: CombinationOf<T>| {
+                m.output(name, unit, vec![], vec![], on)
+            };
             for k in 0..3 {
-                m.add_output(Output::of(
+                acc(
+                    m,
                     FUSELAGE_OUTPUTS[k],
                     "N/load",
-                    Quantity::Acceleration,
-                    vec![(f.u[k], b.mass)],
-                ))?;
+                    vec![(f.u[k], v.fuselage_mass)],
+                )?;
             }
             for k in 0..3 {
                 let on: Combination = (0..3)
                     .map(|i| (f.r[i], b.inertia[(k, i)]))
                     .filter(|&(_, a)| a != 0.0)
                     .collect();
-                m.add_output(Output::of(
-                    FUSELAGE_OUTPUTS[3 + k],
-                    "N m/load",
-                    Quantity::Acceleration,
-                    on,
-                ))?;
+                acc(m, FUSELAGE_OUTPUTS[3 + k], "N m/load", lift(on))?;
             }
             for p in &self.fuselage.points {
                 for (k, ax) in ["ax", "ay", "az"].iter().enumerate() {
                     let on = self.fuselage_along(&Some(*f), q, &p.name, &p.position, &AXES[k]);
-                    m.add_output(Output::of(
-                        format!("{}.{ax}", p.name),
-                        "m/s²/load",
-                        Quantity::Acceleration,
-                        on,
-                    ))?;
+                    acc(m, &format!("{}.{ax}", p.name), "m/s²/load", lift(on))?;
                 }
             }
         }
         Ok(())
+    }
+
+    /// The values of this system that a study parameter can move ([`NodalValues`]), each
+    /// as `f(path, value)` with its parameter path as [`crate::params`] names it
+    /// (`gearbox.mass`, `fuselage.mode.2.frequency_hz`, `isolator.front_left.k_d`,
+    /// `isolator.front_left.hinge_lateral_stiffness`, a strut's `isolator.NAME.k`, …):
+    /// `f64` values give the model, dual numbers seeded on one path its tangent.
+    pub fn values_map<T>(&self, f: impl Fn(&str, f64) -> T) -> NodalValues<T> {
+        NodalValues {
+            gearbox_mass: f("gearbox.mass", self.gearbox.body.mass),
+            fuselage_mass: f("fuselage.mass", self.fuselage.body.mass),
+            modes: self
+                .fuselage
+                .modes
+                .iter()
+                .enumerate()
+                .map(|(j, m)| {
+                    let key = |k: &str| format!("fuselage.mode.{}.{k}", j + 1);
+                    ModeValues {
+                        frequency_hz: f(&key("frequency_hz"), m.frequency_hz),
+                        damping_ratio: f(&key("damping_ratio"), m.damping_ratio),
+                        modal_mass: f(&key("modal_mass"), m.modal_mass),
+                    }
+                })
+                .collect(),
+            links: self
+                .isolators
+                .iter()
+                .map(|iso| {
+                    let key = |k: &str| format!("isolator.{}.{k}", iso.name);
+                    LinkValues {
+                        link: match &iso.link {
+                            Link::Isolator(i) => LinkOf::Isolator(i.map(|k, v| f(&key(k), v))),
+                            Link::Strut { k, c } => LinkOf::Strut {
+                                k: f(&key("k"), *k),
+                                c: f(&key("c"), *c),
+                            },
+                        },
+                        hinge_lateral: f(&key("hinge_lateral_stiffness"), iso.hinge_lateral),
+                        hinge_bending: f(&key("hinge_bending_stiffness"), iso.hinge_bending),
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    /// The system's own values ([`NodalSystem::values_map`] with `f64`).
+    pub fn values(&self) -> NodalValues<f64> {
+        self.values_map(|_, v| v)
     }
 
     /// The assembled linear model: coordinates, elements, the six hub-load inputs, the six
@@ -649,22 +755,38 @@ impl NodalSystem {
     pub fn model(&self) -> Result<LinearModel> {
         self.validate()?;
         let mut m = LinearModel::new();
-        let (g, f, q) = self.bodies(&mut m)?;
-        for iso in &self.isolators {
+        self.build(&self.values(), &mut m)?;
+        if !self.fuselage.fixed {
+            self.grounding_check(&m)?;
+        }
+        Ok(m)
+    }
+
+    /// [`NodalSystem::model`]'s assembly with the values `v` (this system's geometry, its
+    /// values or their tangent) into any element sink, without validation and the grounding
+    /// check (run by `model()` on the `f64` model: a geometric property, the same for every
+    /// value). `v` must come from this system's [`NodalSystem::values_map`].
+    pub fn build<T: Scalar, S: ElementSink<T>>(&self, v: &NodalValues<T>, m: &mut S) -> Result<()> {
+        assert_eq!(v.links.len(), self.isolators.len(), "values of this system");
+        let (g, f, q) = self.bodies(v, m)?;
+        for (iso, lv) in self.isolators.iter().zip(&v.links) {
             let p = format!("{}.", iso.name);
             let zr = m.coordinate(&format!("{p}z_r"));
             let zf = m.coordinate(&format!("{p}z_f"));
             let n = iso.line_axis();
             // Ideal quasi-hinges: z_R = n·u_g(a), z_F = n·u_f(b), exactly.
-            m.add(Element::new(
+            m.element(
                 format!("{p}hinge_r"),
-                ElementKind::Rigid,
-                join(&vec![(zr, 1.0)], &negate(&g.along(&iso.gearbox_point, &n))),
-            ))?;
-            m.add(Element::new(
+                Part::Rigid,
+                lift(join(
+                    &vec![(zr, 1.0)],
+                    &negate(&g.along(&iso.gearbox_point, &n)),
+                )),
+            )?;
+            m.element(
                 format!("{p}hinge_f"),
-                ElementKind::Rigid,
-                join(
+                Part::Rigid,
+                lift(join(
                     &vec![(zf, 1.0)],
                     &negate(&self.fuselage_along(
                         &f,
@@ -673,26 +795,19 @@ impl NodalSystem {
                         &iso.fuselage_point,
                         &n,
                     )),
-                ),
-            ))?;
-            match &iso.link {
-                Link::Isolator(Isolator::Mechanical(mech)) => {
-                    mech.add_to(&mut m, &p, zr, zf)?;
+                )),
+            )?;
+            match &lv.link {
+                LinkOf::Isolator(Isolator::Mechanical(mech)) => {
+                    mech.build(m, &p, zr, zf)?;
                 }
-                Link::Isolator(Isolator::Hydraulic(h)) => {
-                    h.add_to(&mut m, &p, zr, zf)?;
+                LinkOf::Isolator(Isolator::Hydraulic(h)) => {
+                    h.build(m, &p, zr, zf)?;
                 }
-                Link::Strut { k, c } => {
-                    m.add(Element::new(
-                        format!("{p}k"),
-                        ElementKind::Spring(*k),
-                        vec![(zr, 1.0), (zf, -1.0)],
-                    ))?;
-                    m.add(Element::new(
-                        format!("{p}c"),
-                        ElementKind::Damper(*c),
-                        vec![(zr, 1.0), (zf, -1.0)],
-                    ))?;
+                LinkOf::Strut { k, c } => {
+                    let rel = vec![(zr, T::one()), (zf, -T::one())];
+                    m.element(format!("{p}k"), Part::Spring(*k), rel.clone())?;
+                    m.element(format!("{p}c"), Part::Damper(*c), rel)?;
                 }
             }
             // Stiff quasi-hinges (module docs): a bushing across the axis at the strut's
@@ -700,7 +815,7 @@ impl NodalSystem {
             let (t1, t2) = cross_axes(&n);
             let mid = iso.midpoint();
             for t in [t1, t2] {
-                if iso.hinge_lateral > 0.0 {
+                if lv.hinge_lateral.re() > 0.0 {
                     let rel = join(
                         &g.along(&mid, &t),
                         &negate(&self.fuselage_along_at(
@@ -712,30 +827,26 @@ impl NodalSystem {
                             &t,
                         )),
                     );
-                    m.add(Element::new(
+                    m.element(
                         format!("{p}hinge_lateral"),
-                        ElementKind::Spring(iso.hinge_lateral),
-                        rel,
-                    ))?;
+                        Part::Spring(lv.hinge_lateral),
+                        lift(rel),
+                    )?;
                 }
-                if iso.hinge_bending > 0.0 {
+                if lv.hinge_bending.re() > 0.0 {
                     let rel = join(
                         &g.rotation(&t),
                         &negate(&self.fuselage_rotation(&f, &q, &iso.fuselage_point_name, &t)),
                     );
-                    m.add(Element::new(
+                    m.element(
                         format!("{p}hinge_bending"),
-                        ElementKind::Spring(iso.hinge_bending),
-                        rel,
-                    ))?;
+                        Part::Spring(lv.hinge_bending),
+                        lift(rel),
+                    )?;
                 }
             }
         }
-        self.hub_inputs_and_outputs(&mut m, &g, &f, &q)?;
-        if !self.fuselage.fixed {
-            self.grounding_check(&m)?;
-        }
-        Ok(m)
+        self.hub_inputs_and_outputs(v, m, &g, &f, &q)
     }
 
     /// The six rigid-body motions of the free-free assembly on every coordinate of `model`
@@ -885,25 +996,35 @@ impl NodalSystem {
     pub fn rigid_model(&self) -> Result<LinearModel> {
         self.validate()?;
         let mut m = LinearModel::new();
-        let (g, f, q) = self.bodies(&mut m)?;
+        self.build_rigid(&self.values(), &mut m)?;
+        Ok(m)
+    }
+
+    /// [`NodalSystem::rigid_model`]'s assembly with the values `v` into any element sink
+    /// (as [`NodalSystem::build`]).
+    pub fn build_rigid<T: Scalar, S: ElementSink<T>>(
+        &self,
+        v: &NodalValues<T>,
+        m: &mut S,
+    ) -> Result<()> {
+        let (g, f, q) = self.bodies(v, m)?;
         let c = self.gearbox.body.cg;
         for k in 0..3 {
             let gu = g.along(&c, &AXES[k]);
             let fu = self.fuselage_along(&f, &q, "", &c, &AXES[k]);
-            m.add(Element::new(
-                "rigid mount",
-                ElementKind::Rigid,
-                join(&gu, &negate(&fu)),
-            ))?;
+            m.element(
+                "rigid mount".into(),
+                Part::Rigid,
+                lift(join(&gu, &negate(&fu))),
+            )?;
             let gr = g.rotation(&AXES[k]);
             let fr = self.fuselage_rotation(&f, &q, "", &AXES[k]);
-            m.add(Element::new(
-                "rigid mount",
-                ElementKind::Rigid,
-                join(&gr, &negate(&fr)),
-            ))?;
+            m.element(
+                "rigid mount".into(),
+                Part::Rigid,
+                lift(join(&gr, &negate(&fr))),
+            )?;
         }
-        self.hub_inputs_and_outputs(&mut m, &g, &f, &q)?;
-        Ok(m)
+        self.hub_inputs_and_outputs(v, m, &g, &f, &q)
     }
 }

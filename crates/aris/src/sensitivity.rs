@@ -20,10 +20,12 @@
 //!
 //! Rig files (both isolators): every parameter. Generic files: `element.NAME.value` (and
 //! `rotor.rpm`). System files: each isolator's antiresonance (its free-free rig of the
-//! gearbox and fuselage masses, as `aris tune`) to every parameter, and every metric to
-//! `rotor.rpm`; a system's per-axis metrics to a model parameter would need the nodal
-//! builders' tangent, which does not exist yet: asking for one is an error that says so,
-//! never a finite difference passed off as exact.
+//! gearbox and fuselage masses, as `aris tune`) to every parameter, and every per-axis metric
+//! to every value the nodal builder reads (gearbox and fuselage masses, the fuselage modes'
+//! values, each isolator's, strut's and hinge's values, `zeta_tot` through the file's damping
+//! rule with the gearbox mass) and to `rotor.rpm`: [`crate::nodal::NodalSystem::build`] is
+//! generic over the scalar, so its dual-number tangent is the model's exactly. The geometry
+//! (points, axes, inertia tensors, mode shapes) is no parameter.
 //!
 //! # Eq. (2)/(5) with dual numbers
 //!
@@ -357,10 +359,60 @@ pub fn tangents(model: &Model, zeta_paths: &[String], path: &str) -> Result<Tang
                 .ok_or_else(|| refused(path, "no element of that name"))?;
             Ok(pack(constant(&model.linear, &[j]), None, &model.linear))
         }
-        Kind::System(_) => Err(refused(
-            path,
-            "a system's per-axis responses need the tangent of the nodal builders (bodies, fuselage modes, placed isolators, hinges), which is not built yet; each isolator's antiresonance and every metric's `rotor.rpm` sensitivity are exact",
-        )),
+        Kind::System(s) => {
+            // Every value the nodal builder consumes, seeded on `path` (the geometry is not a
+            // parameter); a path it never reads has no tangent here.
+            let used = std::cell::Cell::new(false);
+            let mut v = s.values_map(|p, x| {
+                let e = seed(path, p);
+                if e != 0.0 && !(s.fuselage.fixed && p == "fuselage.mass") {
+                    used.set(true);
+                }
+                Dual64::new(x, e)
+            });
+            // c_D = 2 ζ_tot √(k_tot M_gearbox) where the file gives ζ_tot (as validated).
+            for (placed, lv) in s.isolators.iter().zip(v.links.iter_mut()) {
+                let prefix = format!("isolator.{}.", placed.name);
+                let (crate::nodal::Link::Isolator(iso), crate::nodal::LinkOf::Isolator(d)) =
+                    (&placed.link, &mut lv.link)
+                else {
+                    continue;
+                };
+                if !zeta_paths.contains(&format!("{prefix}zeta_tot")) {
+                    continue;
+                }
+                let c_d = match iso {
+                    Isolator::Mechanical(m) => m.c_d,
+                    Isolator::Hydraulic(h) => h.c_d,
+                };
+                let zeta = c_d / (2.0 * (iso.k_tot() * s.gearbox.body.mass).sqrt());
+                let zd = Dual64::new(zeta, seed(path, &format!("{prefix}zeta_tot")));
+                if zd.eps != 0.0 {
+                    used.set(true);
+                }
+                let c = damping_from_ratio(zd, d.k_tot(), v.gearbox_mass);
+                match d {
+                    Isolator::Mechanical(m) => m.c_d = Dual64::new(m.c_d.re, c.eps),
+                    Isolator::Hydraulic(h) => h.c_d = Dual64::new(h.c_d.re, c.eps),
+                }
+            }
+            if !used.get() {
+                return Err(refused(
+                    path,
+                    "not a value of this system's model (masses, fuselage modes, isolator, strut and hinge values)",
+                ));
+            }
+            let mut tm = TangentModel::new();
+            s.build(&v, &mut tm)?;
+            let rigid = if s.fuselage.fixed {
+                None
+            } else {
+                let mut r = TangentModel::new();
+                s.build_rigid(&v, &mut r)?;
+                Some(r)
+            };
+            Ok(pack(tm, rigid, &model.linear))
+        }
     }
 }
 

@@ -426,12 +426,8 @@ impl StudyFile {
                 "name at least one metric, e.g. metrics = [\"antiresonance_undamped_hz\"]",
             ));
         }
-        for (k, m) in metrics.iter().enumerate() {
-            if !matches!(m, Metric::Antiresonance { damped: false, .. }) {
-                let raw = &self.metrics.as_ref().expect("non-empty").get_ref()[k];
-                return Err(at(raw, &format!("metrics[{}]", k + 1), format!("no exact sensitivity of `{}` yet; exact: antiresonance_undamped_hz (per isolator for a system)", m.name())));
-            }
-        }
+        // Every metric has an exact sensitivity (crate::sensitivity); a parameter without an
+        // exact tangent is refused when the study runs, naming it.
         let parameters = match &self.parameters {
             None => (0..space.parameters().len()).collect(),
             Some(list) => list

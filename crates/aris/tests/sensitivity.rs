@@ -136,12 +136,28 @@ fn tangent_matrices_equal_central_differences_of_the_assembled_matrices() {
     // h = 1e-3 relative, Richardson: truncation O(h⁴) ≈ 1e-12; round-off: an entry of size
     // max|A| loses ε·max|A| per evaluation, ≈ 2ε·max|A|/(h p) in the difference quotient, so
     // the bound is 1e-8 of the derivative plus 10 ε max|A| / (h p)).
-    for file in ["braun1980-hydraulic.toml", "braun1980-mechanical.toml"] {
-        let space = ParameterSpace::from_toml(&example(file)).unwrap();
-        let zeta = zeta_paths(&space);
+    let mut files: Vec<(String, ParameterSpace)> =
+        ["braun1980-hydraulic.toml", "braun1980-mechanical.toml"]
+            .into_iter()
+            .map(|f| {
+                (
+                    f.to_string(),
+                    ParameterSpace::from_toml(&example(f)).unwrap(),
+                )
+            })
+            .collect();
+    // The nodal builder's tangent (systems): masses, modes, isolators, hinges, zeta_tot
+    // through c_D = 2ζ√(k_tot M_gearbox).
+    files.extend(five_axis_designs());
+    for (file, space) in &files {
+        let zeta = zeta_paths(space);
         let a0 = space.base().linear.assemble();
+        let system = file.starts_with("five");
         for (i, p) in space.parameters().iter().enumerate() {
-            if p.value == 0.0 || p.path == "rotor.rpm" {
+            if p.value == 0.0
+                || p.path == "rotor.rpm"
+                || (system && !system_parameters(space).contains(&i))
+            {
                 continue;
             }
             let t = tangents(space.base(), &zeta, &p.path).unwrap().model;
@@ -160,6 +176,18 @@ fn tangent_matrices_equal_central_differences_of_the_assembled_matrices() {
                 at(p.value - 2.0 * h),
             );
             for (j, (v, dv, v0, name)) in pairs.into_iter().enumerate() {
+                // `LinearModel::assemble` gives each constraint row at unit length; the
+                // tangent's bordered solve takes the rows as written (a scale only).
+                let v = &if name == 'G' {
+                    let mut g = v.clone();
+                    for mut r in g.row_iter_mut() {
+                        let n = r.norm();
+                        r /= n;
+                    }
+                    g
+                } else {
+                    v.clone()
+                };
                 let scale = v0.amax().max(1e-300);
                 assert!(
                     (v - v0).amax() <= 1e-14 * scale,
@@ -250,11 +278,99 @@ fn five_axis_system_antiresonances_and_rpm_sensitivities_equal_central_differenc
                 "{name}: exact {exact:e} vs central {cd:e}"
             );
         }
-        // A per-axis metric to a nodal parameter has no exact tangent yet: refused, named.
-        let m = Metric::parse("isolation.fz.4P", space.base()).unwrap();
-        let g = space.index("gearbox.mass").unwrap();
-        let e = sensitivities(&space, &m, &[g]).unwrap_err().to_string();
-        assert!(e.contains("gearbox.mass") && e.contains("nodal"), "{e}");
+    }
+}
+
+/// The five-axis system (rigid fuselage, with stiff quasi-hinges written on `front_left` so
+/// that the hinge values are parameters too) and its elastic variant (fuselage modes), each
+/// with `front_left` detuned (a tuned system isolates perfectly: |T| = 0 has no derivative of
+/// its magnitude).
+fn five_axis_designs() -> Vec<(String, ParameterSpace)> {
+    let rigid = example("five-axis-system.toml").replacen(
+        "name = \"front_left\"\n",
+        "name = \"front_left\"\nhinge_lateral_stiffness = 2.0e5\nhinge_bending_stiffness = 300.0\n",
+        1,
+    );
+    assert!(rigid.contains("hinge_bending_stiffness = 300.0"));
+    [
+        ("five-axis-system.toml + hinges", rigid),
+        (
+            "five-axis-system-elastic.toml",
+            example("five-axis-system-elastic.toml"),
+        ),
+    ]
+    .into_iter()
+    .map(|(name, text)| {
+        let space = ParameterSpace::from_toml(&text).unwrap();
+        (
+            name.to_string(),
+            random_design(&space, "isolator.front_left.", 5),
+        )
+    })
+    .collect()
+}
+
+/// Parameters of the system tests: the masses, the fuselage modes' values, every value of one
+/// hydraulic (`front_left`, with its hinges) and one mechanical (`lateral`) isolator.
+fn system_parameters(space: &ParameterSpace) -> Vec<usize> {
+    (0..space.parameters().len())
+        .filter(|&i| {
+            let p = &space.parameters()[i];
+            p.value != 0.0
+                && [
+                    "gearbox.",
+                    "fuselage.",
+                    "isolator.front_left.",
+                    "isolator.lateral.",
+                ]
+                .iter()
+                .any(|q| p.path.starts_with(q))
+        })
+        .collect()
+}
+
+#[test]
+fn five_axis_system_per_axis_sensitivities_to_nodal_values_equal_central_differences() {
+    // Step h = 3e-3 in ln p (Richardson), from a scan of h = 3e-2 … 1e-4 on these designs:
+    // the per-axis metrics carry ~1e-10 relative noise (a cross-axis response such as
+    // `transmissibility.my` is a small difference of the isolators' forces; a damping ratio
+    // moves it by 1e-4 % per %), i.e. ~1e-10/h ≈ 3e-8 absolute in S, and the truncation
+    // (h⁴ times the notch's scale) is ≤ 5e-8 relative at 3e-3 (smaller steps are noisier:
+    // 1e-3 gave 1.3e-7 off for a zeta_tot, 1e-4 up to 2e-6). Tolerance: 1e-6 relative (the
+    // issue's) plus 1e-7 absolute in S (% per %) for that noise. A fuselage mode's frequency
+    // moves the response on the scale of its distance to 4P (mode 3 of the elastic file sits
+    // at 27 Hz, 5 % above 25.5 Hz: truncation 2e-5 relative at 3e-3), so its step is 3e-4
+    // (there: 1e-8 relative; noise ≤ 5e-8 absolute in S).
+    for (file, space) in five_axis_designs() {
+        let params = system_parameters(&space);
+        let names: Vec<String> = space.parameters().iter().map(|p| p.path.clone()).collect();
+        assert!(names.iter().any(|p| p == "gearbox.mass"));
+        for name in [
+            "isolation.fz.4P",
+            "transmissibility.my.4P",
+            "worst_isolation_over_rpm.fz",
+        ] {
+            let m = Metric::parse(name, space.base()).unwrap();
+            let s = sensitivities(&space, &m, &params).unwrap();
+            assert!(
+                s.ranked[0].1.abs() > 1e-3,
+                "{file} {name}: {:?}",
+                s.ranked[0]
+            );
+            for (path, exact) in &s.ranked {
+                let i = space.index(path).unwrap();
+                let h = if path.ends_with(".frequency_hz") {
+                    3e-4
+                } else {
+                    3e-3
+                };
+                let cd = central(&space, &m, i, h);
+                assert!(
+                    (exact - cd).abs() <= 1e-6 * exact.abs() + 1e-7,
+                    "{file} {name} / {path}: exact {exact:e} vs central {cd:e}"
+                );
+            }
+        }
     }
 }
 
