@@ -158,9 +158,10 @@ def peer_modal(S, f, chunk=512):
     return out, curves, float(bound.max())
 
 
-def run_aris(designs, points, budget, threads, out_dir):
+def run_aris(designs, points, budget, threads, out_dir, method="modal"):
     cmd = [os.path.join(ROOT, "target", "release", "examples", "study_bench"),
-           "--designs", str(designs), "--points", str(points), "--budget", str(budget)]
+           "--designs", str(designs), "--points", str(points), "--budget", str(budget),
+           "--method", method]
     if threads:
         cmd += ["--threads", str(threads)]
     if out_dir:
@@ -189,6 +190,9 @@ def main():
     ap.add_argument("--curve", action="store_true")
     ap.add_argument("--json", default=os.path.join(ROOT, "target", "bench", "studies.json"))
     ap.add_argument("--no-build", action="store_true")
+    ap.add_argument("--method", default="modal",
+                    help="aris's path: modal (the study kernel, aris::frf::batch) or auto "
+                         "(every design rebuilt from the file, the engine's plan)")
     a = ap.parse_args()
     if a.smoke:
         a.designs, a.points, a.budget = 200, 50, 0.0
@@ -196,7 +200,10 @@ def main():
         subprocess.run(["cargo", "build", "--release", "-q", "-p", "aris", "--example",
                         "study_bench"], cwd=ROOT, check=True)
     tmp = tempfile.mkdtemp(prefix="aris-studies-")
-    ours = run_aris(a.designs, a.points, a.budget, a.threads, tmp)
+    ours = run_aris(a.designs, a.points, a.budget, a.threads, tmp, a.method)
+    # The general path in the same run, for the kernel's own gain.
+    general = None if a.smoke or a.method == "auto" else run_aris(
+        a.designs, a.points, a.budget, a.threads, None, "auto")
     rd = lambda name: np.fromfile(os.path.join(tmp, name), dtype="<f8")  # noqa: E731
     S = rd("samples.f64").reshape(a.designs, len(PARAMS))
     f = rd("frequencies.f64")
@@ -227,10 +234,11 @@ def main():
     if a.curve:
         for d, p in [(1000, a.points), (3000, a.points), (10000, a.points), (30000, a.points),
                      (a.designs, 100), (a.designs, 1000), (a.designs, 2000)]:
-            r = run_aris(d, p, min(a.budget, 2.0), a.threads, None)
+            r = run_aris(d, p, min(a.budget, 2.0), a.threads, None, a.method)
             curve.append(dict(designs=d, points=p, median_s=r["median_s"],
                               per_point_ns=1e9 * r["median_s"] / (d * (p + 1))))
     result = dict(machine=machine(), designs=a.designs, points=a.points, aris=ours,
+                  aris_general=general,
                   peers=rows, curve=curve, load=os.getloadavg(),
                   when=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()))
     os.makedirs(os.path.dirname(a.json), exist_ok=True)
@@ -240,7 +248,10 @@ def main():
     fmt = lambda t: f"{t:.3g} s" if t >= 1e-3 else f"{t * 1e3:.3g} ms"  # noqa: E731
     print(f"Monte Carlo, {a.designs} hydraulic-rig designs × {a.points} frequencies (+ 4Ω), "
           f"aris on {ours['threads']} threads: {fmt(ours['median_s'])} "
-          f"(median of {ours['reps']}); load {os.getloadavg()[0]:.2f}")
+          f"(median of {ours['reps']}, method {ours['method']}); load {os.getloadavg()[0]:.2f}")
+    if general:
+        print(f"aris general path (--method auto, every design rebuilt from the file): "
+              f"{fmt(general['median_s'])}, {general['median_s'] / ours['median_s']:.3g}× the kernel's time")
     print()
     print("| peer | peer time | aris time | speed-up (peer ÷ aris) | agreement | target | met? |")
     print("|---|---|---|---|---|---|---|")

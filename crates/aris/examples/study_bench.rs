@@ -4,7 +4,7 @@
 //! ```text
 //! cargo run --release -p aris --example study_bench -- [--designs N] [--points P]
 //!     [--from HZ] [--to HZ] [--seed S] [--budget SECONDS] [--threads T] [--out DIR]
-//!     [--method auto|small|modal|direct]
+//!     [--method modal|auto|small|direct]
 //! ```
 //!
 //! The work: `N` designs of the Table 2 hydraulic rig (`examples/braun1980-hydraulic.toml`)
@@ -13,10 +13,13 @@
 //! sampling, seeded); per design the transmissibility |T| = |M_F z̈_F / F_R| at `P` evenly
 //! spaced frequencies from `--from` to `--to` plus the rotor's 4Ω (4 × 383 rpm / 60 =
 //! 25.53 Hz), and from it three metrics: the largest |T| on the grid, the frequency where it
-//! is, and |T| at 4Ω. Every design is rebuilt from the file's raw values
-//! ([`aris::params::ParameterSpace::model_with`], the file's validation) and evaluated by
-//! [`aris::study::band_responses`] — the path `aris study` takes. Only the study call is
-//! timed (median of repetitions within `--budget`, after one warm-up call).
+//! is, and |T| at 4Ω. The designs run through [`aris::study::band_responses`]: by default
+//! with `--method modal`, the study kernel (each design's values set on the file's
+//! validated rig and checked as the file checks them, M, C, K written straight into a dense
+//! sink, pole–residue per design checked against a direct solve: [`aris::frf::batch`]);
+//! `--method auto` rebuilds every design from the file's raw values
+//! ([`aris::params::ParameterSpace::model_with`]) and evaluates it on an `FrfPlan`. Only
+//! the study call is timed (median of repetitions within `--budget`, after one warm-up call).
 //!
 //! With `--out DIR` it writes, for the numpy side: `samples.f64` (N × 4 parameter values,
 //! little-endian f64, sample-major), `metrics.f64` (N × 3) and `curves.f64` (|T| of the first
@@ -85,7 +88,7 @@ fn main() {
     let seed: u64 = arg(&args, "--seed", 1);
     let budget: f64 = arg(&args, "--budget", 2.0);
     let threads: usize = arg(&args, "--threads", 0);
-    let method = match arg(&args, "--method", "auto".to_string()).as_str() {
+    let method = match arg(&args, "--method", "modal".to_string()).as_str() {
         "auto" => Method::Auto,
         "small" => Method::Small,
         "modal" => Method::Modal,
@@ -188,7 +191,7 @@ fn main() {
     }
     println!(
         "{{\"designs\": {designs}, \"points\": {points}, \"threads\": {}, \"failed\": {failed}, \
-         \"median_s\": {median}, \"min_s\": {}, \"reps\": {}, \"first_s\": {t_first}, \
+         \"method\": \"{method:?}\", \"median_s\": {median}, \"min_s\": {}, \"reps\": {}, \"first_s\": {t_first}, \
          \"parameters\": {:?}, \"tolerances_3sigma\": {:?}}}",
         rayon::current_num_threads(),
         sorted[0],

@@ -11,10 +11,14 @@
 
 use rayon::prelude::*;
 
+use crate::config::{damping_from_ratio, Kind, PhysicalRange};
 use crate::error::{Error, Result};
+use crate::frf::batch::{DenseSink, PoleResidue};
 use crate::frf::{FrfOptions, FrfPlan, Method, C64};
+use crate::isolator::Isolator;
 use crate::metrics::{evaluate, Metric, MetricOptions};
 use crate::params::ParameterSpace;
+use crate::rig::Rig;
 
 /// How an axis' values are spaced.
 #[derive(Debug, Clone, PartialEq)]
@@ -200,7 +204,16 @@ pub(crate) fn run_designs(
 /// (a peak, a value at a harmonic). `output` and `input` name the channel and the input as
 /// in the model file (`transmissibility`, `f_r`); `method` is the engine's path choice
 /// ([`Method::Auto`] gives exactly what `frequency_response` gives; the others agree with it
-/// to 1e-9 of the channel's size, as the engine promises). Designs run in parallel chunks as
+/// to 1e-9 of the channel's size, as the engine promises). [`Method::Modal`] on a rig file
+/// takes the study kernel of [`crate::frf::batch`]: each design's rig and isolator values
+/// are set on the file's validated rig (each changed value checked as the file checks it:
+/// finite, positive, inside its unit's [`PhysicalRange`], ζ_tot in [0, 1), lever or area
+/// ratio above 1; c_D re-derived from ζ_tot by the file's rule), the builders write M, C, K
+/// of the one channel straight into a dense sink, and the design is evaluated by
+/// pole–residue, checked against a direct solve at three of its frequencies; a design any
+/// of this refuses (a value the fast check cannot decide, a changed structure, a failed
+/// check) runs the general path above instead, so its result or its error is the file's.
+/// Designs run in parallel chunks as
 /// [`sweep`]'s; results come back in design order, identical at any thread count; a design
 /// the file could not describe, or the engine cannot evaluate, is its error's text.
 #[allow(clippy::too_many_arguments)]
@@ -228,6 +241,14 @@ pub fn band_responses<R: Send>(
         parallel: false,
         points_hint: Some(frequencies_hz.len()),
     };
+    let template = match method {
+        Method::Modal => RigTemplate::new(space, output, input),
+        _ => None,
+    };
+    let omega: Vec<f64> = frequencies_hz
+        .iter()
+        .map(|f| std::f64::consts::TAU * f)
+        .collect();
     let chunk = chunk_size(n);
     let starts: Vec<usize> = (0..n).step_by(chunk).collect();
     Ok(starts
@@ -236,7 +257,13 @@ pub fn band_responses<R: Send>(
             let mut h = vec![Vec::with_capacity(frequencies_hz.len())];
             let out: Vec<_> = (s..(s + chunk).min(n))
                 .map(|i| {
-                    let m = space.model_with(&design(i)).map_err(|e| e.to_string())?;
+                    let changes = design(i);
+                    if let Some(t) = &template {
+                        if t.eval(space, &changes, &omega, &mut h[0]).is_some() {
+                            return Ok(each(i, &h[0]));
+                        }
+                    }
+                    let m = space.model_with(&changes).map_err(|e| e.to_string())?;
                     FrfPlan::new(&m.linear, &[pair], &opts)
                         .and_then(|p| p.eval_into(frequencies_hz, &mut h))
                         .map_err(|e| e.to_string())?;
@@ -323,4 +350,121 @@ pub fn sweep(
             })
             .collect(),
     })
+}
+
+/// A rig file's validated rig and isolator, on which a design's values are set without
+/// rebuilding the model from the file (the Monte Carlo kernel of [`band_responses`]).
+struct RigTemplate<'a> {
+    rig: &'a Rig,
+    isolator: &'a Isolator,
+    zeta: Option<f64>,
+    coordinates: Vec<String>,
+    output: &'a str,
+    input: &'a str,
+}
+
+/// What a parameter sets on the template.
+enum Target<'p> {
+    Rig(&'p str),
+    Isolator(&'p str),
+    Zeta,
+}
+
+impl<'a> RigTemplate<'a> {
+    fn new(space: &'a ParameterSpace, output: &'a str, input: &'a str) -> Option<Self> {
+        let base = space.base();
+        let Kind::Rig(r) = &base.kind else {
+            return None;
+        };
+        Some(Self {
+            rig: &r.rig,
+            isolator: &r.isolator,
+            zeta: r.zeta_tot,
+            coordinates: base.linear.coordinates().to_vec(),
+            output,
+            input,
+        })
+    }
+
+    /// The file's check of one value by its unit, where it is decided by the value alone
+    /// (finite, positive, inside the unit's range: every rule of `Table::get` accepts such a
+    /// value); `false` sends the design to the file's own validation.
+    fn value_ok(unit: &str, x: f64) -> bool {
+        x.is_finite()
+            && x > 0.0
+            && PhysicalRange::ALL
+                .iter()
+                .find(|r| r.unit == unit)
+                .is_some_and(|r| (r.min..=r.max).contains(&x))
+    }
+
+    /// H of the channel for one design into `h`, or `None` where the general path must run.
+    fn eval(
+        &self,
+        space: &ParameterSpace,
+        changes: &[(usize, f64)],
+        omega: &[f64],
+        h: &mut Vec<C64>,
+    ) -> Option<()> {
+        let mut targets = Vec::with_capacity(changes.len());
+        for &(i, x) in changes {
+            let p = space.parameters().get(i)?;
+            let t = if let Some(k) = p.path.strip_prefix("rig.") {
+                Target::Rig(k)
+            } else if p.path == "isolator.zeta_tot" && self.zeta.is_some() {
+                Target::Zeta
+            } else {
+                let k = p.path.strip_prefix("isolator.")?;
+                let keys = match self.isolator {
+                    Isolator::Mechanical(_) => crate::isolator::Mechanical::KEYS,
+                    Isolator::Hydraulic(_) => crate::isolator::Hydraulic::KEYS,
+                };
+                if !keys.contains(&k) || (k == "c_d" && self.zeta.is_some()) {
+                    return None;
+                }
+                Target::Isolator(k)
+            };
+            let ok = match t {
+                Target::Zeta => x.is_finite() && (0.0..1.0).contains(&x),
+                _ => Self::value_ok(p.unit, x),
+            };
+            if !ok {
+                return None;
+            }
+            targets.push((t, x));
+        }
+        let pick = |want: &dyn Fn(&Target<'_>) -> bool, v: f64| {
+            targets
+                .iter()
+                .rev()
+                .find(|(t, _)| want(t))
+                .map_or(v, |&(_, x)| x)
+        };
+        let rig = self
+            .rig
+            .map(|k, v| pick(&|t| matches!(t, Target::Rig(q) if *q == k), v));
+        let mut iso = self
+            .isolator
+            .map(|k, v| pick(&|t| matches!(t, Target::Isolator(q) if *q == k), v));
+        // The file's cross-value rules: a lever or area ratio above 1 (`CannotTune`).
+        let ratio = match &iso {
+            Isolator::Mechanical(m) => m.lever_ratio(),
+            Isolator::Hydraulic(h) => h.area_ratio(),
+        };
+        if ratio.is_nan() || ratio <= 1.0 {
+            return None;
+        }
+        if let Some(z0) = self.zeta {
+            let z = pick(&|t| matches!(t, Target::Zeta), z0);
+            let c = damping_from_ratio(z, iso.k_tot(), rig.m_r);
+            match &mut iso {
+                Isolator::Mechanical(m) => m.c_d = c,
+                Isolator::Hydraulic(h) => h.c_d = c,
+            }
+        }
+        let mut sink = DenseSink::new(&self.coordinates, self.input, self.output);
+        rig.build(&mut sink, &iso).ok()?;
+        let pr = PoleResidue::new(&sink, omega).ok()?;
+        pr.eval_into(omega, h).ok()
+    }
 }

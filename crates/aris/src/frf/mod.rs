@@ -25,6 +25,7 @@
 //! Frequencies are evaluated in chunks over rayon's pool; each point is computed by the same
 //! code whatever the chunking, so results do not depend on the number of threads.
 
+pub mod batch;
 mod direct;
 pub(crate) mod modal;
 mod plan;
