@@ -165,22 +165,30 @@ fn study_monte_carlo_band(c: &mut Criterion) {
                 .collect()
         };
         g.throughput(Throughput::Elements((designs * freqs.len()) as u64));
-        g.bench_function(BenchmarkId::new(format!("points{points}"), designs), |b| {
-            b.iter(|| {
-                band_responses(
-                    &s,
-                    designs,
-                    &design,
-                    "transmissibility",
-                    "f_r",
-                    black_box(&freqs),
-                    aris::frf::Method::Auto,
-                    &|_, h| band_metrics(h),
-                    &|_| {},
-                )
-                .unwrap()
-            })
-        });
+        // `modal`: the study kernel (aris::frf::batch); `auto`: every design rebuilt from the
+        // file and planned by the engine.
+        for (label, method) in [
+            ("modal", aris::frf::Method::Modal),
+            ("auto", aris::frf::Method::Auto),
+        ] {
+            let id = BenchmarkId::new(format!("{label}_points{points}"), designs);
+            g.bench_function(id, |b| {
+                b.iter(|| {
+                    band_responses(
+                        &s,
+                        designs,
+                        &design,
+                        "transmissibility",
+                        "f_r",
+                        black_box(&freqs),
+                        method,
+                        &|_, h| band_metrics(h),
+                        &|_| {},
+                    )
+                    .unwrap()
+                })
+            });
+        }
     }
     g.finish();
 }
