@@ -56,7 +56,7 @@ fn run(
 /// Wide tolerances (±30 % at 3σ on every isolator value and the rig masses) on both Table 2
 /// rigs, 300 designs × 400 frequencies 1 … 80 Hz plus the 4Ω point: the kernel's curves equal
 /// the general path's to 1e-9 of each design's largest |T| (the promise of `band_responses`
-/// for its non-`Auto` paths; measured: 2e-10, the two paths' rounding near the notch and the
+/// for its non-`Auto` paths; measured: 3e-10, the two paths' rounding near the notch and the
 /// resonance), bit-identical at 1 and 2 threads.
 #[test]
 fn the_kernel_equals_the_general_path_on_random_designs_of_both_rigs() {
@@ -156,4 +156,27 @@ fn the_kernel_leaves_every_value_it_cannot_decide_to_the_file_s_validation() {
         assert!(fast[i].is_err(), "design {i} is not one the file describes");
     }
     assert!(fast[0].is_ok() && fast[4].is_ok() && fast[7].is_ok());
+}
+
+/// The kernel itself (not its fallback) accepts both Table 2 rigs: their stiff springs beside
+/// the weak air spring are what the poles' Newton polish is for (without it the 0.6 Hz pole
+/// was 6e-7 off and every design fell back to the general path).
+#[test]
+fn the_kernel_accepts_both_table_2_rigs() {
+    use aris::frf::batch::{DenseSink, PoleResidue};
+    for file in ["braun1980-hydraulic.toml", "braun1980-mechanical.toml"] {
+        let space = ParameterSpace::from_toml(&example(file)).unwrap();
+        let aris::config::Kind::Rig(r) = &space.base().kind else {
+            panic!("{file} is a rig file")
+        };
+        let coords = space.base().linear.coordinates().to_vec();
+        let mut sink = DenseSink::new(&coords, "f_r", "transmissibility");
+        r.rig.build(&mut sink, &r.isolator).unwrap();
+        assert!(sink.complete(), "{file}");
+        let omega: Vec<f64> = (0..100)
+            .map(|k| std::f64::consts::TAU * (1.0 + 0.8 * k as f64))
+            .collect();
+        let pr = PoleResidue::new(&sink, &omega);
+        assert!(pr.is_ok(), "{file}: {:?}", pr.err());
+    }
 }

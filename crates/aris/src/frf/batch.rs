@@ -13,6 +13,8 @@
 //! r_k = (c(λ_k)·φ_k)(φ_kᵀ b) / (φ_kᵀ (2λ_k M + C) φ_k),   c(s) = d + s v + s² a
 //! ```
 //!
+//! each pole polished by two Newton steps on `Z(λ)φ = 0` (the first-order eigenvalues' error
+//! is ε‖A‖ ≈ ε ω_max² absolute, too much for a slow pole beside a stiff spring)
 //! (the constant is the limit of `s² a·Z⁻¹b` as s → ∞; `d`, `v` add only strictly proper
 //! parts). Each frequency then costs 2n complex terms, evaluated 8 frequencies at a time in
 //! structure-of-arrays lanes under pulp's runtime dispatch (no `mul_add`: the same bits on
@@ -32,9 +34,12 @@ use crate::tangent::{CombinationOf, ElementSink, Part};
 /// Agreement required of the pole–residue form with the direct solve at the check points,
 /// relative to the largest |H| among them. The engine's modal path holds 3e-10 on long
 /// sweeps; a study's promise for its non-`Auto` paths is 1e-9 of the channel's size, and the
-/// kernel agrees with the general path to 2e-10 of the largest |H| on 600 random designs of
+/// kernel agrees with the general path to 3e-10 of the largest |H| on 600 random designs of
 /// both rigs over 401 frequencies (tests/montecarlo_batch.rs).
 pub const CHECK_TOLERANCE: f64 = 3e-10;
+
+/// Newton steps polishing each pole on the quadratic eigenproblem.
+const POLISH_STEPS: usize = 2;
 
 /// Frequencies per block of the evaluation kernel.
 const LANES: usize = 8;
@@ -232,10 +237,37 @@ impl PoleResidue {
         };
         let mut phi = vec![C64::new(0.0, 0.0); n];
         let mut w = vec![C64::new(0.0, 0.0); n];
+        let cm = |x: &DMatrix<f64>| x.map(|v| C64::new(v, 0.0));
+        let (mc, cc, kc) = (cm(&m), cm(&c), cm(&k));
         for kk in 0..2 * n {
-            let lam = C64::new(sv[kk].re, sv[kk].im);
+            let mut lam = C64::new(sv[kk].re, sv[kk].im);
             for (i, p) in phi.iter_mut().enumerate() {
                 *p = C64::new(u[(i, kk)].re, u[(i, kk)].im);
+            }
+            // The first-order eigenvalues carry an absolute error ~ε‖A‖ ~ ε ω_max², which is
+            // a large relative error on a slow, lightly damped pole beside stiff springs: two
+            // Newton steps on the quadratic problem Z(λ)φ = 0 (inverse iteration on φ,
+            // λ ← λ − φᵀZφ / φᵀZ'φ: the symmetric Rayleigh step) restore it to rounding.
+            for _ in 0..POLISH_STEPS {
+                let z = &mc * (lam * lam) + &cc * lam + &kc;
+                let zp = &mc * (lam * 2.0) + &cc;
+                let pv = nalgebra::DVector::from_column_slice(&phi);
+                let Some(y) = z.clone().lu().solve(&(&zp * &pv)) else {
+                    break; // λ is exact to the factor's resolution
+                };
+                let scale = y.iter().map(|v| v.norm()).fold(0.0, f64::max);
+                if !(scale.is_finite() && scale > 0.0) {
+                    break;
+                }
+                let y = y / C64::new(scale, 0.0);
+                let num = (y.transpose() * &z * &y)[(0, 0)];
+                let den = (y.transpose() * &zp * &y)[(0, 0)];
+                let step = num / den;
+                if !(step.re.is_finite() && step.im.is_finite()) {
+                    break;
+                }
+                lam -= step;
+                phi.copy_from_slice(y.as_slice());
             }
             // w = (2λM + C) φ
             for (i, wi) in w.iter_mut().enumerate() {
