@@ -31,7 +31,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 /// Antiresonance vibration isolators (Braun 1980) from a TOML model. Commands: report, tune,
-/// frf, modes, zeros, time, export, fit, study, sweep, design, params.
+/// frf, modes, zeros, time, export, fit, study, sweep, design, params, serve.
 #[derive(Debug, Parser)]
 #[command(name = "aris", version, about, long_about = None)]
 pub struct Cli {

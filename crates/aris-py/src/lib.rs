@@ -1166,14 +1166,70 @@ fn time_run(
     })
 }
 
-/// Renders a report into a directory: not available yet in this build (see the message).
+/// Renders the model's report (`aris report`: `index.html`, a PNG and a CSV per figure,
+/// `summary.json`) into `dir`. The report is the library's `aris::report::Report`, its files
+/// aris-render's; they are written into a staging directory beside `dir` and moved into place,
+/// so an interrupted call leaves no half report. An earlier report in `dir` (a directory with a
+/// `summary.json`) is replaced; any other non-empty directory is refused. With values set since
+/// loading, the parameter table shows the model's values (the file's text no longer says them).
 #[pyfunction]
-fn _report(_model: &Bound<'_, Model>, _dir: PathBuf) -> PyResult<()> {
-    Err(pyo3::exceptions::PyNotImplementedError::new_err(
-        "Model.report: the report is being moved from the command line into a library value \
-         and a renderer crate (aris_render::report_files); until that lands, run \
-         `aris report FILE` from the command line",
-    ))
+fn _report(py: Python<'_>, model: &Bound<'_, Model>, dir: PathBuf) -> PyResult<()> {
+    let m = model.borrow();
+    let options = aris_lib::report::ReportOptions {
+        file: m.label.clone(),
+        source: m.changes.is_empty().then(|| m.source.clone()),
+    };
+    let space = Arc::clone(&m.space);
+    drop(m);
+    let files = py
+        .detach(|| {
+            aris_lib::report::Report::build(space.base(), &options)
+                .map_err(|e| e.to_string())
+                .and_then(|r| aris_render::report_files(&r).map_err(|e| e.to_string()))
+        })
+        .map_err(err)?;
+    write_report_dir(&dir, &files)
+        .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", dir.display())))
+}
+
+/// Writes `files` into `dir` through a staging directory beside it (see `_report`).
+fn write_report_dir(dir: &Path, files: &[(String, Vec<u8>)]) -> std::io::Result<()> {
+    use std::io::{Error, ErrorKind};
+    if dir.is_dir()
+        && std::fs::read_dir(dir)?.next().is_some()
+        && !dir.join("summary.json").is_file()
+    {
+        return Err(Error::new(
+            ErrorKind::AlreadyExists,
+            "the directory is not empty and holds no earlier report (no summary.json); \
+             choose another directory",
+        ));
+    }
+    let name = dir
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("report")
+        .to_string();
+    let parent = match dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&parent)?;
+    let staging = parent.join(format!(".{name}.aris-{}", std::process::id()));
+    let result = (|| {
+        std::fs::create_dir_all(&staging)?;
+        for (f, bytes) in files {
+            std::fs::write(staging.join(f), bytes)?;
+        }
+        if dir.exists() {
+            std::fs::remove_dir_all(dir)?;
+        }
+        std::fs::rename(&staging, dir)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&staging);
+    }
+    result
 }
 
 /// The native module `aris._aris`.

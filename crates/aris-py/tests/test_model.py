@@ -1,6 +1,7 @@
 """The Python package against the command line (the same library, its JSON) and against
 independent identities (state space vs direct FRF, a rebuilt file vs a set parameter)."""
 
+import json
 import pickle
 import re
 
@@ -330,10 +331,43 @@ def test_generic_model_has_no_tuning_but_has_zeros():
         close(z[0]["frequency_hz"], first)
 
 
-def test_report_says_it_is_not_there_yet(tmp_path):
+@pytest.mark.parametrize("name", ["braun1980-hydraulic.toml", "five-axis-system.toml"])
+def test_report_writes_the_same_files_as_the_cli(tmp_path, name):
+    # The CLI's `aris report FILE --out DIR` is the reference: same file names, the same CSV
+    # bytes and the same summary.json (the file name as given aside).
+    f = EXAMPLES / name
+    cli_dir = tmp_path / "cli"
+    cli_json("report", f, "--out", cli_dir)
+    m = aris.load(f)
+    m.report(tmp_path / "py")
+    cli_files = sorted(p.name for p in cli_dir.iterdir())
+    py_files = sorted(p.name for p in (tmp_path / "py").iterdir())
+    assert py_files == cli_files
+    assert "index.html" in py_files
+    for n in cli_files:
+        if n.endswith(".csv"):
+            assert (tmp_path / "py" / n).read_bytes() == (cli_dir / n).read_bytes(), n
+    a = json.loads((tmp_path / "py" / "summary.json").read_text())
+    b = json.loads((cli_dir / "summary.json").read_text())
+    a.pop("file", None)
+    b.pop("file", None)
+    assert a == b
+
+
+def test_report_replaces_a_report_and_refuses_other_directories(tmp_path):
     m = aris.load(EXAMPLES / "braun1980-hydraulic.toml")
-    with pytest.raises(NotImplementedError, match="aris report"):
-        m.report(tmp_path / "r")
+    d = tmp_path / "r"
+    m.report(d)
+    (d / "stale.txt").write_text("from an earlier report")
+    m.report(d)  # an earlier report (summary.json there) is replaced whole
+    assert not (d / "stale.txt").exists()
+    other = tmp_path / "mine"
+    other.mkdir()
+    (other / "notes.txt").write_text("keep me")
+    with pytest.raises(OSError, match="no earlier report"):
+        m.report(other)
+    assert (other / "notes.txt").read_text() == "keep me"
+    assert not any(p.name.startswith(".") for p in tmp_path.iterdir())
 
 
 def test_an_rpm_study_file_by_path_equals_the_cli_json():
