@@ -1169,8 +1169,8 @@ fn time_run(
 /// Renders the model's report (`aris report`: `index.html`, a PNG and a CSV per figure,
 /// `summary.json`) into `dir`. The report is the library's `aris::report::Report`, its files
 /// aris-render's; they are written into a staging directory beside `dir` and moved into place,
-/// so an interrupted call leaves no half report. An earlier report in `dir` (a directory with a
-/// `summary.json`) is replaced; any other non-empty directory is refused. With values set since
+/// so an interrupted call leaves no half report. An earlier report in `dir` (aris's `.aris-report` marker and
+/// only report files) is replaced, as `aris report` does; any other non-empty directory is refused. With values set since
 /// loading, the parameter table shows the model's values (the file's text no longer says them).
 #[pyfunction]
 fn _report(py: Python<'_>, model: &Bound<'_, Model>, dir: PathBuf) -> PyResult<()> {
@@ -1195,15 +1195,37 @@ fn _report(py: Python<'_>, model: &Bound<'_, Model>, dir: PathBuf) -> PyResult<(
 /// Writes `files` into `dir` through a staging directory beside it (see `_report`).
 fn write_report_dir(dir: &Path, files: &[(String, Vec<u8>)]) -> std::io::Result<()> {
     use std::io::{Error, ErrorKind};
-    if dir.is_dir()
-        && std::fs::read_dir(dir)?.next().is_some()
-        && !dir.join("summary.json").is_file()
-    {
-        return Err(Error::new(
-            ErrorKind::AlreadyExists,
-            "the directory is not empty and holds no earlier report (no summary.json); \
-             choose another directory",
-        ));
+    // As `aris report`: a directory is replaced only when it is an earlier report (the marker
+    // file aris writes, and nothing but the files a report holds).
+    const MARKER: &str = ".aris-report";
+    if dir.is_dir() {
+        let mut any = false;
+        let mut marker = false;
+        for entry in std::fs::read_dir(dir)? {
+            let entry = entry?;
+            any = true;
+            let name = entry.file_name().to_string_lossy().into_owned();
+            let is_file = entry.file_type()?.is_file();
+            if name == MARKER && is_file {
+                marker = true;
+                continue;
+            }
+            let ext = Path::new(&name).extension().and_then(|e| e.to_str());
+            if !(is_file && matches!(ext, Some("png" | "csv" | "json" | "html"))) {
+                return Err(Error::new(
+                    ErrorKind::AlreadyExists,
+                    format!(
+                        "it holds `{name}`, which aris did not write; choose another directory"
+                    ),
+                ));
+            }
+        }
+        if any && !marker {
+            return Err(Error::new(
+                ErrorKind::AlreadyExists,
+                format!("it is not empty and holds no earlier report (no {MARKER}); choose another directory"),
+            ));
+        }
     }
     let name = dir
         .file_name()
@@ -1221,6 +1243,10 @@ fn write_report_dir(dir: &Path, files: &[(String, Vec<u8>)]) -> std::io::Result<
         for (f, bytes) in files {
             std::fs::write(staging.join(f), bytes)?;
         }
+        std::fs::write(
+            staging.join(MARKER),
+            format!("written by aris {} (Python)\n", env!("CARGO_PKG_VERSION")),
+        )?;
         if dir.exists() {
             std::fs::remove_dir_all(dir)?;
         }

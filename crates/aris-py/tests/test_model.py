@@ -337,7 +337,7 @@ def test_report_writes_the_same_files_as_the_cli(tmp_path, name):
     # bytes and the same summary.json (the file name as given aside).
     f = EXAMPLES / name
     cli_dir = tmp_path / "cli"
-    cli_json("report", f, "--out", cli_dir)
+    cli_json("report", f, "--output", cli_dir)
     m = aris.load(f)
     m.report(tmp_path / "py")
     cli_files = sorted(p.name for p in cli_dir.iterdir())
@@ -358,16 +358,20 @@ def test_report_replaces_a_report_and_refuses_other_directories(tmp_path):
     m = aris.load(EXAMPLES / "braun1980-hydraulic.toml")
     d = tmp_path / "r"
     m.report(d)
-    (d / "stale.txt").write_text("from an earlier report")
-    m.report(d)  # an earlier report (summary.json there) is replaced whole
-    assert not (d / "stale.txt").exists()
+    (d / "stale.csv").write_text("from an earlier report")
+    m.report(d)  # an earlier report (aris's marker there) is replaced whole
+    assert not (d / "stale.csv").exists()
+    (d / "notes.txt").write_text("not a report file")
+    with pytest.raises(OSError, match="which aris did not write"):
+        m.report(d)
+    assert (d / "notes.txt").exists()
     other = tmp_path / "mine"
     other.mkdir()
     (other / "notes.txt").write_text("keep me")
-    with pytest.raises(OSError, match="no earlier report"):
+    with pytest.raises(OSError, match="aris did not write"):
         m.report(other)
     assert (other / "notes.txt").read_text() == "keep me"
-    assert not any(p.name.startswith(".") for p in tmp_path.iterdir())
+    assert not any(p.name.startswith(".") for p in tmp_path.iterdir())  # no staging left
 
 
 def test_an_rpm_study_file_by_path_equals_the_cli_json():

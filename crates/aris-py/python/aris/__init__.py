@@ -230,11 +230,11 @@ def _sensitivity(
 
 def _report_method(self: Model, directory: Union[str, "os.PathLike[str]"]) -> None:
     """Writes the HTML report (``aris report``) into ``directory``: ``index.html``, a PNG and
-    a CSV per figure and ``summary.json``, the same files as ``aris report FILE --out DIR``.
+    a CSV per figure and ``summary.json``, the same files as ``aris report FILE --output DIR``.
 
     The files are staged beside ``directory`` and moved into place (an interrupted call leaves
-    no half report); an earlier report there is replaced, any other non-empty directory raises
-    OSError. Raises ArisError when the model cannot be reported (no antiresonance, a clamped
+    no half report); an earlier report there (aris's ``.aris-report`` marker, only report files)
+    is replaced, any other non-empty directory raises OSError. Raises ArisError when the model cannot be reported (no antiresonance, a clamped
     fuselage).
     """
     _report(self, os.fspath(directory))
