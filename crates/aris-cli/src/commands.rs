@@ -4,13 +4,11 @@ use std::io::Write as _;
 use std::path::Path;
 
 use anyhow::{bail, Result};
-use aris::config::{Kind, Model, Source, TimeChannel};
+use aris::config::{Kind, Model, TimeChannel};
 use aris::frf::C64;
 use aris::frf::{frequency_response_with, sweep, FrfOptions};
 use aris::isolator::Isolator;
-use aris::time::{
-    simulate, slowest_time_constant, steady_state, Excitation, Start, TimeHistory, TimeOptions,
-};
+use aris::time::{Excitation, Start, TimeHistory, TimeOptions};
 use aris::tuning::tune;
 use aris::zeros::path_zeros;
 use comfy_table::{presets, CellAlignment, Table};
@@ -1016,20 +1014,11 @@ fn cmd_zeros(
     Ok(())
 }
 
-/// The isolation case: the lowest antiresonance of the default channel's path.
+/// The isolation case's frequency (`aris::time_run::isolation_case_hz`); a usage error that
+/// says to give `--freq` when there is none.
 pub fn isolation_case_hz(model: &Model) -> Result<f64> {
-    let lm = &model.linear;
-    let name = model.default_channels().into_iter().next().ok_or_else(|| {
-        UsageError("the model has no outputs, so no antiresonance to excite at; give --freq".into())
-    })?;
-    let z = path_zeros(lm, lm.output_index(&name)?, 0)?;
-    z.lowest().map(|z| z.frequency_hz).ok_or_else(|| {
-        UsageError(format!(
-            "the path {} → {name} has no antiresonance to excite at; give --freq",
-            lm.inputs()[0].name
-        ))
-        .into()
-    })
+    aris::time_run::isolation_case_hz(model)
+        .map_err(|e| UsageError(format!("{e}; give --freq")).into())
 }
 
 fn excitation(
@@ -1083,15 +1072,11 @@ struct TimeArgs<'a> {
     plot: Option<&'a Path>,
 }
 
-/// A channel's samples and steady state, in display units.
-pub struct ChannelData {
-    pub channel: TimeChannel,
-    pub samples: Vec<f64>,
-    /// Complex steady-state amplitude per harmonic (display units).
-    pub steady: Vec<C64>,
-}
+/// A channel's samples and steady state, in display units (the library's).
+pub use aris::time_run::ChannelSeries as ChannelData;
 
-/// Runs a time simulation and maps the model outputs to the file's time channels.
+/// Runs a time simulation and maps the model outputs to the file's time channels (`names`
+/// chosen, all when empty; an unknown name is a usage error listing the available ones).
 pub fn time_channels(
     model: &Model,
     exc: &Excitation,
@@ -1117,32 +1102,7 @@ pub fn time_channels(
             })
             .collect::<Result<_>>()?
     };
-    let th = simulate(&model.linear, exc, opts)?;
-    let ys = steady_state(&model.linear, exc)?;
-    let data = chosen
-        .into_iter()
-        .map(|c| {
-            let (samples, steady): (Vec<f64>, Vec<C64>) = match c.source {
-                Source::Input => (
-                    th.input.iter().map(|v| v * c.scale).collect(),
-                    exc.harmonics
-                        .iter()
-                        .map(|h| C64::from_polar(h.amplitude * c.scale, h.phase_deg.to_radians()))
-                        .collect(),
-                ),
-                Source::Output(o) => (
-                    th.output(o)?.iter().map(|v| v * c.scale).collect(),
-                    ys[o].iter().map(|y| y * c.scale).collect(),
-                ),
-            };
-            Ok(ChannelData {
-                channel: c,
-                samples,
-                steady,
-            })
-        })
-        .collect::<Result<_>>()?;
-    Ok((th, data))
+    Ok(aris::time_run::channel_series(model, exc, opts, chosen)?)
 }
 
 fn cmd_time(
@@ -1152,23 +1112,7 @@ fn cmd_time(
     a: &TimeArgs,
     json_out: bool,
 ) -> Result<()> {
-    let fmin = exc
-        .harmonics
-        .iter()
-        .map(|h| h.frequency_hz)
-        .fold(f64::INFINITY, f64::min);
-    let fmax = exc
-        .harmonics
-        .iter()
-        .map(|h| h.frequency_hz)
-        .fold(0.0, f64::max);
-    let tau = slowest_time_constant(&model.linear)?;
-    let duration = match a.duration {
-        Some(d) => d,
-        None if a.from_rest => tau.map_or(20.0 / fmin, |t| (5.0 * t).clamp(5.0 / fmin, 60.0)),
-        None => 5.0 / fmin,
-    };
-    let dt = a.dt.unwrap_or(1.0 / (64.0 * fmax));
+    let (duration, dt) = aris::time_run::default_span(model, exc, a.from_rest, a.duration, a.dt)?;
     let given = format!(
         "--duration {duration} s{} with --dt {dt:.4e} s{}",
         if a.duration.is_some() {

@@ -14,16 +14,14 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use aris_lib::config::{Kind, Model as LibModel, Source};
+use aris_lib::config::{Kind, Model as LibModel};
 use aris_lib::frf::{frequency_response_with, FrfOptions, C64};
 use aris_lib::metrics::MetricOptions;
 use aris_lib::montecarlo::{MonteCarloResult, Sample};
 use aris_lib::params::ParameterSpace;
 use aris_lib::study::SweepResult;
 use aris_lib::study_file::{Plan, StudyFile};
-use aris_lib::time::{
-    simulate, slowest_time_constant, steady_state, Excitation, Start, TimeOptions,
-};
+use aris_lib::time::{Excitation, Start, TimeOptions};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;
@@ -1006,21 +1004,9 @@ fn excitation(
         return Excitation::rotor(input, n, rpm, &amps, &phases)
             .map_err(|e| PyValueError::new_err(e.to_string()));
     }
-    // The isolation case: the lowest antiresonance of the default channel's path.
-    let lm = &model.linear;
-    let name = model.default_channels().into_iter().next().ok_or_else(|| {
-        PyValueError::new_err(
-            "the model has no outputs, so no antiresonance to excite at; give freq",
-        )
-    })?;
-    let o = lm.output_index(&name).map_err(lib_err)?;
-    let z = aris_lib::zeros::path_zeros(lm, o, 0).map_err(lib_err)?;
-    let f = z.lowest().map(|z| z.frequency_hz).ok_or_else(|| {
-        PyValueError::new_err(format!(
-            "the path {} → {name} has no antiresonance to excite at; give freq",
-            lm.inputs()[0].name
-        ))
-    })?;
+    // The isolation case (the library's: the lowest antiresonance of the default path).
+    let f = aris_lib::time_run::isolation_case_hz(model)
+        .map_err(|e| PyValueError::new_err(format!("{e}; give freq")))?;
     Ok(Excitation::single(0, f, amplitude))
 }
 
@@ -1048,23 +1034,8 @@ fn time_run(
         )));
     }
     let exc = excitation(model, freq, rotor, rotor_rpm, blades, harmonics, amplitude)?;
-    let fmin = exc
-        .harmonics
-        .iter()
-        .map(|h| h.frequency_hz)
-        .fold(f64::INFINITY, f64::min);
-    let fmax = exc
-        .harmonics
-        .iter()
-        .map(|h| h.frequency_hz)
-        .fold(0.0, f64::max);
-    let tau = slowest_time_constant(&model.linear).map_err(lib_err)?;
-    let duration = match duration {
-        Some(d) => d,
-        None if from_rest => tau.map_or(20.0 / fmin, |t| (5.0 * t).clamp(5.0 / fmin, 60.0)),
-        None => 5.0 / fmin,
-    };
-    let dt = dt.unwrap_or(1.0 / (64.0 * fmax));
+    let (duration, dt) =
+        aris_lib::time_run::default_span(model, &exc, from_rest, duration, dt).map_err(lib_err)?;
     if !(duration.is_finite() && duration > 0.0 && dt.is_finite() && dt > 0.0) {
         return Err(PyValueError::new_err(format!(
             "duration = {duration} s, dt = {dt} s: both must be finite and above 0"
@@ -1104,28 +1075,16 @@ fn time_run(
             Start::SteadyState
         },
     };
-    let th = simulate(&model.linear, &exc, &opts).map_err(lib_err)?;
-    let ys = steady_state(&model.linear, &exc).map_err(lib_err)?;
+    let (th, data) =
+        aris_lib::time_run::channel_series(model, &exc, &opts, chosen).map_err(lib_err)?;
     let mut channels = serde_json::Map::new();
     let mut series = Vec::new();
-    for c in chosen {
-        let (samples, steady): (Vec<f64>, Vec<C64>) = match c.source {
-            Source::Input => (
-                th.input.iter().map(|v| v * c.scale).collect(),
-                exc.harmonics
-                    .iter()
-                    .map(|h| C64::from_polar(h.amplitude * c.scale, h.phase_deg.to_radians()))
-                    .collect(),
-            ),
-            Source::Output(o) => (
-                th.output(o)
-                    .map_err(lib_err)?
-                    .iter()
-                    .map(|v| v * c.scale)
-                    .collect(),
-                ys[o].iter().map(|y| y * c.scale).collect(),
-            ),
-        };
+    for aris_lib::time_run::ChannelSeries {
+        channel: c,
+        samples,
+        steady,
+    } in data
+    {
         let first = steady[0];
         channels.insert(
             c.name.clone(),

@@ -478,22 +478,15 @@ fn time_view(model: &Model, blades: u32, rpm: f64) -> Result<TimeView, String> {
         duration: PERIODS / f,
         start: Start::SteadyState,
     };
-    let th = aris::time::simulate(&model.linear, &exc, &opts).map_err(|e| e.to_string())?;
-    let channels = model
-        .time_channels()
+    // The file's time channels in display units, as every front-end maps them (the library's).
+    let (th, series) = aris::time_run::channel_series(model, &exc, &opts, model.time_channels())
+        .map_err(|e| e.to_string())?;
+    let channels = series
         .into_iter()
-        .filter_map(|c| {
-            let s: Vec<f64> = match c.source {
-                aris::config::Source::Input => th.input.iter().map(|v| v * c.scale).collect(),
-                aris::config::Source::Output(o) => {
-                    th.output(o).ok()?.iter().map(|v| v * c.scale).collect()
-                }
-            };
-            Some(TimeChannelView {
-                name: c.name,
-                unit: c.unit,
-                samples: s,
-            })
+        .map(|c| TimeChannelView {
+            name: c.channel.name,
+            unit: c.channel.unit,
+            samples: c.samples,
         })
         .collect();
     Ok(TimeView {

@@ -78,6 +78,7 @@ pub mod study_file;
 pub mod system;
 pub mod tangent;
 pub mod time;
+pub mod time_run;
 pub mod tuning;
 pub mod uff;
 pub mod zeros;
