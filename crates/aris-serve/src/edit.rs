@@ -3,8 +3,8 @@
 
 /// The model file's text with the values at `values` (parameter paths, SI) set, each
 /// commented `# TAG: was OLD` ahead of the line's own comment; everything else (comments,
-/// layout) kept (toml_edit). A copy of the CLI's `write::set_toml_values` (used there by
-/// `fit --write` and `design --out`) returning `String` errors.
+/// layout) kept (toml_edit). The one implementation: the CLI's `write::set_toml_values`
+/// (`fit --write`, `design --out`) calls it.
 pub fn set_toml_values(
     source: &str,
     values: &[(String, f64)],
