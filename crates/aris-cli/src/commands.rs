@@ -318,6 +318,14 @@ fn right(t: &mut Table, from: usize) {
     }
 }
 
+/// A library document (an object) with the CLI's `"file"` key added.
+fn with_file(mut doc: Value, file: &Path) -> Value {
+    if let Value::Object(o) = &mut doc {
+        o.insert("file".into(), Value::String(file.display().to_string()));
+    }
+    doc
+}
+
 fn print_json(v: &Value) -> Result<()> {
     crate::out::json(v)
 }
@@ -341,13 +349,6 @@ fn describe(iso: &Isolator) -> String {
     }
 }
 
-fn ratio(iso: &Isolator) -> f64 {
-    match iso {
-        Isolator::Mechanical(m) => m.lever_ratio(),
-        Isolator::Hydraulic(h) => h.area_ratio(),
-    }
-}
-
 fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
     let model = crate::load::load(file)?;
     if matches!(model.kind, Kind::Generic) {
@@ -358,54 +359,7 @@ fn cmd_tune(file: &Path, target_hz: Option<f64>, json_out: bool) -> Result<()> {
     }
     let tunings = tune(&model, target_hz)?;
     if json_out {
-        let isolators: Vec<Value> = tunings
-            .iter()
-            .enumerate()
-            .map(|(k, t)| {
-                json!({
-                    "index": k,
-                    "name": t.name,
-                    "type": t.isolator.type_name(),
-                    "m_d_kg": t.isolator.pendulum_mass(),
-                    "ratio": ratio(&t.isolator),
-                    "k_tot_n_per_m": t.isolator.k_tot(),
-                    "antiresonance_hz": {
-                        "model": t.model_hz(),
-                        "model_undamped": t.model_undamped_hz(),
-                        "exact": t.closed_form.exact_hz.first(),
-                        "simplified": t.closed_form.simplified_hz,
-                        "simplified_variant": t.closed_form.variant.map(|v| v.1),
-                    },
-                    "equations": {
-                        "exact": t.closed_form.exact_equation,
-                        "simplified": t.closed_form.simplified_equation,
-                        "simplified_variant": t.closed_form.variant.map(|v| v.0),
-                    },
-                    "all_antiresonances_hz": {
-                        "model": t.model.antiresonances.iter().map(|z| z.frequency_hz).collect::<Vec<_>>(),
-                        "model_undamped": t.model_undamped.antiresonances.iter().map(|z| z.frequency_hz).collect::<Vec<_>>(),
-                        "exact": t.closed_form.exact_hz,
-                    },
-                    "antiresonance_damping_ratio": t.model.lowest().map(|z| z.damping_ratio),
-                    "stages": aris::stage::stages_of(&t.isolator).iter().map(|s| json!({
-                        "m_kg": s.m, "k_n_per_m": s.k, "c_n_s_per_m": s.c,
-                        "frequency_hz": s.frequency_hz(),
-                    })).collect::<Vec<_>>(),
-                    "antiresonances_sorted_hz": {
-                        "model": t.model_all_hz(),
-                        "model_undamped": t.model_undamped_all_hz(),
-                        "one_stage_closed_form": t.stage_closed_form_hz,
-                    },
-                    "target_hz": target_hz,
-                    "pendulum_mass_kg": t.pendulum_mass.map(|p| json!({
-                        "exact": p.exact_kg,
-                        "simplified": p.simplified_kg,
-                        "simplified_variant": p.variant.map(|v| v.1),
-                    })),
-                })
-            })
-            .collect();
-        return print_json(&json!({ "file": file.display().to_string(), "isolators": isolators }));
+        return print_json(&with_file(aris::json::tunings(&tunings, target_hz), file));
     }
     for (k, t) in tunings.iter().enumerate() {
         let label = if t.name == "isolator" {
@@ -673,40 +627,7 @@ fn cmd_modes(file: &Path, json_out: bool) -> Result<()> {
     let model = crate::load::load(file)?;
     let m = aris::modes::modes(&model.linear)?;
     if json_out {
-        let modes: Vec<Value> = m
-            .modes
-            .iter()
-            .enumerate()
-            .map(|(k, md)| {
-                json!({
-                    "index": k + 1,
-                    "frequency_hz": md.frequency_hz,
-                    "damped_frequency_hz": md.damped_frequency_hz,
-                    "damping_ratio": md.damping_ratio,
-                    "eigenvalue": { "re": md.eigenvalue.re, "im": md.eigenvalue.im },
-                    "shape": m.coordinates.iter().zip(&md.shape).map(|(c, v)| json!({
-                        "coordinate": c,
-                        "re": v.re,
-                        "im": v.im,
-                        "magnitude": v.norm(),
-                        "phase_deg": v.im.atan2(v.re).to_degrees(),
-                    })).collect::<Vec<_>>(),
-                })
-            })
-            .collect();
-        let rigid: Vec<Value> = m
-            .rigid_body
-            .iter()
-            .map(|s| {
-                json!({ "shape": m.coordinates.iter().zip(s).map(|(c, v)| json!({"coordinate": c, "value": v})).collect::<Vec<_>>() })
-            })
-            .collect();
-        return print_json(&json!({
-            "file": file.display().to_string(),
-            "coordinates": m.coordinates,
-            "modes": modes,
-            "rigid_body_modes": rigid,
-        }));
+        return print_json(&with_file(aris::json::modes(&m), file));
     }
     let mut tab = table();
     let wide = m.coordinates.len() > 6;

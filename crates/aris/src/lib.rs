@@ -59,6 +59,7 @@ pub mod frf;
 pub mod fuselage_modes;
 pub mod isolation;
 pub mod isolator;
+pub mod json;
 pub mod matrices;
 pub mod metrics;
 pub mod modes;
