@@ -25,7 +25,11 @@
 //! closest first); a save-as name outside the model's directory (separators, `..`, a symlink
 //! leading out): 403; overwriting the model file or an existing file without `overwrite`:
 //! 403; a body over [`BODY_LIMIT`]: 413; a body not declared `application/json`: 415 (so
-//! another site's page cannot post here without a CORS preflight, which is never granted). The file on disk is only ever read, except by an
+//! another site's page cannot post here without a CORS preflight, which is never granted); a
+//! request whose `Host` header names a host other than `localhost` or an IP address: 403 (a
+//! page on another site that rebinds its own domain name to 127.0.0.1 — "DNS rebinding" — sends
+//! its own name as the host, so it cannot read the model or drive the studio; see
+//! [`host_allowed`]). The file on disk is only ever read, except by an
 //! explicit save-as. While the file is invalid, `/api/evaluate` answers 409 with its error.
 //!
 //! ## Watching the file
@@ -211,8 +215,52 @@ pub fn app(state: Arc<AppState>) -> Router {
         .route("/api/evaluate", post(evaluate))
         .route("/api/save", post(save))
         .fallback(|| async { (StatusCode::NOT_FOUND, "not found") })
+        .layer(axum::middleware::from_fn(check_host))
         .layer(DefaultBodyLimit::max(BODY_LIMIT))
         .with_state(state)
+}
+
+/// Whether a request's `Host` header value may reach the studio: `localhost` (any case, an
+/// optional trailing dot) or an IP address literal (`127.0.0.1`, `[::1]`, the address of a
+/// `--host` the user chose), each with an optional port. Any other name is what a
+/// DNS-rebinding page sends (its own domain, resolved to this machine), so it is refused.
+pub fn host_allowed(host: &str) -> bool {
+    let name = if let Some(rest) = host.strip_prefix('[') {
+        // [v6]:port
+        match rest.split_once(']') {
+            Some((v6, port)) if port.is_empty() || port.starts_with(':') => {
+                return v6.parse::<std::net::Ipv6Addr>().is_ok()
+                    && port
+                        .get(1..)
+                        .is_none_or(|p| p.is_empty() || p.parse::<u16>().is_ok());
+            }
+            _ => return false,
+        }
+    } else {
+        match host.rsplit_once(':') {
+            Some((name, port)) if port.parse::<u16>().is_ok() => name,
+            Some(_) => return false,
+            None => host,
+        }
+    };
+    let name = name.strip_suffix('.').unwrap_or(name);
+    name.eq_ignore_ascii_case("localhost") || name.parse::<std::net::Ipv4Addr>().is_ok()
+}
+
+/// Refuses (403) a request whose `Host` is not [`host_allowed`]; a request without one (not a
+/// browser's: HTTP/1.1 browsers always send it) passes.
+async fn check_host(req: axum::extract::Request, next: axum::middleware::Next) -> Response {
+    if let Some(h) = req.headers().get(header::HOST) {
+        let ok = h.to_str().is_ok_and(host_allowed);
+        if !ok {
+            return (
+                StatusCode::FORBIDDEN,
+                "the studio answers only requests for localhost or an IP address (Host header)",
+            )
+                .into_response();
+        }
+    }
+    next.run(req).await
 }
 
 async fn index() -> Html<String> {

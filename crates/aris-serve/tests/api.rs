@@ -571,3 +571,55 @@ async fn every_example_is_served() {
     }
     assert!(seen >= 8, "{seen} examples");
 }
+
+/// DNS rebinding: a page on another site that resolves its own name to 127.0.0.1 sends that
+/// name as `Host`; the studio answers 403 to it (page and API alike) and serves the names a
+/// user types (`localhost`, an IP address, with or without a port).
+#[tokio::test]
+async fn only_localhost_or_an_ip_address_as_host() {
+    let f = fixture();
+    let with_host = |uri: &str, host: &str| {
+        Request::builder()
+            .method("GET")
+            .uri(uri)
+            .header("host", host)
+            .body(Body::empty())
+            .unwrap()
+    };
+    for host in [
+        "localhost",
+        "localhost:8080",
+        "LOCALHOST.:8080",
+        "127.0.0.1:43210",
+        "192.168.1.20:8080",
+        "[::1]:8080",
+        "[::1]",
+    ] {
+        for uri in ["/", "/api/model"] {
+            let resp = app(f.state.clone())
+                .oneshot(with_host(uri, host))
+                .await
+                .unwrap();
+            assert_eq!(resp.status(), StatusCode::OK, "{host} {uri}");
+        }
+    }
+    for host in [
+        "evil.example",
+        "evil.example:8080",
+        "localhost.evil.example",
+        "127.0.0.1.nip.io:8080",
+        "[::1]:x",
+        "localhost:99999",
+        "",
+    ] {
+        for uri in ["/", "/api/model", "/api/status"] {
+            let resp = app(f.state.clone())
+                .oneshot(with_host(uri, host))
+                .await
+                .unwrap();
+            assert_eq!(resp.status(), StatusCode::FORBIDDEN, "{host:?} {uri}");
+        }
+    }
+    assert!(aris_serve::host_allowed("127.0.0.1"));
+    assert!(!aris_serve::host_allowed("127.0.0.1:"));
+}
