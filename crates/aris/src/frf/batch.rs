@@ -3,29 +3,47 @@
 //!
 //! A study's designs share the model's structure (the same elements on the same
 //! coordinates); only values change. Per design the builders write straight into
-//! [`DenseSink`] (M, C, K, the one input and the one output row, no names kept, no
-//! reduction), then with M positive definite
+//! [`DenseSink`] (M, C, K, the one input and the one output row in fixed-size arrays on the
+//! stack, n ≤ [`MAX_N`] coordinates, no names kept, no reduction), and everything below runs
+//! on fixed-size arrays (no allocation per design). With M positive definite (Cholesky)
 //!
 //! ```text
-//! A = [0 I; −M⁻¹K −M⁻¹C],   A x_k = λ_k x_k,   φ_k = x_k[..n]   (faer `Mat::eigen`)
-//! Z(s) = s²M + sC + K,   Res_{λ_k} Z⁻¹ = φ_k φ_kᵀ / (φ_kᵀ (2λ_k M + C) φ_k)       (Z = Zᵀ)
-//! H(s) = c(s)·Z(s)⁻¹ b = a·M⁻¹b + Σ_k r_k / (s − λ_k),
+//! A = [0 I; −M⁻¹K −M⁻¹C],   eigenvalues λ_k of A      (nalgebra's stack Schur, bounded)
+//! Z(s) = s²M + sC + K,   Z(λ_k) φ_k = 0,   Res_{λ_k} Z⁻¹ = φ_k φ_kᵀ / (φ_kᵀ (2λ_k M + C) φ_k)
+//! H(s) = c(s)·Z(s)⁻¹ b = a·M⁻¹b + Σ_k r_k / (s − λ_k),                             (Z = Zᵀ)
 //! r_k = (c(λ_k)·φ_k)(φ_kᵀ b) / (φ_kᵀ (2λ_k M + C) φ_k),   c(s) = d + s v + s² a
 //! ```
 //!
-//! each pole polished by two Newton steps on `Z(λ)φ = 0` (the first-order eigenvalues' error
-//! is ε‖A‖ ≈ ε ω_max² absolute, too much for a slow pole beside a stiff spring)
 //! (the constant is the limit of `s² a·Z⁻¹b` as s → ∞; `d`, `v` add only strictly proper
-//! parts). Each frequency then costs 2n complex terms, evaluated 8 frequencies at a time in
-//! structure-of-arrays lanes under pulp's runtime dispatch (no `mul_add`: the same bits on
-//! every instruction set, and each point's value does not depend on its neighbours or the
-//! thread). The pole–residue form is trusted per design only after it agrees with a direct
-//! solve of `Z(iω) z = b` (nalgebra LU) at the first, middle and last requested frequency
-//! to [`CHECK_TOLERANCE`] of the largest |H| there; a design that fails (a massless
-//! coordinate, a defective or rigid-body pole, lost digits) is an `Err` the caller answers
-//! with the general engine, never a number.
+//! parts). φ_k is the null vector of `Z(λ_k)` by a complex LU with complete pivoting, and
+//! each pole is polished by two Newton steps on `Z(λ)φ = 0` (inverse iteration on φ,
+//! `λ ← λ − φᵀZφ / φᵀZ'φ`, the symmetric Rayleigh step): the first-order eigenvalues' error
+//! is ε‖A‖ ≈ ε ω_max² absolute, too much for a slow pole beside a stiff spring. The system is
+//! real, so poles come in conjugate pairs with conjugate residues and only the upper pole
+//! `λ = p + iβ` of each pair is kept: with `r = x + iy`, `A = −2 Re(r λ̄)`, `B = 2x`,
+//! `E = 2p`, `|λ|² = p² + β²`,
+//!
+//! ```text
+//! r/(iω − λ) + r̄/(iω − λ̄) = (A + iBω) / (D − iEω),   D = |λ|² − ω²
+//!                          = [(A D − B E ω²) + iω (B D + A E)] / (D² + E² ω²)
+//! ```
+//!
+//! one real division per pair and frequency; a real pole (an overdamped mode) is kept as a
+//! single term `r/(iω − λ)`. The frequencies run [`LANES`] at a time in structure-of-arrays
+//! lanes inside pulp's runtime instruction-set dispatch (the whole loop over blocks is
+//! `#[inline(always)]` under the dispatch's target features), with `mul_add` (always fused,
+//! so the same bits on every instruction set; each point's value does not depend on its
+//! neighbours, the chunk or the thread).
+//!
+//! Trust, per design: the poles' sum and product must be the invariants of A
+//! (`Σλ_k = −tr(M⁻¹C)`, `Πλ_k = det K / det M`: a lost or duplicated pole after the polish),
+//! and the pole–residue form must agree with a direct solve of `Z(iω) z = b` (fixed-size
+//! complex LU with complete pivoting) at the first, middle and last requested frequency to
+//! [`CHECK_TOLERANCE`] of the largest |H| there. A design that fails (a massless coordinate,
+//! a defective or rigid-body pole, lost digits) is an `Err` the caller answers with the
+//! general engine, never a number.
 
-use nalgebra::DMatrix;
+use nalgebra::SMatrix;
 
 use crate::error::{Error, Result};
 use crate::frf::C64;
@@ -38,33 +56,44 @@ use crate::tangent::{CombinationOf, ElementSink, Part};
 /// both rigs over 401 frequencies (tests/montecarlo_batch.rs).
 pub const CHECK_TOLERANCE: f64 = 3e-10;
 
+/// The most coordinates the fixed-size kernel takes (the rigs have 3); a larger structure is
+/// an `Err` (the general path).
+pub const MAX_N: usize = 4;
+
 /// Newton steps polishing each pole on the quadratic eigenproblem.
 const POLISH_STEPS: usize = 2;
 
 /// Frequencies per block of the evaluation kernel.
-const LANES: usize = 8;
+pub const LANES: usize = 8;
+
+/// Francis steps allowed to the Schur decomposition, per dimension of A (it needs 2–4 per
+/// eigenvalue on these matrices).
+const SCHUR_STEPS_PER_DIM: usize = 30;
+
+/// Relative agreement of the poles' sum with −tr(M⁻¹C) (to Σ|λ_k|) and of their product with
+/// det K / det M: after the polish each pole is exact to rounding (≈ 1e-15 relative), so a
+/// violation is a lost or duplicated pole, not noise.
+const INVARIANT_TOLERANCE: f64 = 1e-8;
 
 /// An element sink that keeps only what one channel needs: M, C, K (dense, n × n with the
-/// template's coordinates), the input's force vector and the output's three rows.
+/// template's coordinates, n ≤ [`MAX_N`], fixed arrays), the input's force vector and the
+/// output's three rows.
 #[derive(Debug, Clone)]
 pub struct DenseSink<'a> {
     coordinates: &'a [String],
     input: &'a str,
     output: &'a str,
     n: usize,
-    /// M, C, K, column-major n × n.
-    pub m: Vec<f64>,
-    /// Damping matrix.
-    pub c: Vec<f64>,
-    /// Stiffness matrix.
-    pub k: Vec<f64>,
-    /// The input's force vector.
-    pub b: Vec<f64>,
-    /// The output's displacement, velocity and acceleration rows.
-    pub rows: [Vec<f64>; 3],
-    /// Whether the structure differs from the template's (a new coordinate, a rigid link,
-    /// a matrix block): then this sink's matrices are not the design's model.
-    pub foreign: bool,
+    /// M, C, K, column-major n × n (leading dimension n).
+    m: [f64; MAX_N * MAX_N],
+    c: [f64; MAX_N * MAX_N],
+    k: [f64; MAX_N * MAX_N],
+    b: [f64; MAX_N],
+    rows: [[f64; MAX_N]; 3],
+    /// Whether the structure differs from the template's (a new coordinate, a rigid link, a
+    /// matrix block, more than [`MAX_N`] coordinates): then this sink's matrices are not the
+    /// design's model.
+    foreign: bool,
     found: [bool; 2],
 }
 
@@ -76,13 +105,13 @@ impl<'a> DenseSink<'a> {
             coordinates,
             input,
             output,
-            n,
-            m: vec![0.0; n * n],
-            c: vec![0.0; n * n],
-            k: vec![0.0; n * n],
-            b: vec![0.0; n],
-            rows: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
-            foreign: false,
+            n: n.min(MAX_N),
+            m: [0.0; MAX_N * MAX_N],
+            c: [0.0; MAX_N * MAX_N],
+            k: [0.0; MAX_N * MAX_N],
+            b: [0.0; MAX_N],
+            rows: [[0.0; MAX_N]; 3],
+            foreign: n > MAX_N || n == 0,
             found: [false; 2],
         }
     }
@@ -92,20 +121,22 @@ impl<'a> DenseSink<'a> {
         !self.foreign && self.found == [true, true]
     }
 
-    fn dense(&mut self, on: &CombinationOf<f64>) -> Option<Vec<(usize, f64)>> {
+    /// Whether every index of the combination is one of the sink's coordinates (else the
+    /// sink is marked foreign).
+    fn inside(&mut self, on: &CombinationOf<f64>) -> bool {
         if on.iter().any(|&(i, _)| i >= self.n) {
             self.foreign = true;
-            return None;
+            return false;
         }
-        Some(on.clone())
+        true
     }
 }
 
 impl ElementSink<f64> for DenseSink<'_> {
     fn coordinate(&mut self, name: &str) -> usize {
         match self.coordinates.iter().position(|c| c == name) {
-            Some(i) => i,
-            None => {
+            Some(i) if i < self.n => i,
+            _ => {
                 self.foreign = true;
                 self.n
             }
@@ -113,6 +144,10 @@ impl ElementSink<f64> for DenseSink<'_> {
     }
 
     fn element(&mut self, _name: String, part: Part<f64>, on: CombinationOf<f64>) -> Result<()> {
+        if !self.inside(&on) {
+            return Ok(());
+        }
+        let n = self.n;
         let (target, v) = match part {
             Part::Inertia(v) => (&mut self.m, v),
             Part::Spring(v) => (&mut self.k, v),
@@ -122,11 +157,6 @@ impl ElementSink<f64> for DenseSink<'_> {
                 return Ok(());
             }
         };
-        let n = self.n;
-        if on.iter().any(|&(i, _)| i >= n) {
-            self.foreign = true;
-            return Ok(());
-        }
         // v a aᵀ over the entries the combination touches (repeated coordinates sum, as in
         // `LinearModel::assemble`).
         for &(i, ai) in &on {
@@ -138,13 +168,11 @@ impl ElementSink<f64> for DenseSink<'_> {
     }
 
     fn input(&mut self, name: &str, on: CombinationOf<f64>) -> Result<()> {
-        if name == self.input {
-            if let Some(on) = self.dense(&on) {
-                for (i, a) in on {
-                    self.b[i] += a;
-                }
-                self.found[0] = true;
+        if name == self.input && self.inside(&on) {
+            for (i, a) in on {
+                self.b[i] += a;
             }
+            self.found[0] = true;
         }
         Ok(())
     }
@@ -162,7 +190,7 @@ impl ElementSink<f64> for DenseSink<'_> {
                 .into_iter()
                 .enumerate()
             {
-                if let Some(on) = self.dense(&on) {
+                if self.inside(&on) {
                     for (i, a) in on {
                         self.rows[r][i] += a;
                     }
@@ -174,14 +202,25 @@ impl ElementSink<f64> for DenseSink<'_> {
     }
 }
 
-/// One design's channel as poles and residues, `H(s) = D + Σ r_k/(s − λ_k)`.
+/// One design's channel as poles and residues, `H(iω) = d + Σ_pairs (A + iBω)/(D − iEω) +
+/// Σ_singles r/(iω − λ)` (module docs), in fixed arrays.
 #[derive(Debug, Clone)]
 pub struct PoleResidue {
-    d: C64,
-    lam_re: Vec<f64>,
-    lam_im: Vec<f64>,
-    r_re: Vec<f64>,
-    r_im: Vec<f64>,
+    d: f64,
+    /// Conjugate pairs: how many, and per pair |λ|², E², A, B·E, A·E, B.
+    pairs: usize,
+    s: [f64; MAX_N],
+    e2: [f64; MAX_N],
+    a: [f64; MAX_N],
+    be: [f64; MAX_N],
+    ae: [f64; MAX_N],
+    b: [f64; MAX_N],
+    /// Real poles: how many, and their λ and r (kept complex: the polish's rounding).
+    singles: usize,
+    l_re: [f64; 2 * MAX_N],
+    l_im: [f64; 2 * MAX_N],
+    r_re: [f64; 2 * MAX_N],
+    r_im: [f64; 2 * MAX_N],
 }
 
 fn untrusted(condition: impl Into<String>) -> Error {
@@ -191,122 +230,341 @@ fn untrusted(condition: impl Into<String>) -> Error {
     }
 }
 
+fn finite(z: C64) -> bool {
+    z.re.is_finite() && z.im.is_finite()
+}
+
+/// A complex N × N LU factorization with complete pivoting, `P A Q = L U` (rows `a[i]`).
+struct Lu<const N: usize> {
+    a: [[C64; N]; N],
+    /// Row and column swaps at each step.
+    rp: [usize; N],
+    cp: [usize; N],
+    /// The first step whose pivot was zero (N if none).
+    rank: usize,
+}
+
+impl<const N: usize> Lu<N> {
+    fn new(mut a: [[C64; N]; N]) -> Self {
+        let mut rp = [0; N];
+        let mut cp = [0; N];
+        let mut rank = N;
+        for k in 0..N {
+            let (mut pi, mut pj, mut best) = (k, k, -1.0f64);
+            for (i, row) in a.iter().enumerate().skip(k) {
+                for (j, v) in row.iter().enumerate().skip(k) {
+                    let m = v.norm_sqr();
+                    if m > best {
+                        (pi, pj, best) = (i, j, m);
+                    }
+                }
+            }
+            a.swap(k, pi);
+            for row in a.iter_mut() {
+                row.swap(k, pj);
+            }
+            rp[k] = pi;
+            cp[k] = pj;
+            // A NaN pivot is no pivot either (best stays −1 or is NaN).
+            if !(best > 0.0 && best.is_finite()) {
+                rank = rank.min(k);
+                continue;
+            }
+            let inv = C64::new(1.0, 0.0) / a[k][k];
+            let pivot_row = a[k];
+            for row in a.iter_mut().skip(k + 1) {
+                let l = row[k] * inv;
+                row[k] = l;
+                for j in k + 1..N {
+                    row[j] -= l * pivot_row[j];
+                }
+            }
+        }
+        Self { a, rp, cp, rank }
+    }
+
+    /// det A (real part: the matrices given are real).
+    fn det(&self) -> f64 {
+        let mut d = 1.0;
+        for k in 0..N {
+            d *= self.a[k][k].re;
+            if self.rp[k] != k {
+                d = -d;
+            }
+            if self.cp[k] != k {
+                d = -d;
+            }
+        }
+        d
+    }
+
+    /// x with A x = b, or `None` if a pivot is zero or the result is not finite.
+    fn solve(&self, b: [C64; N]) -> Option<[C64; N]> {
+        if self.rank < N {
+            return None;
+        }
+        let mut y = b;
+        for k in 0..N {
+            y.swap(k, self.rp[k]);
+        }
+        for i in 0..N {
+            for j in 0..i {
+                y[i] = y[i] - self.a[i][j] * y[j];
+            }
+        }
+        for i in (0..N).rev() {
+            for j in i + 1..N {
+                y[i] = y[i] - self.a[i][j] * y[j];
+            }
+            y[i] /= self.a[i][i];
+        }
+        for k in (0..N).rev() {
+            y.swap(k, self.cp[k]);
+        }
+        y.iter().all(|&v| finite(v)).then_some(y)
+    }
+
+    /// The null vector of a (nearly) singular A: U's last unknown set to 1, back-substituted;
+    /// `None` if an earlier pivot is zero (a null space of dimension ≥ 2).
+    fn null_vector(&self) -> Option<[C64; N]> {
+        if self.rank + 1 < N {
+            return None;
+        }
+        let mut y = [C64::new(0.0, 0.0); N];
+        y[N - 1] = C64::new(1.0, 0.0);
+        for i in (0..N - 1).rev() {
+            let mut t = C64::new(0.0, 0.0);
+            for j in i + 1..N {
+                t -= self.a[i][j] * y[j];
+            }
+            y[i] = t / self.a[i][i];
+        }
+        for k in (0..N).rev() {
+            y.swap(k, self.cp[k]);
+        }
+        y.iter().all(|&v| finite(v)).then_some(y)
+    }
+}
+
+/// The eigenvalues of the 2N × 2N first-order matrix `a` (column-major, leading dimension
+/// `d`), nalgebra's Schur on the stack with a bounded number of steps; `None` if it does not
+/// converge.
+fn first_order_eigenvalues(d: usize, a: &[f64; 4 * MAX_N * MAX_N]) -> Option<[C64; 2 * MAX_N]> {
+    let mut out = [C64::new(0.0, 0.0); 2 * MAX_N];
+    macro_rules! eig {
+        ($d:literal) => {{
+            let m = SMatrix::<f64, $d, $d>::from_fn(|i, j| a[i + $d * j]);
+            let s = nalgebra::linalg::Schur::try_new(m, f64::EPSILON, SCHUR_STEPS_PER_DIM * $d)?;
+            for (o, e) in out.iter_mut().zip(s.complex_eigenvalues().iter()) {
+                *o = *e;
+            }
+        }};
+    }
+    match d {
+        2 => eig!(2),
+        4 => eig!(4),
+        6 => eig!(6),
+        8 => eig!(8),
+        _ => return None,
+    }
+    Some(out)
+}
+
+/// A real N × N matrix of the sink (row-major arrays from its column-major storage).
+fn square<const N: usize>(v: &[f64; MAX_N * MAX_N]) -> [[f64; N]; N] {
+    std::array::from_fn(|i| std::array::from_fn(|j| v[i + N * j]))
+}
+
+/// The quadratic pencil's matrices at one λ: Z = λ²M + λC + K and Z' = 2λM + C.
+fn pencil<const N: usize>(
+    m: &[[f64; N]; N],
+    c: &[[f64; N]; N],
+    k: &[[f64; N]; N],
+    lam: C64,
+) -> ([[C64; N]; N], [[C64; N]; N]) {
+    let l2 = lam * lam;
+    let z =
+        std::array::from_fn(|i| std::array::from_fn(|j| l2 * m[i][j] + lam * c[i][j] + k[i][j]));
+    let zp = std::array::from_fn(|i| std::array::from_fn(|j| lam * (2.0 * m[i][j]) + c[i][j]));
+    (z, zp)
+}
+
+fn mat_vec<const N: usize>(a: &[[C64; N]; N], x: &[C64; N]) -> [C64; N] {
+    std::array::from_fn(|i| (0..N).map(|j| a[i][j] * x[j]).sum())
+}
+
+fn dot<const N: usize>(x: &[C64; N], y: &[C64; N]) -> C64 {
+    (0..N).map(|i| x[i] * y[i]).sum()
+}
+
+fn dot_real<const N: usize>(r: &[f64; MAX_N], x: &[C64; N]) -> C64 {
+    (0..N).map(|i| x[i] * r[i]).sum()
+}
+
 impl PoleResidue {
-    /// Poles and residues of the sink's channel (module docs), checked against the direct
-    /// solve at the first, middle and last of `omega` (rad/s); an `Err` when M is not
-    /// positive definite, the eigensolver fails or the check fails.
+    /// Poles and residues of the sink's channel (module docs), checked by the invariants and
+    /// against the direct solve at the first, middle and last of `omega` (rad/s); an `Err`
+    /// when the structure is not the template's, M is not positive definite, the eigensolver
+    /// fails or a check fails.
     pub fn new(s: &DenseSink<'_>, omega: &[f64]) -> Result<Self> {
         if !s.complete() {
             return Err(untrusted("the design's structure is not the template's"));
         }
-        let n = s.n;
-        let mat = |v: &[f64]| DMatrix::from_column_slice(n, n, v);
-        let (m, c, k) = (mat(&s.m), mat(&s.c), mat(&s.k));
-        let chol = m
-            .clone()
+        match s.n {
+            1 => Self::fixed::<1>(s, omega),
+            2 => Self::fixed::<2>(s, omega),
+            3 => Self::fixed::<3>(s, omega),
+            4 => Self::fixed::<4>(s, omega),
+            _ => Err(untrusted(
+                "the structure has more coordinates than the kernel's",
+            )),
+        }
+    }
+
+    fn fixed<const N: usize>(s: &DenseSink<'_>, omega: &[f64]) -> Result<Self> {
+        let (m, c, k) = (square::<N>(&s.m), square::<N>(&s.c), square::<N>(&s.k));
+        let sm = SMatrix::<f64, N, N>::from_fn(|i, j| m[i][j]);
+        let chol = sm
             .cholesky()
             .ok_or_else(|| untrusted("M is not positive definite (a massless coordinate)"))?;
-        let minv_k = chol.solve(&k);
-        let minv_c = chol.solve(&c);
-        let a = faer::Mat::<f64>::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
-            (true, true) => 0.0,
-            (true, false) => f64::from(u8::from(j - n == i)),
-            (false, true) => -minv_k[(i - n, j)],
-            (false, false) => -minv_c[(i - n, j - n)],
-        });
-        let evd = a
-            .eigen()
-            .map_err(|e| untrusted(format!("the eigensolver failed ({e:?})")))?;
-        let (sv, u) = (evd.S(), evd.U());
-        let b = &s.b;
-        let minv_b = chol.solve(&nalgebra::DVector::from_column_slice(b));
-        let dot = |x: &[f64], y: &[C64]| -> C64 { x.iter().zip(y).map(|(a, b)| b * *a).sum() };
-        let mut out = Self {
-            d: C64::new(
-                s.rows[2]
-                    .iter()
-                    .zip(minv_b.iter())
-                    .map(|(a, b)| a * b)
-                    .sum(),
-                0.0,
-            ),
-            lam_re: Vec::with_capacity(2 * n),
-            lam_im: Vec::with_capacity(2 * n),
-            r_re: Vec::with_capacity(2 * n),
-            r_im: Vec::with_capacity(2 * n),
-        };
-        let mut phi = vec![C64::new(0.0, 0.0); n];
-        let mut w = vec![C64::new(0.0, 0.0); n];
-        let cm = |x: &DMatrix<f64>| x.map(|v| C64::new(v, 0.0));
-        let (mc, cc, kc) = (cm(&m), cm(&c), cm(&k));
-        for kk in 0..2 * n {
-            let mut lam = C64::new(sv[kk].re, sv[kk].im);
-            for (i, p) in phi.iter_mut().enumerate() {
-                *p = C64::new(u[(i, kk)].re, u[(i, kk)].im);
+        let minv_k = chol.solve(&SMatrix::<f64, N, N>::from_fn(|i, j| k[i][j]));
+        let minv_c = chol.solve(&SMatrix::<f64, N, N>::from_fn(|i, j| c[i][j]));
+        let d2 = 2 * N;
+        let mut a = [0.0; 4 * MAX_N * MAX_N];
+        for i in 0..N {
+            a[i + d2 * (N + i)] = 1.0;
+            for j in 0..N {
+                a[N + i + d2 * j] = -minv_k[(i, j)];
+                a[N + i + d2 * (N + j)] = -minv_c[(i, j)];
             }
+        }
+        let ev = first_order_eigenvalues(d2, &a)
+            .ok_or_else(|| untrusted("the Schur decomposition did not converge"))?;
+        let b: [f64; N] = std::array::from_fn(|i| s.b[i]);
+        let minv_b = chol.solve(&nalgebra::SVector::<f64, N>::from_fn(|i, _| b[i]));
+        let d = (0..N).map(|i| s.rows[2][i] * minv_b[i]).sum::<f64>();
+        let bc: [C64; N] = std::array::from_fn(|i| C64::new(b[i], 0.0));
+        let mut out = Self {
+            d,
+            pairs: 0,
+            s: [0.0; MAX_N],
+            e2: [0.0; MAX_N],
+            a: [0.0; MAX_N],
+            be: [0.0; MAX_N],
+            ae: [0.0; MAX_N],
+            b: [0.0; MAX_N],
+            singles: 0,
+            l_re: [0.0; 2 * MAX_N],
+            l_im: [0.0; 2 * MAX_N],
+            r_re: [0.0; 2 * MAX_N],
+            r_im: [0.0; 2 * MAX_N],
+        };
+        let (mut sum, mut sum_abs, mut prod) = (0.0f64, 0.0f64, 1.0f64);
+        for &lam0 in &ev[..d2] {
+            if !finite(lam0) {
+                return Err(untrusted("the eigensolver gave a non-finite eigenvalue"));
+            }
+            if lam0.im < 0.0 {
+                continue; // the lower pole of a pair: its upper partner carries it
+            }
+            let (z, _) = pencil(&m, &c, &k, lam0);
+            let mut phi = Lu::new(z).null_vector().ok_or_else(|| {
+                untrusted(format!(
+                    "Z({lam0}) has no single null vector (a repeated pole)"
+                ))
+            })?;
+            let mut lam = lam0;
             // The first-order eigenvalues carry an absolute error ~ε‖A‖ ~ ε ω_max², which is
             // a large relative error on a slow, lightly damped pole beside stiff springs: two
             // Newton steps on the quadratic problem Z(λ)φ = 0 (inverse iteration on φ,
             // λ ← λ − φᵀZφ / φᵀZ'φ: the symmetric Rayleigh step) restore it to rounding.
             for _ in 0..POLISH_STEPS {
-                let z = &mc * (lam * lam) + &cc * lam + &kc;
-                let zp = &mc * (lam * 2.0) + &cc;
-                let pv = nalgebra::DVector::from_column_slice(&phi);
-                let Some(y) = z.clone().lu().solve(&(&zp * &pv)) else {
+                let (z, zp) = pencil(&m, &c, &k, lam);
+                let Some(y) = Lu::new(z).solve(mat_vec(&zp, &phi)) else {
                     break; // λ is exact to the factor's resolution
                 };
                 let scale = y.iter().map(|v| v.norm()).fold(0.0, f64::max);
                 if !(scale.is_finite() && scale > 0.0) {
                     break;
                 }
-                let y = y / C64::new(scale, 0.0);
-                let num = (y.transpose() * &z * &y)[(0, 0)];
-                let den = (y.transpose() * &zp * &y)[(0, 0)];
-                let step = num / den;
-                if !(step.re.is_finite() && step.im.is_finite()) {
+                let y: [C64; N] = std::array::from_fn(|i| y[i] / scale);
+                let step = dot(&y, &mat_vec(&z, &y)) / dot(&y, &mat_vec(&zp, &y));
+                if !finite(step) {
                     break;
                 }
                 lam -= step;
-                phi.copy_from_slice(y.as_slice());
+                phi = y;
             }
-            // w = (2λM + C) φ
-            for (i, wi) in w.iter_mut().enumerate() {
-                *wi = (0..n)
-                    .map(|j| phi[j] * (lam * (2.0 * m[(i, j)]) + c[(i, j)]))
-                    .sum();
-            }
-            let den: C64 = phi.iter().zip(&w).map(|(p, q)| p * q).sum();
-            let cl = dot(&s.rows[0], &phi)
-                + dot(&s.rows[1], &phi) * lam
-                + dot(&s.rows[2], &phi) * (lam * lam);
-            let r = cl * dot(b, &phi) / den;
-            if !(lam.re.is_finite() && lam.im.is_finite() && r.re.is_finite() && r.im.is_finite()) {
+            let (_, zp) = pencil(&m, &c, &k, lam);
+            let den = dot(&phi, &mat_vec(&zp, &phi));
+            let cl = dot_real(&s.rows[0], &phi)
+                + dot_real(&s.rows[1], &phi) * lam
+                + dot_real(&s.rows[2], &phi) * (lam * lam);
+            let r = cl * dot(&bc, &phi) / den;
+            if !(finite(lam) && finite(r)) {
                 return Err(untrusted(format!(
                     "pole {lam} has no finite residue (a defective or rigid-body pole)"
                 )));
             }
-            out.lam_re.push(lam.re);
-            out.lam_im.push(lam.im);
-            out.r_re.push(r.re);
-            out.r_im.push(r.im);
+            if lam0.im > 0.0 {
+                // (A + iBω)/(D − iEω): A = −2 Re(r λ̄), B = 2 Re r, E = 2 Re λ.
+                let j = out.pairs;
+                if j == MAX_N {
+                    return Err(untrusted("more upper poles than coordinates"));
+                }
+                let (aa, bb, e) = (-2.0 * (r * lam.conj()).re, 2.0 * r.re, 2.0 * lam.re);
+                out.s[j] = lam.norm_sqr();
+                out.e2[j] = e * e;
+                out.a[j] = aa;
+                out.be[j] = bb * e;
+                out.ae[j] = aa * e;
+                out.b[j] = bb;
+                out.pairs += 1;
+                sum += 2.0 * lam.re;
+                sum_abs += 2.0 * lam.norm();
+                prod *= lam.norm_sqr();
+            } else {
+                let j = out.singles;
+                out.l_re[j] = lam.re;
+                out.l_im[j] = lam.im;
+                out.r_re[j] = r.re;
+                out.r_im[j] = r.im;
+                out.singles += 1;
+                sum += lam.re;
+                sum_abs += lam.norm();
+                prod *= lam.re;
+            }
+        }
+        // The invariants of A: a pole lost or duplicated by the polish shows here.
+        let trace: f64 = (0..N).map(|i| minv_c[(i, i)]).sum();
+        let real = |x: &[[f64; N]; N]| Lu::new(x.map(|row| row.map(|v| C64::new(v, 0.0)))).det();
+        let det = real(&k) / real(&m);
+        if 2 * out.pairs + out.singles != d2
+            || !((sum + trace).abs() <= INVARIANT_TOLERANCE * sum_abs)
+            || !((prod - det).abs() <= INVARIANT_TOLERANCE * det.abs())
+        {
+            return Err(untrusted(format!(
+                "its poles' sum {sum:e} and product {prod:e} are not −tr(M⁻¹C) = {:e} and \
+                 det K/det M = {det:e} (a lost or duplicated pole)",
+                -trace
+            )));
         }
         // The check against the direct solve.
         if let (Some(&first), Some(&last)) = (omega.first(), omega.last()) {
             let checks = [first, omega[omega.len() / 2], last];
-            let mut mine = [C64::new(0.0, 0.0); LANES];
-            out.eval_block(&[first, checks[1], last], &mut mine);
+            let mut mine = [C64::new(0.0, 0.0); 3];
+            out.eval_dispatch(&checks, &mut mine);
             let mut scale = 0.0f64;
             let mut worst = 0.0f64;
             for (j, &wj) in checks.iter().enumerate() {
-                let z = DMatrix::<C64>::from_fn(n, n, |i, l| {
-                    C64::new(k[(i, l)] - wj * wj * m[(i, l)], wj * c[(i, l)])
+                let z = std::array::from_fn(|i| {
+                    std::array::from_fn(|l| C64::new(k[i][l] - wj * wj * m[i][l], wj * c[i][l]))
                 });
-                let rhs = nalgebra::DVector::<C64>::from_fn(n, |i, _| C64::new(b[i], 0.0));
-                let x = z.lu().solve(&rhs).ok_or_else(|| Error::SingularSystem {
+                let x = Lu::<N>::new(z).solve(bc).ok_or(Error::SingularSystem {
                     frequency_hz: wj / std::f64::consts::TAU,
                 })?;
                 let iw = C64::new(0.0, wj);
-                let h: C64 = (0..n)
+                let h: C64 = (0..N)
                     .map(|i| x[i] * (s.rows[0][i] + iw * s.rows[1][i] + iw * iw * s.rows[2][i]))
                     .sum();
                 scale = scale.max(h.norm());
@@ -322,31 +580,9 @@ impl PoleResidue {
         Ok(out)
     }
 
-    /// H(iω) at up to 8 frequencies (rad/s) into `h[..omega.len()]`.
-    fn eval_block(&self, omega: &[f64], h: &mut [C64]) {
-        let mut w = [omega[omega.len() - 1]; LANES];
-        w[..omega.len()].copy_from_slice(omega);
-        let mut re = [self.d.re; LANES];
-        let mut im = [self.d.im; LANES];
-        pulp::Arch::new().dispatch(|| self.kernel(&w, &mut re, &mut im));
-        for (j, hj) in h.iter_mut().enumerate().take(omega.len()) {
-            *hj = C64::new(re[j], im[j]);
-        }
-    }
-
-    #[inline(always)]
-    fn kernel(&self, w: &[f64; LANES], re: &mut [f64; LANES], im: &mut [f64; LANES]) {
-        for k in 0..self.lam_re.len() {
-            let (lr, li, rr, ri) = (self.lam_re[k], self.lam_im[k], self.r_re[k], self.r_im[k]);
-            for j in 0..LANES {
-                // r / (iω − λ) = r · conj(q) / |q|²,   q = −λ_re + i(ω − λ_im)
-                let qr = -lr;
-                let qi = w[j] - li;
-                let inv = 1.0 / (qr * qr + qi * qi);
-                re[j] += (rr * qr + ri * qi) * inv;
-                im[j] += (ri * qr - rr * qi) * inv;
-            }
-        }
+    /// H(iω) at every `omega` (rad/s) into `h`, one instruction-set dispatch for all.
+    fn eval_dispatch(&self, omega: &[f64], h: &mut [C64]) {
+        pulp::Arch::new().dispatch(Eval { pr: self, omega, h });
     }
 
     /// H(iω) at every `omega` (rad/s) into `h` (cleared first); an `Err` if a value is not
@@ -354,14 +590,74 @@ impl PoleResidue {
     pub fn eval_into(&self, omega: &[f64], h: &mut Vec<C64>) -> Result<()> {
         h.clear();
         h.resize(omega.len(), C64::new(0.0, 0.0));
-        for (wc, hc) in omega.chunks(LANES).zip(h.chunks_mut(LANES)) {
-            self.eval_block(wc, hc);
-        }
-        if h.iter().any(|v| !(v.re.is_finite() && v.im.is_finite())) {
+        self.eval_dispatch(omega, h);
+        if !h.iter().all(|v| (v.re + v.im).is_finite()) {
             return Err(untrusted(
                 "a value is not finite (a pole at a requested frequency)",
             ));
         }
         Ok(())
+    }
+}
+
+/// The evaluation of one design over its frequencies, as pulp's dispatch op.
+struct Eval<'a> {
+    pr: &'a PoleResidue,
+    omega: &'a [f64],
+    h: &'a mut [C64],
+}
+
+impl pulp::WithSimd for Eval<'_> {
+    type Output = ();
+
+    // `#[inline(always)]` down to the kernel: the whole loop over blocks is compiled inside
+    // pulp's target-feature function (a closure would be compiled for the baseline).
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let Eval { pr, omega, h } = self;
+        let mut re = [0.0; LANES];
+        let mut im = [0.0; LANES];
+        for (wc, hc) in omega.chunks(LANES).zip(h.chunks_mut(LANES)) {
+            let mut w = [wc[wc.len() - 1]; LANES];
+            w[..wc.len()].copy_from_slice(wc);
+            block(pr, &w, &mut re, &mut im);
+            for (j, hj) in hc.iter_mut().enumerate() {
+                *hj = C64::new(re[j], im[j]);
+            }
+        }
+    }
+}
+
+/// H(iω) at [`LANES`] frequencies: per conjugate pair one real division per lane.
+#[inline(always)]
+fn block(p: &PoleResidue, w: &[f64; LANES], re: &mut [f64; LANES], im: &mut [f64; LANES]) {
+    let mut w2 = [0.0; LANES];
+    for j in 0..LANES {
+        w2[j] = w[j] * w[j];
+    }
+    let mut acc = [0.0; LANES];
+    *re = [p.d; LANES];
+    for k in 0..p.pairs {
+        let (s, e2, a, be, ae, b) = (p.s[k], p.e2[k], p.a[k], p.be[k], p.ae[k], p.b[k]);
+        for j in 0..LANES {
+            let d = s - w2[j];
+            let inv = 1.0 / d.mul_add(d, e2 * w2[j]);
+            re[j] = a.mul_add(d, -(be * w2[j])).mul_add(inv, re[j]);
+            acc[j] = b.mul_add(d, ae).mul_add(inv, acc[j]);
+        }
+    }
+    for j in 0..LANES {
+        im[j] = acc[j] * w[j];
+    }
+    for k in 0..p.singles {
+        let (lr, li, rr, ri) = (p.l_re[k], p.l_im[k], p.r_re[k], p.r_im[k]);
+        for j in 0..LANES {
+            // r / (iω − λ) = r · conj(q) / |q|²,   q = −λ_re + i(ω − λ_im)
+            let qr = -lr;
+            let qi = w[j] - li;
+            let inv = 1.0 / qr.mul_add(qr, qi * qi);
+            re[j] = rr.mul_add(qr, ri * qi).mul_add(inv, re[j]);
+            im[j] = ri.mul_add(qr, -(rr * qi)).mul_add(inv, im[j]);
+        }
     }
 }
