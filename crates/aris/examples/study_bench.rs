@@ -66,16 +66,13 @@ fn write_f64(path: &std::path::Path, v: &[f64]) {
 /// Peak |T| on the grid (the first P values), its frequency, and |T| at 4Ω (the last value).
 fn metrics(freqs: &[f64], h: &[aris::frf::C64]) -> [f64; 3] {
     let p = freqs.len() - 1;
-    // Compared by |T|² (no hypot per point); the peak's |T| as `norm` gives it.
-    let mut best = 0;
-    let mut peak = f64::MIN;
-    for (k, v) in h[..p].iter().enumerate() {
-        let m = v.norm_sqr();
-        if m > peak {
-            peak = m;
-            best = k;
-        }
-    }
+    // Compared by |T|² (no hypot per point; the peak's |T| as `norm` gives it): the largest
+    // by a branch-free fold (vectorised), then its first position.
+    let peak = h[..p].iter().map(|v| v.norm_sqr()).fold(f64::MIN, f64::max);
+    let best = h[..p]
+        .iter()
+        .position(|v| v.norm_sqr() == peak)
+        .unwrap_or(0);
     [h[best].norm(), freqs[best], h[p].norm()]
 }
 

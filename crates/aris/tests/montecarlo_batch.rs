@@ -180,3 +180,195 @@ fn the_kernel_accepts_both_table_2_rigs() {
         assert!(pr.is_ok(), "{file}: {:?}", pr.err());
     }
 }
+
+/// A sink holding the given symmetric M, C, K (n × n, row-major), input force vector `b` on
+/// `f` and the output `y = d·z + a·z̈` named `y`, written through the builders' interface:
+/// per pair i < j an element on z_i + z_j (value X_ij), per i one on z_i (the rest of X_ii).
+fn sink_of<'a>(
+    coords: &'a [String],
+    mats: [&[f64]; 3],
+    b: &[f64],
+    d: &[f64],
+    a: &[f64],
+) -> aris::frf::batch::DenseSink<'a> {
+    use aris::tangent::{ElementSink, Part};
+    let n = coords.len();
+    let mut s = aris::frf::batch::DenseSink::new(coords, "f", "y");
+    for (which, x) in mats.iter().enumerate() {
+        let part = |v| match which {
+            0 => Part::Inertia(v),
+            1 => Part::Damper(v),
+            _ => Part::Spring(v),
+        };
+        for i in 0..n {
+            let mut rest = x[i * n + i];
+            for j in 0..n {
+                if j != i {
+                    rest -= x[i * n + j];
+                }
+                if j > i && x[i * n + j] != 0.0 {
+                    s.element("e".into(), part(x[i * n + j]), vec![(i, 1.0), (j, 1.0)])
+                        .unwrap();
+                }
+            }
+            s.element("e".into(), part(rest), vec![(i, 1.0)]).unwrap();
+        }
+    }
+    let comb = |v: &[f64]| v.iter().copied().enumerate().collect::<Vec<_>>();
+    s.input("f", comb(b)).unwrap();
+    s.output("y", "1", comb(d), vec![], comb(a)).unwrap();
+    s
+}
+
+/// The reference: H(iω) = (d − ω² a)·Z(iω)⁻¹ b by nalgebra's dense complex LU.
+fn direct(n: usize, mats: [&[f64]; 3], b: &[f64], d: &[f64], a: &[f64], w: f64) -> C64 {
+    let [m, c, k] = mats;
+    let z = nalgebra::DMatrix::<C64>::from_fn(n, n, |i, j| {
+        C64::new(k[i * n + j] - w * w * m[i * n + j], w * c[i * n + j])
+    });
+    let rhs = nalgebra::DVector::<C64>::from_fn(n, |i, _| C64::new(b[i], 0.0));
+    let x = z.lu().solve(&rhs).unwrap();
+    (0..n).map(|i| x[i] * (d[i] - w * w * a[i])).sum()
+}
+
+/// Lightly damped conjugate pairs, a slow pole beside a 1e5 stiffer spring, and overdamped
+/// (real) poles: the kernel's curve equals the direct solve over 400 frequencies to
+/// CHECK_TOLERANCE of the largest |H| (measured: about 1e-13 to 1e-11), on forms with the
+/// expected count of pairs and real poles.
+#[test]
+fn pairs_real_poles_and_slow_poles_equal_the_direct_solve() {
+    use aris::frf::batch::{PoleResidue, CHECK_TOLERANCE};
+    let coords: Vec<String> = ["a", "b", "c"].iter().map(|s| s.to_string()).collect();
+    let m = [1.0, 0.0, 0.0, 0.0, 2.0, 0.1, 0.0, 0.1, 3.0];
+    let light = [0.02, -0.01, 0.0, -0.01, 0.03, -0.02, 0.0, -0.02, 0.05];
+    // A weak ground spring (1 N/m) beside 1e5 N/m between a and b: a 0.1 Hz pole beside a
+    // 60 Hz one. (At a 1e7 contrast the f64 reference itself is 5e-9 off: checked against
+    // exact rational arithmetic, its error is ε·cond(Z); at 1e5 it is 6e-12.)
+    let (ks, kw) = (1e5, 1.0);
+    let stiff = [ks + kw, -ks, 0.0, -ks, ks + 50.0, -50.0, 0.0, -50.0, 250.0];
+    let heavy = [400.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 300.0];
+    let soft = [10.0, -5.0, 0.0, -5.0, 20.0, -5.0, 0.0, -5.0, 30.0];
+    let b = [0.0, 1.0, 0.0];
+    let (d, a) = ([1.0, 0.0, -1.0], [0.0, 0.0, 3.0]);
+    let omega: Vec<f64> = (0..400)
+        .map(|i| std::f64::consts::TAU * 10f64.powf(-2.0 + 5.0 * i as f64 / 399.0))
+        .collect();
+    // (C, K, expected (pairs, real poles))
+    for (case, (c, k, expect)) in [
+        (&light, &soft, (3, 0)),
+        (&light, &stiff, (3, 0)),
+        (&heavy, &soft, (1, 4)),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let mats = [&m[..], &c[..], &k[..]];
+        let sink = sink_of(&coords, mats, &b, &d, &a);
+        assert!(sink.complete());
+        let pr = PoleResidue::new(&sink, &omega).unwrap_or_else(|e| panic!("case {case}: {e}"));
+        assert_eq!(pr.poles(), expect, "case {case}");
+        let mut h = Vec::new();
+        pr.eval_into(&omega, &mut h).unwrap();
+        let want: Vec<C64> = omega
+            .iter()
+            .map(|&w| direct(3, mats, &b, &d, &a, w))
+            .collect();
+        let scale = want.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        let err = h
+            .iter()
+            .zip(&want)
+            .map(|(x, y)| (x - y).norm())
+            .fold(0.0, f64::max);
+        eprintln!("case {case}: {:e} of the largest |H|", err / scale);
+        assert!(
+            err <= CHECK_TOLERANCE * scale,
+            "case {case}: {err:e} of {scale:e}"
+        );
+    }
+}
+
+/// What the kernel must refuse (an `Err`, so the general path answers): a massless
+/// coordinate, a defective (critically damped) pole, a rigid-body mode, a structure that is
+/// not the template's (no output written), more coordinates than the fixed-size kernel takes.
+#[test]
+fn the_kernel_refuses_what_it_cannot_trust() {
+    use aris::frf::batch::{DenseSink, PoleResidue};
+    let omega: Vec<f64> = (1..100).map(|i| 0.1 * i as f64).collect();
+    let one = vec!["a".to_string()];
+    let two: Vec<String> = vec!["a".into(), "b".into()];
+    // M = 0 on coordinate b.
+    let massless = sink_of(
+        &two,
+        [
+            &[1.0, 0.0, 0.0, 0.0],
+            &[0.1, 0.0, 0.0, 0.1],
+            &[2.0, -1.0, -1.0, 2.0],
+        ],
+        &[1.0, 0.0],
+        &[0.0, 1.0],
+        &[0.0, 0.0],
+    );
+    assert!(PoleResidue::new(&massless, &omega).is_err());
+    // m s² + 2 s + 1: the double pole −1 (defective).
+    let critical = sink_of(&one, [&[1.0], &[2.0], &[1.0]], &[1.0], &[1.0], &[0.0]);
+    assert!(PoleResidue::new(&critical, &omega).is_err());
+    // Two free masses joined by a spring: a double (defective) pole at 0.
+    let free = sink_of(
+        &two,
+        [&[1.0, 0.0, 0.0, 2.0], &[0.0; 4], &[3.0, -3.0, -3.0, 3.0]],
+        &[1.0, 0.0],
+        &[1.0, 0.0],
+        &[0.0, 0.0],
+    );
+    assert!(PoleResidue::new(&free, &omega).is_err());
+    // Nothing written: not the template's structure.
+    let empty = DenseSink::new(&one, "f", "y");
+    assert!(!empty.complete() && PoleResidue::new(&empty, &omega).is_err());
+    let five: Vec<String> = (0..5).map(|i| format!("z{i}")).collect();
+    let big = sink_of(
+        &five,
+        [&[0.0; 25], &[0.0; 25], &[0.0; 25]],
+        &[1.0; 5],
+        &[1.0; 5],
+        &[0.0; 5],
+    );
+    assert!(!big.complete() && PoleResidue::new(&big, &omega).is_err());
+}
+
+/// The kernel itself (not its fallback) accepts nearly all random designs of both rigs (±5 %
+/// at 3σ on every rig and isolator value): the test above could pass with every design sent
+/// to the general path.
+#[test]
+fn the_kernel_accepts_random_designs_of_both_rigs() {
+    use aris::frf::batch::{DenseSink, PoleResidue};
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    for file in ["braun1980-hydraulic.toml", "braun1980-mechanical.toml"] {
+        let space = ParameterSpace::from_toml(&example(file)).unwrap();
+        let aris::config::Kind::Rig(r) = &space.base().kind else {
+            panic!("{file} is a rig file")
+        };
+        let coords = space.base().linear.coordinates().to_vec();
+        let omega: Vec<f64> = (0..100)
+            .map(|k| std::f64::consts::TAU * (1.0 + 0.8 * k as f64))
+            .collect();
+        let mut accepted = 0;
+        for _ in 0..200 {
+            let f: Vec<f64> = (0..64)
+                .map(|_| 1.0 + 0.05 * (2.0 * rng.random::<f64>() - 1.0))
+                .collect();
+            let rig = r.rig.map(|_, v| v * f[0]);
+            let keys = std::cell::Cell::new(1);
+            let iso = r.isolator.map(|_, v| {
+                let i = keys.get();
+                keys.set(i + 1);
+                v * f[i]
+            });
+            let mut sink = DenseSink::new(&coords, "f_r", "transmissibility");
+            if rig.build(&mut sink, &iso).is_ok() && PoleResidue::new(&sink, &omega).is_ok() {
+                accepted += 1;
+            }
+        }
+        assert!(accepted >= 190, "{file}: {accepted} of 200");
+    }
+}

@@ -283,21 +283,6 @@ impl<const N: usize> Lu<N> {
         Self { a, rp, cp, rank }
     }
 
-    /// det A (real part: the matrices given are real).
-    fn det(&self) -> f64 {
-        let mut d = 1.0;
-        for k in 0..N {
-            d *= self.a[k][k].re;
-            if self.rp[k] != k {
-                d = -d;
-            }
-            if self.cp[k] != k {
-                d = -d;
-            }
-        }
-        d
-    }
-
     /// x with A x = b, or `None` if a pivot is zero or the result is not finite.
     fn solve(&self, b: [C64; N]) -> Option<[C64; N]> {
         if self.rank < N {
@@ -344,6 +329,31 @@ impl<const N: usize> Lu<N> {
         }
         y.iter().all(|&v| finite(v)).then_some(y)
     }
+}
+
+/// det A of a real N × N matrix by Gaussian elimination with partial pivoting (0 if a
+/// column has no pivot).
+fn det_real<const N: usize>(mut a: [[f64; N]; N]) -> f64 {
+    let mut d = 1.0;
+    for k in 0..N {
+        let p = (k..N).fold(k, |p, i| if a[i][k].abs() > a[p][k].abs() { i } else { p });
+        if a[p][k] == 0.0 {
+            return 0.0;
+        }
+        if p != k {
+            a.swap(p, k);
+            d = -d;
+        }
+        d *= a[k][k];
+        let pivot_row = a[k];
+        for row in a.iter_mut().skip(k + 1) {
+            let l = row[k] / pivot_row[k];
+            for j in k + 1..N {
+                row[j] -= l * pivot_row[j];
+            }
+        }
+    }
+    d
 }
 
 /// The eigenvalues of the 2N × 2N first-order matrix `a` (column-major, leading dimension
@@ -467,33 +477,29 @@ impl PoleResidue {
             if lam0.im < 0.0 {
                 continue; // the lower pole of a pair: its upper partner carries it
             }
-            let (z, _) = pencil(&m, &c, &k, lam0);
-            let mut phi = Lu::new(z).null_vector().ok_or_else(|| {
-                untrusted(format!(
-                    "Z({lam0}) has no single null vector (a repeated pole)"
-                ))
-            })?;
-            let mut lam = lam0;
             // The first-order eigenvalues carry an absolute error ~ε‖A‖ ~ ε ω_max², which is
             // a large relative error on a slow, lightly damped pole beside stiff springs: two
-            // Newton steps on the quadratic problem Z(λ)φ = 0 (inverse iteration on φ,
-            // λ ← λ − φᵀZφ / φᵀZ'φ: the symmetric Rayleigh step) restore it to rounding.
-            for _ in 0..POLISH_STEPS {
+            // Newton steps on the quadratic problem Z(λ)φ = 0 (φ the null vector of Z(λ),
+            // λ ← λ − φᵀZφ / φᵀZ'φ: the symmetric Rayleigh step) restore it to rounding. φ
+            // and the Rayleigh quotient are free of φ's scale, so φ is not normalised.
+            let mut lam = lam0;
+            let mut phi = [C64::new(0.0, 0.0); N];
+            for step in 0..POLISH_STEPS {
                 let (z, zp) = pencil(&m, &c, &k, lam);
-                let Some(y) = Lu::new(z).solve(mat_vec(&zp, &phi)) else {
-                    break; // λ is exact to the factor's resolution
+                let Some(p) = Lu::new(z).null_vector() else {
+                    if step == 0 {
+                        return Err(untrusted(format!(
+                            "Z({lam0}) has no single null vector (a repeated pole)"
+                        )));
+                    }
+                    break; // the previous φ stands
                 };
-                let scale = y.iter().map(|v| v.norm()).fold(0.0, f64::max);
-                if !(scale.is_finite() && scale > 0.0) {
+                phi = p;
+                let delta = dot(&phi, &mat_vec(&z, &phi)) / dot(&phi, &mat_vec(&zp, &phi));
+                if !finite(delta) {
                     break;
                 }
-                let y: [C64; N] = std::array::from_fn(|i| y[i] / scale);
-                let step = dot(&y, &mat_vec(&z, &y)) / dot(&y, &mat_vec(&zp, &y));
-                if !finite(step) {
-                    break;
-                }
-                lam -= step;
-                phi = y;
+                lam -= delta;
             }
             let (_, zp) = pencil(&m, &c, &k, lam);
             let den = dot(&phi, &mat_vec(&zp, &phi));
@@ -537,8 +543,7 @@ impl PoleResidue {
         }
         // The invariants of A: a pole lost or duplicated by the polish shows here.
         let trace: f64 = (0..N).map(|i| minv_c[(i, i)]).sum();
-        let real = |x: &[[f64; N]; N]| Lu::new(x.map(|row| row.map(|v| C64::new(v, 0.0)))).det();
-        let det = real(&k) / real(&m);
+        let det = det_real(k) / det_real(m);
         if 2 * out.pairs + out.singles != d2
             || !((sum + trace).abs() <= INVARIANT_TOLERANCE * sum_abs)
             || !((prod - det).abs() <= INVARIANT_TOLERANCE * det.abs())
@@ -567,9 +572,11 @@ impl PoleResidue {
                 let h: C64 = (0..N)
                     .map(|i| x[i] * (s.rows[0][i] + iw * s.rows[1][i] + iw * iw * s.rows[2][i]))
                     .sum();
-                scale = scale.max(h.norm());
-                worst = worst.max((h - mine[j]).norm());
+                scale = scale.max(h.norm_sqr());
+                worst = worst.max((h - mine[j]).norm_sqr());
             }
+            // (Squared magnitudes: no hypot per point; |H| ~ 1 cannot overflow.)
+            let (scale, worst) = (scale.sqrt(), worst.sqrt());
             if worst.is_nan() || worst > CHECK_TOLERANCE * scale {
                 return Err(untrusted(format!(
                     "it differs from the direct solve by {:e} of the channel's size",
@@ -578,6 +585,11 @@ impl PoleResidue {
             }
         }
         Ok(out)
+    }
+
+    /// How many conjugate pole pairs and how many real poles the form has.
+    pub fn poles(&self) -> (usize, usize) {
+        (self.pairs, self.singles)
     }
 
     /// H(iω) at every `omega` (rad/s) into `h`, one instruction-set dispatch for all.
