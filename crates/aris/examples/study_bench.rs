@@ -67,8 +67,14 @@ fn write_f64(path: &std::path::Path, v: &[f64]) {
 fn metrics(freqs: &[f64], h: &[aris::frf::C64]) -> [f64; 3] {
     let p = freqs.len() - 1;
     // Compared by |T|² (no hypot per point; the peak's |T| as `norm` gives it): the largest
-    // by a branch-free fold (vectorised), then its first position.
-    let peak = h[..p].iter().map(|v| v.norm_sqr()).fold(f64::MIN, f64::max);
+    // in 8 lanes (vectorised), then its first position.
+    let mut lanes = [f64::MIN; 8];
+    for c in h[..p].chunks(8) {
+        for (l, v) in lanes.iter_mut().zip(c) {
+            *l = l.max(v.norm_sqr());
+        }
+    }
+    let peak = lanes.iter().copied().fold(f64::MIN, f64::max);
     let best = h[..p]
         .iter()
         .position(|v| v.norm_sqr() == peak)

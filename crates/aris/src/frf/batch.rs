@@ -240,8 +240,15 @@ struct Lu<const N: usize> {
     /// Row and column swaps at each step.
     rp: [usize; N],
     cp: [usize; N],
+    /// 1 / U's diagonal (0 past `rank`).
+    inv: [C64; N],
     /// The first step whose pivot was zero (N if none).
     rank: usize,
+}
+
+/// 1/z with one real division.
+fn recip(z: C64) -> C64 {
+    z.conj() * (1.0 / z.norm_sqr())
 }
 
 impl<const N: usize> Lu<N> {
@@ -249,6 +256,7 @@ impl<const N: usize> Lu<N> {
         let mut rp = [0; N];
         let mut cp = [0; N];
         let mut rank = N;
+        let mut inv = [C64::new(0.0, 0.0); N];
         for k in 0..N {
             let (mut pi, mut pj, mut best) = (k, k, -1.0f64);
             for (i, row) in a.iter().enumerate().skip(k) {
@@ -270,17 +278,23 @@ impl<const N: usize> Lu<N> {
                 rank = rank.min(k);
                 continue;
             }
-            let inv = C64::new(1.0, 0.0) / a[k][k];
+            inv[k] = recip(a[k][k]);
             let pivot_row = a[k];
             for row in a.iter_mut().skip(k + 1) {
-                let l = row[k] * inv;
+                let l = row[k] * inv[k];
                 row[k] = l;
                 for j in k + 1..N {
                     row[j] -= l * pivot_row[j];
                 }
             }
         }
-        Self { a, rp, cp, rank }
+        Self {
+            a,
+            rp,
+            cp,
+            inv,
+            rank,
+        }
     }
 
     /// x with A x = b, or `None` if a pivot is zero or the result is not finite.
@@ -301,7 +315,7 @@ impl<const N: usize> Lu<N> {
             for j in i + 1..N {
                 y[i] = y[i] - self.a[i][j] * y[j];
             }
-            y[i] /= self.a[i][i];
+            y[i] *= self.inv[i];
         }
         for k in (0..N).rev() {
             y.swap(k, self.cp[k]);
@@ -322,7 +336,7 @@ impl<const N: usize> Lu<N> {
             for j in i + 1..N {
                 t -= self.a[i][j] * y[j];
             }
-            y[i] = t / self.a[i][i];
+            y[i] = t * self.inv[i];
         }
         for k in (0..N).rev() {
             y.swap(k, self.cp[k]);
@@ -558,7 +572,9 @@ impl PoleResidue {
         if let (Some(&first), Some(&last)) = (omega.first(), omega.last()) {
             let checks = [first, omega[omega.len() / 2], last];
             let mut mine = [C64::new(0.0, 0.0); 3];
-            out.eval_dispatch(&checks, &mut mine);
+            if !out.eval_dispatch(&checks, &mut mine) {
+                return Err(untrusted("a value at a check point is not finite"));
+            }
             let mut scale = 0.0f64;
             let mut worst = 0.0f64;
             for (j, &wj) in checks.iter().enumerate() {
@@ -592,9 +608,10 @@ impl PoleResidue {
         (self.pairs, self.singles)
     }
 
-    /// H(iω) at every `omega` (rad/s) into `h`, one instruction-set dispatch for all.
-    fn eval_dispatch(&self, omega: &[f64], h: &mut [C64]) {
-        pulp::Arch::new().dispatch(Eval { pr: self, omega, h });
+    /// H(iω) at every `omega` (rad/s) into `h`, one instruction-set dispatch for all;
+    /// `false` if a value is not finite.
+    fn eval_dispatch(&self, omega: &[f64], h: &mut [C64]) -> bool {
+        pulp::Arch::new().dispatch(Eval { pr: self, omega, h })
     }
 
     /// H(iω) at every `omega` (rad/s) into `h` (cleared first); an `Err` if a value is not
@@ -602,8 +619,7 @@ impl PoleResidue {
     pub fn eval_into(&self, omega: &[f64], h: &mut Vec<C64>) -> Result<()> {
         h.clear();
         h.resize(omega.len(), C64::new(0.0, 0.0));
-        self.eval_dispatch(omega, h);
-        if !h.iter().all(|v| (v.re + v.im).is_finite()) {
+        if !self.eval_dispatch(omega, h) {
             return Err(untrusted(
                 "a value is not finite (a pole at a requested frequency)",
             ));
@@ -620,23 +636,30 @@ struct Eval<'a> {
 }
 
 impl pulp::WithSimd for Eval<'_> {
-    type Output = ();
+    /// Whether every value is finite.
+    type Output = bool;
 
     // `#[inline(always)]` down to the kernel: the whole loop over blocks is compiled inside
     // pulp's target-feature function (a closure would be compiled for the baseline).
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> bool {
         let Eval { pr, omega, h } = self;
         let mut re = [0.0; LANES];
         let mut im = [0.0; LANES];
+        // x − x is 0 for a finite x and NaN otherwise: summed per lane (vectorised).
+        let mut bad = [0.0; LANES];
         for (wc, hc) in omega.chunks(LANES).zip(h.chunks_mut(LANES)) {
             let mut w = [wc[wc.len() - 1]; LANES];
             w[..wc.len()].copy_from_slice(wc);
             block(pr, &w, &mut re, &mut im);
+            for j in 0..LANES {
+                bad[j] += (re[j] - re[j]) + (im[j] - im[j]);
+            }
             for (j, hj) in hc.iter_mut().enumerate() {
                 *hj = C64::new(re[j], im[j]);
             }
         }
+        bad.iter().all(|&b| b == 0.0)
     }
 }
 
