@@ -28,8 +28,9 @@
 //!                          = [(A D − B E ω²) + iω (B D + A E)] / (D² + E² ω²)
 //! ```
 //!
-//! one real division per frequency for all pairs together (batch inversion of the pairs'
-//! denominators); a real pole (an overdamped mode) is kept as a
+//! one real division per pair and frequency (inverting the pairs' denominators together by
+//! prefix products, one division per frequency, was measured slower: 30 % of the time
+//! against 14 %); a real pole (an overdamped mode) is kept as a
 //! single term `r/(iω − λ)`. The frequencies run [`LANES`] at a time in structure-of-arrays
 //! lanes inside pulp's runtime instruction-set dispatch (the whole loop over blocks is
 //! `#[inline(always)]` under the dispatch's target features), with `mul_add` (always fused,
@@ -670,7 +671,7 @@ fn zero_if_finite(x: f64) -> f64 {
     x - x
 }
 
-/// H(iω) at [`LANES`] frequencies: one real division per lane for all conjugate pairs.
+/// H(iω) at [`LANES`] frequencies: per conjugate pair one real division per lane.
 #[inline(always)]
 fn block(p: &PoleResidue, w: &[f64; LANES], re: &mut [f64; LANES], im: &mut [f64; LANES]) {
     let mut w2 = [0.0; LANES];
@@ -679,47 +680,13 @@ fn block(p: &PoleResidue, w: &[f64; LANES], re: &mut [f64; LANES], im: &mut [f64
     }
     let mut acc = [0.0; LANES];
     *re = [p.d; LANES];
-    // The pairs' denominators q_k = D_k² + E_k²ω² are inverted together, one division per
-    // lane (Montgomery's batch inversion: prefix products P_k = q_0⋯q_k, 1/P_n, then
-    // 1/q_k = P_{k−1}/P_k backwards; 3(n−1) multiplications, a few ulps). An overflowed or
-    // vanishing product makes P_n·(1/P_n) NaN, which is added to the lanes (x − x is 0 for
-    // a finite x): a NaN value, refused by the finiteness check, never a silent 0.
-    let np = p.pairs.min(MAX_N);
-    if np > 0 {
-        let mut dd = [[0.0; LANES]; MAX_N];
-        let mut q = [[0.0; LANES]; MAX_N];
-        let mut pre = [[0.0; LANES]; MAX_N];
-        for k in 0..np {
-            let (s, e2) = (p.s[k], p.e2[k]);
-            for j in 0..LANES {
-                let d = s - w2[j];
-                dd[k][j] = d;
-                q[k][j] = d.mul_add(d, e2 * w2[j]);
-                pre[k][j] = if k == 0 {
-                    q[k][j]
-                } else {
-                    pre[k - 1][j] * q[k][j]
-                };
-            }
-        }
-        let mut inv = [0.0; LANES];
+    for k in 0..p.pairs {
+        let (s, e2, a, be, ae, b) = (p.s[k], p.e2[k], p.a[k], p.be[k], p.ae[k], p.b[k]);
         for j in 0..LANES {
-            inv[j] = 1.0 / pre[np - 1][j];
-            re[j] += zero_if_finite(pre[np - 1][j] * inv[j]);
-        }
-        for k in (0..np).rev() {
-            let (a, be, ae, b) = (p.a[k], p.be[k], p.ae[k], p.b[k]);
-            for j in 0..LANES {
-                let ik = if k == 0 {
-                    inv[j]
-                } else {
-                    inv[j] * pre[k - 1][j]
-                };
-                inv[j] *= q[k][j];
-                let d = dd[k][j];
-                re[j] = a.mul_add(d, -(be * w2[j])).mul_add(ik, re[j]);
-                acc[j] = b.mul_add(d, ae).mul_add(ik, acc[j]);
-            }
+            let d = s - w2[j];
+            let inv = 1.0 / d.mul_add(d, e2 * w2[j]);
+            re[j] = a.mul_add(d, -(be * w2[j])).mul_add(inv, re[j]);
+            acc[j] = b.mul_add(d, ae).mul_add(inv, acc[j]);
         }
     }
     for j in 0..LANES {
