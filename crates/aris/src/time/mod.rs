@@ -468,7 +468,7 @@ pub fn simulate_with(
         outputs[*r] = s;
     }
     check_finite(&input, input_bad, "the excitation's samples", opts.dt)?;
-    let t: Vec<f64> = (0..samples).map(|k| k as f64 * opts.dt).collect();
+    let t = sample_times(samples, opts.dt);
     let unavailable = (0..ny)
         .map(|o| {
             (!ss.proper[o]).then(|| Error::ImproperOutput {
@@ -509,6 +509,20 @@ pub fn simulate_with(
             },
         },
     })
+}
+
+/// `t_k = k·Δt`, k = 0 … samples − 1, written in parallel chunks (the fresh pages faulted in
+/// by both threads): each value is the same product whatever the thread count.
+fn sample_times(samples: usize, dt: f64) -> Vec<f64> {
+    use rayon::prelude::*;
+    const CHUNK: usize = 1 << 16;
+    let mut t = vec![0.0; samples];
+    t.par_chunks_mut(CHUNK).enumerate().for_each(|(c, part)| {
+        for (i, v) in part.iter_mut().enumerate() {
+            *v = (c * CHUNK + i) as f64 * dt;
+        }
+    });
+    t
 }
 
 /// Why the modal path was not taken: a reason to step densely instead, or an error that

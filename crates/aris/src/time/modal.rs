@@ -523,7 +523,16 @@ pub(super) fn evaluate(
     }
     let j_single = j;
     let j = jt;
+    // The a-priori finiteness bound (see `finite_bound`): the table's largest entry.
+    let t_max = if tt_all.iter().all(|v| v.is_finite()) {
+        tt_all.iter().fold(0.0_f64, |m, v| m.max(v.abs()))
+    } else {
+        f64::INFINITY
+    };
     let tt = MatRef::from_column_major_slice(&tt_all, bl, 2 * j);
+    // Fresh zeros (the allocator maps untouched pages), faulted in by the thread that writes
+    // each row. (`MADV_HUGEPAGE` on them was tried: 10× slower on this virtual machine, whose
+    // huge pages come from free memory handed back to the host and are faulted there again.)
     let mut out: Vec<Vec<f64>> = (0..rows).map(|_| vec![0.0; samples]).collect();
     let mut bad = vec![None; rows];
     out.par_iter_mut()
@@ -544,6 +553,11 @@ pub(super) fn evaluate(
                     g[jb * 2 * j + 2 * (j_single + m) + 1] = -z.im;
                 }
             }
+            // Blocks whose samples are finite by construction need no pass over them.
+            let bounded: Vec<bool> = g
+                .chunks_exact(2 * j)
+                .map(|col| finite_bound(t_max, col))
+                .collect();
             let g = MatRef::from_column_major_slice(&g, 2 * j, nb);
             let mut c0 = 0;
             while c0 < nfull {
@@ -558,7 +572,9 @@ pub(super) fn evaluate(
                     1.0,
                     Par::Seq,
                 );
-                super::dense::note_non_finite(&y[c0 * bl..c1 * bl], c0 * bl, bad);
+                if !bounded[c0..c1].iter().all(|&b| b) {
+                    super::dense::note_non_finite(&y[c0 * bl..c1 * bl], c0 * bl, bad);
+                }
                 c0 = c1;
             }
             if rem > 0 {
@@ -571,10 +587,32 @@ pub(super) fn evaluate(
                     1.0,
                     Par::Seq,
                 );
-                super::dense::note_non_finite(&y[nfull * bl..], nfull * bl, bad);
+                if !bounded[nfull] {
+                    super::dense::note_non_finite(&y[nfull * bl..], nfull * bl, bad);
+                }
             }
         });
     (out, bad)
+}
+
+/// Largest bound on a block's samples taken as "finite by construction" (far below
+/// `f64::MAX ≈ 1.8e308`).
+const SAFE_BOUND: f64 = 1e300;
+
+/// Whether every sample `y_i = Σ_q T_iq g_q` of a block is finite without looking at it.
+///
+/// With every `|T_iq| ≤ t_max` (all finite) and `g` finite, each partial sum of the product,
+/// in any order and with or without fused multiply–adds, is bounded by
+/// `Σ_q |T_iq||g_q| (1 + ε)^K ≤ t_max ‖g‖₁ (1 + 2Kε)` (K = `g.len()`, Kε ≪ 1: the standard
+/// bound on a rounded dot product, Higham, *Accuracy and Stability*, §3.1). Below
+/// [`SAFE_BOUND`] nothing can overflow and no operand is inf or NaN, so every sample is
+/// finite: the pass that checks them is needed only for blocks this bound does not cover.
+pub(super) fn finite_bound(t_max: f64, g: &[f64]) -> bool {
+    let g1: f64 = g.iter().map(|v| v.abs()).sum();
+    let k = g.len() as f64;
+    let bound = t_max * g1 * (1.0 + 2.0 * k * f64::EPSILON);
+    // NaN (a non-finite coefficient or table entry) compares false: not bounded.
+    bound <= SAFE_BOUND
 }
 
 /// Blocks per matrix product in [`evaluate`]: 64 × 1024 samples = 512 KiB, checked while in L2.
