@@ -106,10 +106,107 @@ pub fn modes(model: &LinearModel) -> Result<Modes> {
 /// path solves `s² + d_i s + ω_i² = 0` per mode, `d_i = φ_iᵀ C φ_i` (mass-normalised φ).
 pub fn modes_with(model: &LinearModel, options: &ModesOptions) -> Result<Modes> {
     let r = model.reduce()?;
-    let ss = StateSpace::from_reduced(model, &r)?;
+    let unchecked = StateSpace::from_reduced_unchecked(model, &r)?;
+    let ss = &unchecked.ss;
     let n = ss.n_states();
+    // The state-space form's check against the direct solve (O(n³) complex solves) and the
+    // rigid-body directions do not depend on the eigenproblem: they run on one core while the
+    // eigensolver runs on the other. The check's verdict comes first, as when it ran before.
+    let (aside, solved) = rayon::join(
+        || -> Result<_> {
+            unchecked.check(&r)?;
+            let rigid_dirs = r.rigid_body_directions();
+            let rigid = rigid_body_shapes(&rigid_dirs, &r.basis);
+            // Roots at the origin: two per rigid-body direction that no damper touches, one
+            // per damped one (its pair splits into 0 and −c/m); counted from the structure
+            // (the rank of the damper pattern on the rigid directions), never guessed from
+            // their size — the eigensolver returns a double root anywhere up to ~√ε·max|λ|,
+            // so a size threshold would hide genuine low modes of a very stiff model.
+            let damped_rigid = if rigid_dirs.ncols() == 0 {
+                0
+            } else {
+                let p = &rigid_dirs.transpose() * &r.c_pattern * &rigid_dirs;
+                crate::psd::psd_split(&crate::system::symmetrize(p))
+                    .pivots
+                    .len()
+            };
+            Ok((rigid, damped_rigid))
+        },
+        || eigenproblem(ss, options, n),
+    );
+    let (rigid, damped_rigid) = aside?;
+    let (lams, shapes, method) = solved?;
+    let wmax = lams.iter().map(|z| z.norm()).fold(0.0_f64, f64::max);
+    let at_origin = (2 * rigid.len() - damped_rigid).min(n);
+    let mut by_size: Vec<usize> = (0..n).collect();
+    by_size.sort_by(|&a, &b| lams[a].norm().total_cmp(&lams[b].norm()));
+    let mut drop = vec![false; n];
+    for &i in by_size.iter().take(at_origin) {
+        drop[i] = true;
+    }
+    check_eigenvalues(&lams, &drop, wmax, n)?;
+    // The roots listed: not dropped, not 0, upper half-plane or real.
+    let mut kept: Vec<(usize, C64)> = Vec::new();
+    for (j, &lam) in lams.iter().enumerate() {
+        let r_abs = lam.norm();
+        if drop[j] || r_abs == 0.0 {
+            continue;
+        }
+        let is_real = lam.im.abs() <= 1e-9 * r_abs;
+        if !is_real && lam.im < 0.0 {
+            continue;
+        }
+        let lam = if is_real { C64::new(lam.re, 0.0) } else { lam };
+        // An undamped mode's real part is rounding noise of either sign: within the
+        // eigensolver's backward error (as in `check_eigenvalues`) it is zero, so that an
+        // undamped model shows ζ = 0, not −0.00000.
+        let noise = 1e3 * (n as f64) * f64::EPSILON * wmax;
+        let lam = if lam.re.abs() <= noise.min(1e-9 * r_abs) {
+            C64::new(0.0, lam.im)
+        } else {
+            lam
+        };
+        kept.push((j, lam));
+    }
+    let cols: Vec<usize> = kept.iter().map(|k| k.0).collect();
+    let mut shapes = shapes.on_coordinates(ss, &cols);
+    let mut out = Vec::with_capacity(kept.len());
+    for (x, &(_, lam)) in kept.iter().enumerate() {
+        let r_abs = lam.norm();
+        let mut shape = shapes
+            .as_mut()
+            .map(|s| std::mem::take(&mut s[x]))
+            .unwrap_or_default();
+        normalize(&mut shape);
+        out.push(Mode {
+            eigenvalue: lam,
+            frequency_hz: r_abs / (2.0 * std::f64::consts::PI),
+            damped_frequency_hz: lam.im.abs() / (2.0 * std::f64::consts::PI),
+            // `+ 0.0` turns −0 into 0 (an undamped mode prints as 0, not −0).
+            damping_ratio: -lam.re / r_abs + 0.0,
+            shape,
+        });
+    }
+    out.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
+    Ok(Modes {
+        coordinates: model.coordinates().to_vec(),
+        modes: out,
+        rigid_body: rigid,
+        method,
+    })
+}
+
+/// The roots (and, if asked, their eigenvectors) by the path `options` choose.
+fn eigenproblem(
+    ss: &StateSpace,
+    options: &ModesOptions,
+    n: usize,
+) -> Result<(Vec<C64>, Shapes, ModesPath)> {
     let symmetric = match (options.method, &ss.second_order) {
         (ModesMethod::General, _) => None,
+        // Auto on a model whose damping is grossly non-proportional: straight to the general
+        // problem, without the symmetric eigenproblem that would only be thrown away.
+        (ModesMethod::Auto, Some(so)) if clearly_not_proportional(so) => None,
         (_, Some(so)) if so.m.nrows() > 0 => match symmetric_roots(so, options.vectors)? {
             Some(sym) => Some(sym),
             None if options.method == ModesMethod::Symmetric => {
@@ -147,79 +244,58 @@ pub fn modes_with(model: &LinearModel, options: &ModesOptions) -> Result<Modes> 
             }
         }
     };
-    let wmax = lams.iter().map(|z| z.norm()).fold(0.0_f64, f64::max);
-    let rigid_dirs = r.rigid_body_directions();
-    let rigid = rigid_body_shapes(&rigid_dirs, &r.basis);
-    // Roots at the origin: two per rigid-body direction that no damper touches, one per
-    // damped one (its pair splits into 0 and −c/m); counted from the structure (the rank of
-    // the damper pattern on the rigid directions), never guessed from their size — the
-    // eigensolver returns a double root anywhere up to ~√ε·max|λ|, so a size threshold would
-    // hide genuine low modes of a very stiff model.
-    let damped_rigid = if rigid_dirs.ncols() == 0 {
-        0
-    } else {
-        let p = &rigid_dirs.transpose() * &r.c_pattern * &rigid_dirs;
-        crate::psd::psd_split(&crate::system::symmetrize(p))
-            .pivots
-            .len()
+    Ok((lams, shapes, method))
+}
+
+/// Largest relative asymmetry of `C M⁻¹ K` taken as "maybe proportional" (see
+/// [`clearly_not_proportional`]).
+const PROPORTIONAL_SCREEN: f64 = 1e-3;
+
+/// A cheap screen before the symmetric attempt under [`ModesMethod::Auto`]: Caughey &
+/// O'Kelly (*J. Appl. Mech.* 32, 1965) — the undamped modes diagonalise C (classical,
+/// "proportional" damping) if and only if `C M⁻¹ K = K M⁻¹ C`, i.e. `P = C M⁻¹ K` is
+/// symmetric. `true` when `‖P − Pᵀ‖_F > ` [`PROPORTIONAL_SCREEN`]`·‖C‖_F ‖M⁻¹K‖_F`.
+///
+/// A model the symmetric path accepts has a modal damping `D = Ψᵀ C' Ψ` diagonal to 1e-10
+/// relative, so its commutator `L (C'K' − K'C') Lᵀ` (mass-normalised `C' = L⁻¹CL⁻ᵀ`, M = LLᵀ)
+/// is at most about `2·1e-10·κ(M)` of `‖C‖‖M⁻¹K‖`, far below the screen for any mass matrix
+/// with κ(M) < 1e6 (after Jacobi scaling); rounding adds `~n ε κ(M)`. A screened-out model
+/// is one whose damping is plainly discrete (a damper on some coordinates): ratio O(0.1–1).
+/// Costs one Cholesky, one solve and one product (about `4n³` flops, a fraction of the
+/// symmetric eigenproblem with vectors it saves). Anything it cannot decide (a Cholesky
+/// failure, C = 0, a non-finite value) is `false`: the full test decides.
+fn clearly_not_proportional(so: &crate::statespace::SecondOrder) -> bool {
+    use faer::linalg::solvers::SolveCore;
+    let n = so.m.nrows();
+    if n == 0 || (0..n).any(|i| !(so.m[(i, i)].is_finite() && so.m[(i, i)] > 0.0)) {
+        return false;
+    }
+    let s: Vec<f64> = (0..n).map(|i| 1.0 / so.m[(i, i)].sqrt()).collect();
+    let ms = faer::Mat::<f64>::from_fn(n, n, |i, j| {
+        0.5 * (so.m[(i, j)] + so.m[(j, i)]) * s[i] * s[j]
+    });
+    let Ok(llt) = ms.llt(faer::Side::Lower) else {
+        return false;
     };
-    let at_origin = (2 * rigid.len() - damped_rigid).min(n);
-    let mut by_size: Vec<usize> = (0..n).collect();
-    by_size.sort_by(|&a, &b| lams[a].norm().total_cmp(&lams[b].norm()));
-    let mut drop = vec![false; n];
-    for &i in by_size.iter().take(at_origin) {
-        drop[i] = true;
-    }
-    check_eigenvalues(&lams, &drop, wmax, n)?;
-    // The roots listed: not dropped, not 0, upper half-plane or real.
-    let mut kept: Vec<(usize, C64)> = Vec::new();
-    for (j, &lam) in lams.iter().enumerate() {
-        let r_abs = lam.norm();
-        if drop[j] || r_abs == 0.0 {
-            continue;
+    // M⁻¹K = S (S M S)⁻¹ S K.
+    let mut x = faer::Mat::<f64>::from_fn(n, n, |i, j| so.k[(i, j)] * s[i]);
+    llt.solve_in_place_with_conj(faer::Conj::No, x.as_mut());
+    for j in 0..n {
+        for i in 0..n {
+            x[(i, j)] *= s[i];
         }
-        let is_real = lam.im.abs() <= 1e-9 * r_abs;
-        if !is_real && lam.im < 0.0 {
-            continue;
+    }
+    let c = crate::psd::to_faer(&so.c);
+    let p = &c * &x;
+    let mut asym = 0.0;
+    for j in 0..n {
+        for i in 0..j {
+            let d = p[(i, j)] - p[(j, i)];
+            asym += 2.0 * d * d;
         }
-        let lam = if is_real { C64::new(lam.re, 0.0) } else { lam };
-        // An undamped mode's real part is rounding noise of either sign: within the
-        // eigensolver's backward error (as in `check_eigenvalues`) it is zero, so that an
-        // undamped model shows ζ = 0, not −0.00000.
-        let noise = 1e3 * (n as f64) * f64::EPSILON * wmax;
-        let lam = if lam.re.abs() <= noise.min(1e-9 * r_abs) {
-            C64::new(0.0, lam.im)
-        } else {
-            lam
-        };
-        kept.push((j, lam));
     }
-    let cols: Vec<usize> = kept.iter().map(|k| k.0).collect();
-    let mut shapes = shapes.on_coordinates(&ss, &cols);
-    let mut out = Vec::with_capacity(kept.len());
-    for (x, &(_, lam)) in kept.iter().enumerate() {
-        let r_abs = lam.norm();
-        let mut shape = shapes
-            .as_mut()
-            .map(|s| std::mem::take(&mut s[x]))
-            .unwrap_or_default();
-        normalize(&mut shape);
-        out.push(Mode {
-            eigenvalue: lam,
-            frequency_hz: r_abs / (2.0 * std::f64::consts::PI),
-            damped_frequency_hz: lam.im.abs() / (2.0 * std::f64::consts::PI),
-            // `+ 0.0` turns −0 into 0 (an undamped mode prints as 0, not −0).
-            damping_ratio: -lam.re / r_abs + 0.0,
-            shape,
-        });
-    }
-    out.sort_by(|a, b| a.frequency_hz.total_cmp(&b.frequency_hz));
-    Ok(Modes {
-        coordinates: model.coordinates().to_vec(),
-        modes: out,
-        rigid_body: rigid,
-        method,
-    })
+    let ratio = asym.sqrt() / (c.norm_l2() * x.norm_l2());
+    ratio.is_finite() && ratio > PROPORTIONAL_SCREEN
 }
 
 fn not_proportional() -> Error {
@@ -505,4 +581,35 @@ fn rigid_body_shapes(dirs: &DMatrix<f64>, basis: &DMatrix<f64>) -> Vec<Vec<f64>>
                 .collect()
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::statespace::SecondOrder;
+
+    /// Two masses on springs (m = 2, 3 kg; k = 1e4, 5e3 N/m chain).
+    fn chain(c: DMatrix<f64>) -> SecondOrder {
+        let m = DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 3.0]);
+        let k = DMatrix::from_row_slice(2, 2, &[1.5e4, -5e3, -5e3, 5e3]);
+        SecondOrder {
+            m,
+            c,
+            k,
+            z_of_w: DMatrix::identity(2, 2),
+        }
+    }
+
+    /// The screen against Caughey & O'Kelly's condition: Rayleigh damping `αM + βK` and no
+    /// damping pass it (the full test decides); one discrete damper on the second mass is
+    /// screened out.
+    #[test]
+    fn proportional_screen_rejects_only_discrete_damping() {
+        let base = chain(DMatrix::zeros(2, 2));
+        let rayleigh = &base.m * 0.7 + &base.k * 2e-4;
+        assert!(!clearly_not_proportional(&chain(rayleigh)));
+        assert!(!clearly_not_proportional(&base));
+        let discrete = DMatrix::from_row_slice(2, 2, &[0.0, 0.0, 0.0, 40.0]);
+        assert!(clearly_not_proportional(&chain(discrete)));
+    }
 }

@@ -219,6 +219,22 @@ fn sparse_left(s: &DMatrix<f64>, m: &DMatrix<f64>) -> DMatrix<f64> {
     out
 }
 
+/// A state-space form not yet checked against the direct solve (see
+/// [`StateSpace::from_reduced_unchecked`]).
+pub(crate) struct Unchecked {
+    /// The form.
+    pub ss: StateSpace,
+    /// ω₀ of the check's test points, rad/s.
+    w0: f64,
+}
+
+impl Unchecked {
+    /// The check [`StateSpace::from_reduced`] makes: `Err` if the form cannot be trusted.
+    pub fn check(&self, r: &Reduced) -> Result<()> {
+        self.ss.check_against_direct(r, self.w0)
+    }
+}
+
 impl StateSpace {
     /// The state-space form of a model (constraints eliminated, massless coordinates condensed).
     pub fn new(model: &LinearModel) -> Result<Self> {
@@ -237,6 +253,15 @@ impl StateSpace {
     /// `(M s² + C s + K) q = B u` at three test points in the right half-plane (where a
     /// passive model has no poles) to 1e-7 relative; otherwise [`Error::Untrusted`].
     pub fn from_reduced(model: &LinearModel, r: &Reduced) -> Result<Self> {
+        let u = Self::from_reduced_unchecked(model, r)?;
+        u.ss.check_against_direct(r, u.w0)?;
+        Ok(u.ss)
+    }
+
+    /// The form [`StateSpace::from_reduced`] returns, before its check against the direct
+    /// solve: the caller must run [`Unchecked::check`] and use the form only if it passes
+    /// (the modes do the check on one core while the eigensolver runs on the other).
+    pub(crate) fn from_reduced_unchecked(model: &LinearModel, r: &Reduced) -> Result<Unchecked> {
         let n = r.m.nrows();
         let nu = r.b.ncols();
         let finite = |m: &DMatrix<f64>| m.iter().all(|x| x.is_finite());
@@ -495,20 +520,8 @@ impl StateSpace {
             balance: scale,
             second_order,
         };
-        ss.check_against_direct(r, &mmm, &kt)?;
-        Ok(ss)
-    }
-
-    /// Compares `C (sI − A)⁻¹ B + D` with the direct second-order solve at three points of
-    /// the right half-plane, `s = ω₀ e^{iπ/3}·{1, 1/30, 30}`, ω₀ the geometric mean of the
-    /// massive directions' `√(K̃_ii / M_ii)` (a frequency inside the model's band).
-    fn check_against_direct(
-        &self,
-        r: &Reduced,
-        mmm: &DMatrix<f64>,
-        kt: &DMatrix<f64>,
-    ) -> Result<()> {
-        let nm = self.n_massive;
+        // ω₀: the geometric mean of the massive directions' `√(K̃_ii / M_ii)` (a frequency
+        // inside the model's band), the centre of the check's test points.
         let logs: Vec<f64> = (0..nm)
             .filter(|&i| kt[(i, i)] > 0.0 && mmm[(i, i)] > 0.0)
             .map(|i| 0.5 * (kt[(i, i)] / mmm[(i, i)]).ln())
@@ -518,14 +531,26 @@ impl StateSpace {
         } else {
             (logs.iter().sum::<f64>() / logs.len() as f64).exp()
         };
+        Ok(Unchecked { ss, w0 })
+    }
+
+    /// Compares `C (sI − A)⁻¹ B + D` with the direct second-order solve at three points of
+    /// the right half-plane, `s = ω₀ e^{iπ/3}·{1, 1/30, 30}`. The three points are
+    /// independent (two O(n³) complex solves each): they run over rayon, and the first
+    /// failure in that order is returned, whatever the thread count.
+    fn check_against_direct(&self, r: &Reduced, w0: f64) -> Result<()> {
+        use rayon::prelude::*;
         // Three points on the 60° ray of the right half-plane, a decade and a half either
         // side of ω₀: the condensation's errors show at the model's own frequencies, the
         // cancellation of a badly scaled form below them.
-        for factor in [1.0, 1.0 / 30.0, 30.0] {
-            let s = C64::from_polar(w0 * factor, std::f64::consts::FRAC_PI_3);
-            self.check_at(r, s)?;
-        }
-        Ok(())
+        let checks: Vec<Result<()>> = [1.0, 1.0 / 30.0, 30.0]
+            .par_iter()
+            .map(|factor| {
+                let s = C64::from_polar(w0 * factor, std::f64::consts::FRAC_PI_3);
+                self.check_at(r, s)
+            })
+            .collect();
+        checks.into_iter().collect()
     }
 
     /// One point of [`StateSpace::check_against_direct`].

@@ -192,10 +192,26 @@ fn refine(r: &Reduced, output: usize, input: usize, s0: C64, early_exit: bool) -
     let out = &r.outputs[output];
     let n = r.m.nrows();
     // (H, H', |y|·|x|: the size of the terms H is summed from).
+    // Column-major slices of M, C, K (nalgebra's storage): Z(s) is built column by column
+    // from them, s² formed once (this build was ~18 % of a 200-coordinate run beside the LU).
+    let (ms, cs, ks) = (r.m.as_slice(), r.c.as_slice(), r.k.as_slice());
     let eval = |s: C64| -> Option<(C64, C64, f64)> {
-        let z = faer::Mat::<C64>::from_fn(n, n, |i, j| {
-            s * s * r.m[(i, j)] + s * r.c[(i, j)] + C64::new(r.k[(i, j)], 0.0)
-        });
+        let s2 = s * s;
+        let mut z = faer::Mat::<C64>::zeros(n, n);
+        for j in 0..n {
+            let col = z.col_as_slice_mut(j);
+            let (mj, cj, kj) = (
+                &ms[j * n..(j + 1) * n],
+                &cs[j * n..(j + 1) * n],
+                &ks[j * n..(j + 1) * n],
+            );
+            for i in 0..n {
+                col[i] = C64::new(
+                    s2.re * mj[i] + s.re * cj[i] + kj[i],
+                    s2.im * mj[i] + s.im * cj[i],
+                );
+            }
+        }
         let y: Vec<C64> = (0..n)
             .map(|k| {
                 C64::new(out.displacement[k], 0.0)
@@ -220,18 +236,21 @@ fn refine(r: &Reduced, output: usize, input: usize, s0: C64, early_exit: bool) -
             h += y[k] * xw[(k, 0)];
             dh += dy[k] * xw[(k, 0)];
         }
-        // − wᵀ (2 s M + C) x
+        // − wᵀ (2 s M + C) x = −Σ_j x_j (2s·(wᵀM)_j + (wᵀC)_j)
+        let w = xw.col_as_slice(1);
+        let two_s = s * 2.0;
         for j in 0..n {
             let xj = xw[(j, 0)];
             if xj == C64::new(0.0, 0.0) {
                 continue;
             }
-            let mut col = C64::new(0.0, 0.0);
+            let (mj, cj) = (&ms[j * n..(j + 1) * n], &cs[j * n..(j + 1) * n]);
+            let (mut wm, mut wc) = (C64::new(0.0, 0.0), C64::new(0.0, 0.0));
             for i in 0..n {
-                let dz = s * 2.0 * r.m[(i, j)] + r.c[(i, j)];
-                col += xw[(i, 1)] * dz;
+                wm += w[i] * mj[i];
+                wc += w[i] * cj[i];
             }
-            dh -= col * xj;
+            dh -= (two_s * wm + wc) * xj;
         }
         let ynorm = y.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
         let xnorm = (0..n).map(|k| xw[(k, 0)].norm_sqr()).sum::<f64>().sqrt();

@@ -721,3 +721,53 @@ pub(super) fn run_foh(
     }
     (series, bad)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bound against its definition: a block of a finite table and finite coefficients
+    /// far from overflow is covered; an inf or NaN anywhere, or a bound past
+    /// [`SAFE_BOUND`], sends the block to the explicit pass.
+    #[test]
+    fn finite_bound_covers_only_what_it_proves() {
+        let g = [1.0, -2.0, 0.5, 1e-300];
+        assert!(finite_bound(1.0, &g));
+        assert!(finite_bound(1e290, &g));
+        // t_max·‖g‖₁ = 3.5e300 > 1e300.
+        assert!(!finite_bound(1e300, &g));
+        assert!(!finite_bound(f64::INFINITY, &g));
+        assert!(!finite_bound(f64::INFINITY, &[0.0, 0.0]));
+        assert!(!finite_bound(1.0, &[1.0, f64::NAN]));
+        assert!(!finite_bound(1.0, &[f64::INFINITY, 1.0]));
+        assert!(!finite_bound(1.0, &[f64::MAX, f64::MAX]));
+    }
+
+    /// A case the bound does not cover still gets the explicit pass: exponents that grow
+    /// (`s = +700` rad/s over 1.5 s overflows `e^{st}`) give a first non-finite sample, and
+    /// the samples before it equal `Re(H e^{st})` computed directly (to 1e-12 relative).
+    #[test]
+    fn unbounded_blocks_are_still_checked() {
+        let e = Exponentials {
+            s: vec![C64::new(700.0, 0.0), C64::new(0.0, 30.0)],
+            h: DMatrix::from_row_slice(1, 2, &[C64::new(1.0, 0.0), C64::new(0.0, -1.0)]),
+            blocks: vec![],
+        };
+        let dt = 1e-3;
+        let samples = 1500;
+        let (rows, bad) = evaluate(&e, dt, samples);
+        let k = bad[0].expect("e^{700 t} overflows before t = 1.5 s");
+        // e^{700 t} passes f64::MAX ≈ e^{709.78} at t ≈ 1.014 s.
+        assert!((1010..=1020).contains(&k), "first non-finite sample {k}");
+        assert!(!rows[0][k].is_finite());
+        for i in (0..k.min(1000)).step_by(97) {
+            let t = i as f64 * dt;
+            let want = (700.0 * t).exp() + (30.0 * t).sin();
+            assert!(
+                (rows[0][i] - want).abs() <= 1e-12 * want.abs().max(1.0),
+                "sample {i}: {} against {want}",
+                rows[0][i]
+            );
+        }
+    }
+}
