@@ -200,9 +200,11 @@ pub enum Command {
         /// Write the channels as UFF 58 datasets (double precision ASCII) to this file.
         #[arg(long)]
         uff: Option<PathBuf>,
-        /// The algorithm: auto (small system ≤ 8 coordinates, else modal for long sweeps when
-        /// accepted, else direct), direct (LU per frequency), small, modal (falls back to
-        /// direct when refused; `--json` says which ran and why).
+        /// The algorithm: auto (small system ≤ 8 coordinates, else component-modes when the
+        /// model has that structure and it pays, else modal for long sweeps when accepted,
+        /// else direct), direct (LU per frequency), small, modal (falls back to
+        /// direct when refused), component-modes (coordinates with only their own mass,
+        /// spring and damper eliminated exactly; `--json` says which ran and why).
         #[arg(long, value_enum, default_value_t = MethodArg::Auto)]
         method: MethodArg,
     },
@@ -390,6 +392,8 @@ pub enum MethodArg {
     Small,
     /// Sum over the poles of one eigendecomposition.
     Modal,
+    /// Fuselage modal coordinates eliminated exactly, a small dense solve per frequency.
+    ComponentModes,
 }
 
 impl From<MethodArg> for aris::frf::Method {
@@ -399,6 +403,7 @@ impl From<MethodArg> for aris::frf::Method {
             MethodArg::Direct => aris::frf::Method::Direct,
             MethodArg::Small => aris::frf::Method::Small,
             MethodArg::Modal => aris::frf::Method::Modal,
+            MethodArg::ComponentModes => aris::frf::Method::ComponentModes,
         }
     }
 }

@@ -663,8 +663,11 @@ fn bench_case(n: usize, points: usize) -> (Path, f64) {
         hz.push(m.damped_frequency_hz);
     }
     hz.sort_by(f64::total_cmp);
+    // The modal path by name: under Auto the n = 200 gearbox takes the component-mode path
+    // (tests/frf_component_modes.rs).
     let opts = FrfOptions {
         points_hint: Some(1000 * n),
+        method: if n > 24 { Method::Modal } else { Method::Auto },
         ..FrfOptions::default()
     };
     let plan = FrfPlan::new(&lm, &pairs, &opts).unwrap();

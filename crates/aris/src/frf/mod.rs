@@ -20,12 +20,16 @@
 //!   symmetric LDLᵀ, 8 frequencies at a time, only the requested rows (`yᵀ Z⁻¹ b`);
 //! * **modal** (`modal.rs`): `H = D + Σ r_k/(iω − λ_k)` from one eigendecomposition of the
 //!   first-order system, refused for (near-)defective systems and checked against the direct
-//!   solve.
+//!   solve;
+//! * **component-modes** (`component.rs`): the coordinates that carry only their own mass,
+//!   spring and damper (fuselage modal coordinates) eliminated exactly, a dense system of
+//!   the remaining coordinates and coupling combinations per frequency.
 //!
 //! Frequencies are evaluated in chunks over rayon's pool; each point is computed by the same
 //! code whatever the chunking, so results do not depend on the number of threads.
 
 pub mod batch;
+mod component;
 mod direct;
 pub(crate) mod modal;
 mod modal_kernel;

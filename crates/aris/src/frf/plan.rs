@@ -3,6 +3,7 @@
 
 use rayon::prelude::*;
 
+use super::component::ComponentPlan;
 use super::direct::{DirectPlan, Row};
 use super::modal::ModalPlan;
 use super::modal_kernel::LANES as MODAL_LANES;
@@ -15,8 +16,10 @@ use crate::system::{LinearModel, Reduced};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
-    /// Choose: the small-system path for at most 8 reduced coordinates; otherwise the modal
-    /// path for sweeps of at least 3·n points (when it is accepted), else the direct path.
+    /// Choose: the small-system path for at most 8 reduced coordinates; otherwise the
+    /// component-mode path when the model has its structure and the dense system per
+    /// frequency is at most half the model (and it is accepted); otherwise the modal path for
+    /// sweeps of at least 3·n points (when it is accepted), else the direct path.
     #[default]
     Auto,
     /// The equilibrated, pivoted LU per frequency (the reference algorithm).
@@ -25,6 +28,10 @@ pub enum Method {
     Small,
     /// The sum over poles of the first-order system (falls back to direct when refused).
     Modal,
+    /// Exact elimination of the coordinates that carry only their own mass, spring and damper
+    /// (fuselage modal coordinates) and a small dense solve per frequency (see
+    /// `frf/component.rs`; falls back to direct when the model lacks the structure).
+    ComponentModes,
 }
 
 /// The path that produced a result.
@@ -40,15 +47,20 @@ pub enum Path {
     /// the direct path.
     #[serde(rename = "modal")]
     Modal,
+    /// [`Method::ComponentModes`]: coordinates with only their own mass, spring and damper
+    /// eliminated exactly, `|R| + r` unknowns per frequency; refused points by the direct path.
+    #[serde(rename = "component-modes")]
+    ComponentModes,
 }
 
 impl Path {
-    /// The name used in JSON: `small-direct`, `direct` or `modal`.
+    /// The name used in JSON: `small-direct`, `direct`, `modal` or `component-modes`.
     pub fn as_str(self) -> &'static str {
         match self {
             Path::SmallDirect => "small-direct",
             Path::Direct => "direct",
             Path::Modal => "modal",
+            Path::ComponentModes => "component-modes",
         }
     }
 }
@@ -97,6 +109,7 @@ enum Kind {
     Small(SmallPlan),
     Direct,
     Modal(ModalPlan),
+    Component(ComponentPlan),
 }
 
 /// A frequency-response evaluation set up once for a model and its channels.
@@ -199,7 +212,47 @@ impl FrfPlan {
             }
             Err(e) => plan.used.reason = format!("modal refused: {e}"),
         };
+        let component = |plan: &FrfPlan| -> std::result::Result<ComponentPlan, String> {
+            let c = ComponentPlan::new(model, &plan.direct, opts.parallel)?;
+            plan.agrees_with(
+                &|w, h| c.eval_point(w, h),
+                "component-mode solve",
+                &c.check_omegas(),
+                None,
+            )?;
+            Ok(c)
+        };
+        let mut refused_component = None;
+        if opts.method == Method::ComponentModes
+            || (opts.method == Method::Auto && n > MAX_N && opts.points_hint.is_none_or(|p| p >= 8))
+        {
+            match component(&plan) {
+                Ok(c) if opts.method == Method::ComponentModes || c.pays() => {
+                    let why = if opts.method == Method::ComponentModes {
+                        "requested".to_string()
+                    } else {
+                        format!("{} unknowns per frequency ≤ {n}/2", c.size())
+                    };
+                    plan.used = MethodUsed {
+                        path: Path::ComponentModes,
+                        reason: format!("{why}; {}, checked against the direct solve", c.describe()),
+                    };
+                    plan.kind = Kind::Component(c);
+                    return Ok(plan);
+                }
+                Ok(c) => {
+                    refused_component = Some(format!(
+                        "component modes do not pay: {} unknowns per frequency > {n}/2",
+                        c.size()
+                    ))
+                }
+                Err(e) => refused_component = Some(format!("component modes refused: {e}")),
+            }
+        }
         match opts.method {
+            Method::ComponentModes => {
+                plan.used.reason = refused_component.clone().unwrap_or_default();
+            }
             Method::Direct => plan.used.reason = "requested".into(),
             Method::Small if n <= MAX_N => {
                 plan.kind = small(&plan.direct);
@@ -228,6 +281,11 @@ impl FrfPlan {
                 }
                 _ => try_modal(&mut plan, &format!("{n} reduced coordinates > {MAX_N}")),
             },
+        }
+        if opts.method == Method::Auto {
+            if let Some(why) = refused_component {
+                plan.used.reason = format!("{why}; {}", plan.used.reason);
+            }
         }
         Ok(plan)
     }
@@ -260,6 +318,19 @@ impl FrfPlan {
         omegas: &[f64],
         scale: Option<&[f64]>,
     ) -> std::result::Result<(), String> {
+        self.agrees_with(&|w, h| m.eval_point(w, h), "modal sum", omegas, scale)
+    }
+
+    /// Whether a path's point evaluation (`eval(ω, h)`, `false` = refused, skipped) agrees
+    /// with the direct solve at `omegas` to [`CHECK_TOL`] of `scale` (or the channel's
+    /// largest |H| there).
+    fn agrees_with(
+        &self,
+        eval: &(dyn Fn(f64, &mut [C64]) -> bool + Sync),
+        what: &str,
+        omegas: &[f64],
+        scale: Option<&[f64]>,
+    ) -> std::result::Result<(), String> {
         let nch = self.names.len();
         let mut wk = self.direct.work();
         let (mut hd, mut hm) = (vec![C64::new(0.0, 0.0); nch], vec![C64::new(0.0, 0.0); nch]);
@@ -268,7 +339,7 @@ impl FrfPlan {
             if self.direct.eval_point(&mut wk, w, &mut hd).is_err() {
                 continue;
             }
-            if !m.eval_point(w, &mut hm) {
+            if !eval(w, &mut hm) {
                 continue;
             }
             pts.push((w, hd.clone(), hm.clone()));
@@ -283,7 +354,7 @@ impl FrfPlan {
                 let ok = err <= CHECK_TOL * s || err == 0.0;
                 if !ok {
                     return Err(format!(
-                        "the modal sum of {} → {} differs from the direct solve by {:.1e} of \
+                        "the {what} of {} → {} differs from the direct solve by {:.1e} of \
                          the channel's size at {:.6e} Hz",
                         self.names[ch].1,
                         self.names[ch].0,
@@ -470,6 +541,22 @@ impl FrfPlan {
                         }
                         self.store(out, p, f, &hp)?;
                     }
+                }
+            }
+            Kind::Component(c) => {
+                let omega: Vec<f64> = freqs.iter().map(|&f| tau * f).collect();
+                let mut refused = Vec::new();
+                c.eval_chunk(&omega, out, &mut refused);
+                for p in refused {
+                    self.direct.eval_point(&mut wk, omega[p], &mut hp)?;
+                    self.store(out, p, freqs[p], &hp)?;
+                }
+                // Accepted points are checked for overflow as every path's are.
+                for (p, &f) in freqs.iter().enumerate() {
+                    for ch in 0..nch {
+                        hp[ch] = out[ch][p];
+                    }
+                    self.store(out, p, f, &hp)?;
                 }
             }
             Kind::Small(s) => {
