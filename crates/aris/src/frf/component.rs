@@ -158,9 +158,6 @@ impl ComponentPlan {
         parallel: bool,
     ) -> std::result::Result<Self, String> {
         let n = model.coordinates().len();
-        if n != direct.n {
-            return Err("the constraints change the coordinates".into());
-        }
         if let Some(e) = model
             .elements()
             .iter()
@@ -170,6 +167,9 @@ impl ComponentPlan {
                 "rigid link `{}`: the reduced coordinates are not the model's",
                 e.name
             ));
+        }
+        if n != direct.n {
+            return Err("the constraints change the coordinates".into());
         }
         let combos: Vec<Vec<(usize, f64)>> =
             model.elements().iter().map(|e| merged(&e.on)).collect();
@@ -381,11 +381,6 @@ impl ComponentPlan {
         self.rc.len() + self.groups.len()
     }
 
-    /// Number of eliminated coordinates `|Q|`.
-    pub fn eliminated(&self) -> usize {
-        self.q.len()
-    }
-
     /// Whether the path pays against the direct one: the dense system is at most half the
     /// model's size (its LU at most 1/8 of the direct path's).
     pub fn pays(&self) -> bool {
@@ -516,7 +511,8 @@ impl ComponentPlan {
             let w2 = w * w;
             // Terms.
             gm.iter_mut().for_each(|v| *v = zero);
-            rhs.iter_mut().for_each(|r| r.iter_mut().for_each(|v| *v = zero));
+            rhs.iter_mut()
+                .for_each(|r| r.iter_mut().for_each(|v| *v = zero));
             for t in &self.terms {
                 let v = match t.dense {
                     Some(c) => C64::new(tre[(p, c)], tim[(p, c)]),
@@ -593,7 +589,10 @@ impl ComponentPlan {
                 for i in 0..nr {
                     xfull[self.rc[i]] = x[i];
                 }
-                if xfull.iter().any(|v| !(v.re.is_finite() && v.im.is_finite())) {
+                if xfull
+                    .iter()
+                    .any(|v| !(v.re.is_finite() && v.im.is_finite()))
+                {
                     ok[p] = false;
                     break;
                 }

@@ -235,7 +235,10 @@ impl FrfPlan {
                     };
                     plan.used = MethodUsed {
                         path: Path::ComponentModes,
-                        reason: format!("{why}; {}, checked against the direct solve", c.describe()),
+                        reason: format!(
+                            "{why}; {}, checked against the direct solve",
+                            c.describe()
+                        ),
                     };
                     plan.kind = Kind::Component(c);
                     return Ok(plan);
