@@ -464,7 +464,26 @@ impl ComponentPlan {
 
     /// A block of at most [`BLOCK`] frequencies: `h[ch * np + p]`; per point whether it was
     /// accepted.
+    ///
+    /// On x86-64 with AVX2 the same code is compiled for AVX2 and chosen at run time (no FMA
+    /// contraction either way: the results are the same bit for bit).
     fn eval_block(&self, omega: &[f64], h: &mut [C64]) -> Vec<bool> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { self.eval_block_avx2(omega, h) };
+        }
+        self.eval_block_impl(omega, h)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn eval_block_avx2(&self, omega: &[f64], h: &mut [C64]) -> Vec<bool> {
+        self.eval_block_impl(omega, h)
+    }
+
+    #[inline(always)]
+    fn eval_block_impl(&self, omega: &[f64], h: &mut [C64]) -> Vec<bool> {
         let np = omega.len();
         let nq = self.q.len();
         let mut ok = vec![true; np];
@@ -476,13 +495,13 @@ impl ComponentPlan {
             for j in 0..nq {
                 let d = C64::new(self.qk[j] - w2 * self.qm[j], w * self.qc[j]);
                 let scale = self.qk[j].abs() + w2 * self.qm[j] + (w * self.qc[j]).abs();
-                if !(d.norm() >= MIN_D * scale && d.norm() > 0.0) {
+                let d2 = d.norm_sqr();
+                if !(d2 >= (MIN_D * scale) * (MIN_D * scale) && d2 > 0.0 && d2.is_finite()) {
                     ok[p] = false;
                     break;
                 }
-                let e = d.inv();
-                ere[(p, j)] = e.re;
-                eim[(p, j)] = e.im;
+                ere[(p, j)] = d.re / d2;
+                eim[(p, j)] = -d.im / d2;
             }
         }
         let (tre, tim) = if self.p.ncols() > 0 {
@@ -493,12 +512,10 @@ impl ComponentPlan {
         let nr = self.rc.len();
         let ng = self.groups.len();
         let s = nr + ng;
-        let mut a = vec![C64::new(0.0, 0.0); s * s];
-        let mut perm = vec![0usize; s];
+        let mut lu = Lu::new(s);
+        let mut wg = vec![C64::new(0.0, 0.0); ng];
         let mut gm = vec![C64::new(0.0, 0.0); ng * ng];
         let mut rhs = vec![vec![C64::new(0.0, 0.0); ng]; self.bq.len()];
-        let mut rsc = vec![0.0; s];
-        let mut csc = vec![0.0; s];
         let mut x = vec![C64::new(0.0, 0.0); s];
         let mut xfull = vec![C64::new(0.0, 0.0); self.n];
         let mut u = vec![C64::new(0.0, 0.0); ng];
@@ -528,39 +545,39 @@ impl ComponentPlan {
                     TermOf::Rhs(sl, g) => rhs[sl][g] = v,
                 }
             }
-            let wg: Vec<C64> = self
-                .groups
-                .iter()
-                .map(|g| C64::new(g.k - w2 * g.m, w * g.c))
-                .collect();
+            for (v, g) in wg.iter_mut().zip(&self.groups) {
+                *v = C64::new(g.k - w2 * g.m, w * g.c);
+            }
             // The system S = [[Z'_RR, A_R W], [−A_Rᵀ, I + G W]].
             for j in 0..nr {
                 for i in 0..nr {
-                    a[i + j * s] = C64::new(
-                        self.zk[i + j * nr] - w2 * self.zm[i + j * nr],
-                        w * self.zc[i + j * nr],
+                    lu.set(
+                        i,
+                        j,
+                        C64::new(
+                            self.zk[i + j * nr] - w2 * self.zm[i + j * nr],
+                            w * self.zc[i + j * nr],
+                        ),
                     );
                 }
             }
             for (g, grp) in self.groups.iter().enumerate() {
-                for i in 0..s {
-                    a[i + (nr + g) * s] = zero;
-                }
                 for i in 0..nr {
-                    a[nr + g + i * s] = zero;
+                    lu.set(i, nr + g, zero);
+                    lu.set(nr + g, i, zero);
                 }
                 for &(i, c) in &grp.on_r {
-                    a[i + (nr + g) * s] = wg[g] * c;
-                    a[nr + g + i * s] = C64::new(-c, 0.0);
+                    lu.set(i, nr + g, wg[g] * c);
+                    lu.set(nr + g, i, C64::new(-c, 0.0));
                 }
             }
             for hh in 0..ng {
                 for g in 0..ng {
-                    a[nr + g + (nr + hh) * s] = gm[g + hh * ng] * wg[hh];
+                    let one = if g == hh { 1.0 } else { 0.0 };
+                    lu.set(nr + g, nr + hh, gm[g + hh * ng] * wg[hh] + one);
                 }
-                a[nr + hh + (nr + hh) * s] += C64::new(1.0, 0.0);
             }
-            if !factor(&mut a, s, &mut perm, &mut rsc, &mut csc) {
+            if !lu.factor() {
                 ok[p] = false;
                 continue;
             }
@@ -571,7 +588,7 @@ impl ComponentPlan {
                 for g in 0..ng {
                     x[nr + g] = rhs[sl][g];
                 }
-                solve(&a, s, &perm, &rsc, &csc, &mut x);
+                lu.solve(&mut x);
                 // x_Q = D⁻¹ (b_Q − A_Q W y)
                 for g in 0..ng {
                     u[g] = wg[g] * x[nr + g];
@@ -612,99 +629,150 @@ impl ComponentPlan {
     }
 }
 
-/// Row- and column-equilibrated LU with partial pivoting, in place (column-major, `s × s`):
-/// `diag(rsc) A diag(csc) = P L U`. `false` when a pivot is at most [`MIN_PIVOT`] of the
-/// largest, an entry of U exceeds [`MAX_GROWTH`], or a value is not finite.
-fn factor(a: &mut [C64], s: usize, perm: &mut [usize], rsc: &mut [f64], csc: &mut [f64]) -> bool {
-    for i in 0..s {
-        let m = (0..s).map(|j| a[i + j * s].norm()).fold(0.0, f64::max);
-        if !(m > 0.0 && m.is_finite()) {
-            return false;
-        }
-        rsc[i] = 1.0 / m;
-    }
-    for j in 0..s {
-        let m = (0..s)
-            .map(|i| a[i + j * s].norm() * rsc[i])
-            .fold(0.0, f64::max);
-        if !(m > 0.0 && m.is_finite()) {
-            return false;
-        }
-        csc[j] = 1.0 / m;
-        for i in 0..s {
-            a[i + j * s] *= rsc[i] * csc[j];
-        }
-    }
-    let mut pmax = 0.0_f64;
-    let mut pmin = f64::INFINITY;
-    let mut umax = 0.0_f64;
-    for k in 0..s {
-        let mut p = k;
-        let mut best = a[k + k * s].norm_sqr();
-        for i in k + 1..s {
-            let v = a[i + k * s].norm_sqr();
-            if v > best {
-                best = v;
-                p = i;
-            }
-        }
-        perm[k] = p;
-        if p != k {
-            for j in 0..s {
-                a.swap(k + j * s, p + j * s);
-            }
-        }
-        let piv = a[k + k * s];
-        let pa = piv.norm();
-        if !(pa > 0.0 && pa.is_finite()) {
-            return false;
-        }
-        pmax = pmax.max(pa);
-        pmin = pmin.min(pa);
-        let inv = piv.inv();
-        for i in k + 1..s {
-            a[i + k * s] *= inv;
-        }
-        for j in k + 1..s {
-            let f = a[k + j * s];
-            umax = umax.max(f.norm_sqr());
-            if f == C64::new(0.0, 0.0) {
-                continue;
-            }
-            let (lo, hi) = a.split_at_mut(j * s);
-            let lcol = &lo[k * s..k * s + s];
-            let ucol = &mut hi[..s];
-            for i in k + 1..s {
-                ucol[i] -= lcol[i] * f;
-            }
-        }
-    }
-    umax = umax.sqrt().max(pmax);
-    pmin > MIN_PIVOT * pmax && umax <= MAX_GROWTH && umax.is_finite()
+/// The dense system's workspace in split real/imaginary, column-major arrays (`s × s`), so
+/// the elimination's inner loops are contiguous `f64` operations the compiler vectorises.
+#[derive(Debug, Clone)]
+struct Lu {
+    s: usize,
+    re: Vec<f64>,
+    im: Vec<f64>,
+    perm: Vec<usize>,
+    rsc: Vec<f64>,
+    csc: Vec<f64>,
 }
 
-/// Solves with the factor of [`factor`]: `x ← A⁻¹ x`.
-fn solve(a: &[C64], s: usize, perm: &[usize], rsc: &[f64], csc: &[f64], x: &mut [C64]) {
-    for i in 0..s {
-        x[i] *= rsc[i];
-    }
-    for k in 0..s {
-        x.swap(k, perm[k]);
-    }
-    for k in 0..s {
-        let xk = x[k];
-        for i in k + 1..s {
-            x[i] -= a[i + k * s] * xk;
+impl Lu {
+    fn new(s: usize) -> Self {
+        Lu {
+            s,
+            re: vec![0.0; s * s],
+            im: vec![0.0; s * s],
+            perm: vec![0; s],
+            rsc: vec![0.0; s],
+            csc: vec![0.0; s],
         }
     }
-    for k in (0..s).rev() {
-        x[k] /= a[k + k * s];
-        let xk = x[k];
-        for i in 0..k {
-            x[i] -= a[i + k * s] * xk;
-        }
+
+    #[inline(always)]
+    fn set(&mut self, i: usize, j: usize, v: C64) {
+        self.re[i + j * self.s] = v.re;
+        self.im[i + j * self.s] = v.im;
     }
-    for i in 0..s {
-        x[i] *= csc[i];
+
+    /// Row- and column-equilibrated LU with partial pivoting, in place:
+    /// `diag(rsc) A diag(csc) = P L U`. `false` when a pivot is at most [`MIN_PIVOT`] of the
+    /// largest, an entry of U exceeds [`MAX_GROWTH`], or a value is not finite.
+    #[inline(always)]
+    fn factor(&mut self) -> bool {
+        let s = self.s;
+        let (re, im) = (&mut self.re, &mut self.im);
+        let abs2 = |re: &[f64], im: &[f64], k: usize| re[k] * re[k] + im[k] * im[k];
+        for i in 0..s {
+            let m = (0..s)
+                .map(|j| abs2(re, im, i + j * s))
+                .fold(0.0, f64::max)
+                .sqrt();
+            if !(m > 0.0 && m.is_finite()) {
+                return false;
+            }
+            self.rsc[i] = 1.0 / m;
+        }
+        for j in 0..s {
+            let m = (0..s)
+                .map(|i| abs2(re, im, i + j * s) * (self.rsc[i] * self.rsc[i]))
+                .fold(0.0, f64::max)
+                .sqrt();
+            if !(m > 0.0 && m.is_finite()) {
+                return false;
+            }
+            self.csc[j] = 1.0 / m;
+            for i in 0..s {
+                let f = self.rsc[i] * self.csc[j];
+                re[i + j * s] *= f;
+                im[i + j * s] *= f;
+            }
+        }
+        let mut pmax = 0.0_f64;
+        let mut pmin = f64::INFINITY;
+        let mut umax = 0.0_f64;
+        for k in 0..s {
+            let mut p = k;
+            let mut best = abs2(re, im, k + k * s);
+            for i in k + 1..s {
+                let v = abs2(re, im, i + k * s);
+                if v > best {
+                    best = v;
+                    p = i;
+                }
+            }
+            self.perm[k] = p;
+            if p != k {
+                for j in 0..s {
+                    re.swap(k + j * s, p + j * s);
+                    im.swap(k + j * s, p + j * s);
+                }
+            }
+            let piv = C64::new(re[k + k * s], im[k + k * s]);
+            let pa = piv.norm();
+            if !(pa > 0.0 && pa.is_finite()) {
+                return false;
+            }
+            pmax = pmax.max(pa);
+            pmin = pmin.min(pa);
+            let inv = piv.inv();
+            for i in k + 1..s {
+                let (a, b) = (re[i + k * s], im[i + k * s]);
+                re[i + k * s] = a * inv.re - b * inv.im;
+                im[i + k * s] = a * inv.im + b * inv.re;
+            }
+            for j in k + 1..s {
+                let (fr, fi) = (re[k + j * s], im[k + j * s]);
+                umax = umax.max(fr * fr + fi * fi);
+                if fr == 0.0 && fi == 0.0 {
+                    continue;
+                }
+                let (rlo, rhi) = re.split_at_mut(j * s);
+                let (ilo, ihi) = im.split_at_mut(j * s);
+                let lr = &rlo[k * s + k + 1..k * s + s];
+                let li = &ilo[k * s + k + 1..k * s + s];
+                let ur = &mut rhi[k + 1..s];
+                let ui = &mut ihi[k + 1..s];
+                for (((ur, ui), &lr), &li) in ur.iter_mut().zip(ui.iter_mut()).zip(lr).zip(li) {
+                    *ur -= lr * fr - li * fi;
+                    *ui -= lr * fi + li * fr;
+                }
+            }
+        }
+        umax = umax.sqrt().max(pmax);
+        pmin > MIN_PIVOT * pmax && umax <= MAX_GROWTH && umax.is_finite()
+    }
+
+    /// Solves with the factor: `x ← A⁻¹ x`.
+    #[inline(always)]
+    fn solve(&self, x: &mut [C64]) {
+        let s = self.s;
+        let (re, im) = (&self.re, &self.im);
+        for i in 0..s {
+            x[i] *= self.rsc[i];
+        }
+        for k in 0..s {
+            x.swap(k, self.perm[k]);
+        }
+        for k in 0..s {
+            let xk = x[k];
+            for i in k + 1..s {
+                x[i] -= C64::new(re[i + k * s], im[i + k * s]) * xk;
+            }
+        }
+        for k in (0..s).rev() {
+            x[k] /= C64::new(re[k + k * s], im[k + k * s]);
+            let xk = x[k];
+            for i in 0..k {
+                x[i] -= C64::new(re[i + k * s], im[i + k * s]) * xk;
+            }
+        }
+        for i in 0..s {
+            x[i] *= self.csc[i];
+        }
     }
 }

@@ -335,18 +335,18 @@ impl FrfPlan {
         scale: Option<&[f64]>,
     ) -> std::result::Result<(), String> {
         let nch = self.names.len();
-        let mut wk = self.direct.work();
-        let (mut hd, mut hm) = (vec![C64::new(0.0, 0.0); nch], vec![C64::new(0.0, 0.0); nch]);
-        let mut pts: Vec<(f64, Vec<C64>, Vec<C64>)> = Vec::new();
-        for &w in omegas {
-            if self.direct.eval_point(&mut wk, w, &mut hd).is_err() {
-                continue;
-            }
-            if !eval(w, &mut hm) {
-                continue;
-            }
-            pts.push((w, hd.clone(), hm.clone()));
-        }
+        // The check points are independent: evaluated over rayon's pool (each point by the
+        // same code, so the verdict does not depend on the threads).
+        let pts: Vec<(f64, Vec<C64>, Vec<C64>)> = omegas
+            .par_iter()
+            .filter_map(|&w| {
+                let mut wk = self.direct.work();
+                let (mut hd, mut hm) =
+                    (vec![C64::new(0.0, 0.0); nch], vec![C64::new(0.0, 0.0); nch]);
+                self.direct.eval_point(&mut wk, w, &mut hd).ok()?;
+                eval(w, &mut hm).then_some((w, hd, hm))
+            })
+            .collect();
         for ch in 0..nch {
             let s = match scale {
                 Some(s) => s[ch],
