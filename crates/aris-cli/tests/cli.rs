@@ -1571,7 +1571,10 @@ fn frf_method_choice_is_reported_and_agrees() {
                     path == "small-direct" || reason.contains("small path refused"),
                     "{name}: {path} {reason}"
                 ),
-                _ => assert!(["small-direct", "direct", "modal"].contains(&path.as_str())),
+                _ => {
+                    assert!(["small-direct", "direct", "modal", "component-modes"]
+                        .contains(&path.as_str()))
+                }
             }
             let (a, b) = (&v["channels"], &direct["channels"]);
             for (ca, cb) in a.as_array().unwrap().iter().zip(b.as_array().unwrap()) {

@@ -482,6 +482,10 @@ fn critically_damped_falls_back_to_direct_and_says_so() {
                         "{}",
                         frf.method.reason
                     );
+                } else if method == Method::Auto {
+                    // Uncoupled SDOFs: every coordinate is eliminated exactly (0 unknowns per
+                    // frequency), cheaper than any eigendecomposition.
+                    assert_eq!(frf.method.path, Path::ComponentModes, "{:?}", frf.method);
                 } else {
                     assert_eq!(frf.method.path, Path::Modal, "{:?}", frf.method);
                     assert!(frf.method.reason.contains("proportional"));

@@ -75,6 +75,10 @@ struct Group {
     on_r: Vec<(usize, f64)>,
 }
 
+/// One nonzero entry of an output row: (coordinate, displacement, velocity, acceleration
+/// coefficients).
+type RowEntry = (usize, f64, f64, f64);
+
 /// What a term's value is.
 #[derive(Debug, Clone, Copy)]
 enum TermOf {
@@ -113,8 +117,8 @@ pub(crate) struct ComponentPlan {
     /// Per input slot: b on Q, b on R.
     bq: Vec<Vec<f64>>,
     br: Vec<Vec<f64>>,
-    /// Per channel: input slot, nonzero (coordinate, d, v, a) of its row.
-    channels: Vec<(usize, Vec<(usize, f64, f64, f64)>)>,
+    /// Per channel: input slot, nonzero entries of its row.
+    channels: Vec<(usize, Vec<RowEntry>)>,
     n: usize,
     parallel: bool,
 }
@@ -409,7 +413,7 @@ impl ComponentPlan {
                 hi = hi.max(w);
             }
         }
-        if !(hi > 0.0) {
+        if hi <= 0.0 {
             return vec![1.0, 10.0, 100.0];
         }
         let mut v = vec![lo * 1.001, (lo * hi).sqrt(), hi * 0.999];
@@ -585,9 +589,7 @@ impl ComponentPlan {
                 for i in 0..nr {
                     x[i] = C64::new(self.br[sl][i], 0.0);
                 }
-                for g in 0..ng {
-                    x[nr + g] = rhs[sl][g];
-                }
+                x[nr..nr + ng].copy_from_slice(&rhs[sl]);
                 lu.solve(&mut x);
                 // x_Q = D⁻¹ (b_Q − A_Q W y)
                 for g in 0..ng {
