@@ -25,7 +25,10 @@
 //!
 //! a dense system of `|R| + r` unknowns per frequency (42 for the 200- and 1000-coordinate
 //! benchmark gearboxes: 12 rigid-body coordinates, 30 isolator combinations), solved by a
-//! row- and column-equilibrated LU with partial pivoting. The entries of `G` and of
+//! row- and column-equilibrated LU with partial pivoting (hand-written on split real and
+//! imaginary arrays, so its updates vectorise; compiled for AVX2 as well and chosen at run
+//! time, bit-identical: no FMA contraction). Uncoupled coordinates (no group) cost one
+//! division each; a model with no R and no group solves nothing densely. The entries of `G` and of
 //! `A_Qᵀ D_Q⁻¹ b` are "terms" `t(ω) = Σ_j (1/d_j(ω)) p_tj` with fixed weights
 //! `p_tj = â_jg â_jh` (or `â_jg b_j`): terms with many nonzero weights are evaluated for a
 //! block of frequencies as one real matrix product `[Re, Im of 1/d] (N × |Q|) · P (|Q| × T)`
