@@ -75,7 +75,7 @@
 use faer::linalg::solvers::DenseSolveCore;
 use nalgebra::DMatrix;
 
-use super::modal_kernel::{Basis, Kernel, Part, Scratch, LANES};
+use super::modal_kernel::{Basis, Kernel, Part};
 use super::C64;
 use crate::statespace::StateSpace;
 use crate::system::{symmetrize, LinearModel, Reduced, ReducedOutput};
@@ -1184,40 +1184,41 @@ impl ModalPlan {
         }
     }
 
-    /// A workspace for [`ModalPlan::eval_block`] (one per chunk of frequencies).
-    pub fn scratch(&self) -> Scratch {
-        self.kernel.scratch()
+    /// Every channel at the frequencies `freqs` (Hz) into `out[ch][p]`, with ω = 2π·f
+    /// rounded as the direct path's callers round it: see [`Kernel::eval_chunk`] (the indices
+    /// of refused points are appended to `refused`, each channel's largest `|H|²` of the
+    /// others raises `scale2[ch]`).
+    pub fn eval_chunk(
+        &self,
+        freqs: &[f64],
+        out: &mut [&mut [C64]],
+        refused: &mut Vec<usize>,
+        scale2: &mut [f64],
+    ) {
+        self.kernel.eval_chunk(
+            freqs,
+            std::f64::consts::TAU,
+            self.rigid.as_ref().map(|(r, w0)| (&r[..], *w0)),
+            out,
+            refused,
+            scale2,
+        );
     }
 
-    /// Every channel at up to [`LANES`] frequencies `w` (rad/s) into `h[ch·LANES + l]`.
-    /// Returns per lane whether ω is within the resolution of a pole (the caller uses the
-    /// direct path there, which reports a singular point as the reference does).
-    pub fn eval_block(&self, w: &[f64], s: &mut Scratch, h: &mut [C64]) -> [bool; LANES] {
-        let mut bad = self.kernel.eval_block(w, s, h);
-        if let Some((rho, w0)) = &self.rigid {
-            for (l, &omega) in w.iter().enumerate() {
-                if omega.abs() <= *w0 {
-                    bad[l] = true;
-                    continue;
-                }
-                for (ch, &[rd, rv, ra]) in rho.iter().enumerate() {
-                    // ρ_d/(iω)² + ρ_v/(iω) + ρ_a
-                    h[ch * LANES + l] += C64::new(ra - rd / (omega * omega), -rv / omega);
-                }
-            }
-        }
-        bad
-    }
-
-    /// One frequency into `h` (allocates: for checks). False when ω is within a pole's
-    /// resolution.
+    /// One frequency ω (rad/s) into `h` (allocates: for checks). False when ω is within a
+    /// pole's resolution or the sum is not finite.
     pub fn eval_point(&self, omega: f64, h: &mut [C64]) -> bool {
-        let mut s = self.scratch();
-        let mut hb = vec![C64::new(0.0, 0.0); h.len() * LANES];
-        let bad = self.eval_block(&[omega], &mut s, &mut hb);
-        for (ch, v) in h.iter_mut().enumerate() {
-            *v = hb[ch * LANES];
-        }
-        !bad[0]
+        let mut refused = Vec::new();
+        let mut scale2 = vec![0.0; h.len()];
+        let mut out: Vec<&mut [C64]> = h.chunks_mut(1).collect();
+        self.kernel.eval_chunk(
+            &[omega],
+            1.0,
+            self.rigid.as_ref().map(|(r, w0)| (&r[..], *w0)),
+            &mut out,
+            &mut refused,
+            &mut scale2,
+        );
+        refused.is_empty()
     }
 }

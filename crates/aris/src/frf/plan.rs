@@ -5,7 +5,6 @@ use rayon::prelude::*;
 
 use super::direct::{DirectPlan, Row};
 use super::modal::ModalPlan;
-use super::modal_kernel::LANES as MODAL_LANES;
 use super::small::{SmallPlan, MAX_N};
 use super::{Channel, FrequencyResponse, C64};
 use crate::error::{Error, Result};
@@ -344,16 +343,25 @@ impl FrfPlan {
                 v.resize(nf, C64::new(0.0, 0.0));
             }
         }
-        self.run(&self.kind, frequencies_hz, out)?;
+        let scale2 = self.run(&self.kind, frequencies_hz, out)?;
         let Kind::Modal(m) = &self.kind else {
             return Ok(self.used.clone());
         };
         if nf == 0 {
             return Ok(self.used.clone());
         }
+        // The kernel's largest |H|² (a pass over the output only where squaring could have
+        // overflowed or lost precision).
         let scale: Vec<f64> = out
             .iter()
-            .map(|v| v.iter().map(|h| h.norm()).fold(0.0, f64::max))
+            .zip(&scale2)
+            .map(|(v, &s2)| {
+                if (1e-290..=1e290).contains(&s2) {
+                    s2.sqrt()
+                } else {
+                    v.iter().map(|h| h.norm()).fold(0.0, f64::max)
+                }
+            })
             .collect();
         // One point where the modal sum is most likely off (the sweep's frequency nearest the
         // worst pole by κ(λ)·η), or first, middle and last when the form has no indicator.
@@ -412,8 +420,9 @@ impl FrfPlan {
     }
 
     /// Evaluates into `out` in chunks of [`CHUNK`] frequencies, over rayon's pool when
-    /// `parallel`; the error of the lowest-index failing chunk is returned.
-    fn run(&self, kind: &Kind, freqs: &[f64], out: &mut [Vec<C64>]) -> Result<()> {
+    /// `parallel`; the error of the lowest-index failing chunk is returned, else the modal
+    /// path's largest `|H|²` per channel.
+    fn run(&self, kind: &Kind, freqs: &[f64], out: &mut [Vec<C64>]) -> Result<Vec<f64>> {
         let nchunks = freqs.len().div_ceil(CHUNK);
         let mut per: Vec<Vec<&mut [C64]>> = (0..nchunks)
             .map(|_| Vec::with_capacity(out.len()))
@@ -423,7 +432,7 @@ impl FrfPlan {
                 per[c].push(s);
             }
         }
-        let results: Vec<Result<()>> = if self.parallel && nchunks > 1 {
+        let results: Vec<Result<Vec<f64>>> = if self.parallel && nchunks > 1 {
             per.into_par_iter()
                 .zip(freqs.par_chunks(CHUNK))
                 .map(|(mut o, f)| self.chunk(kind, f, &mut o))
@@ -434,12 +443,20 @@ impl FrfPlan {
                 .map(|(mut o, f)| self.chunk(kind, f, &mut o))
                 .collect()
         };
-        results.into_iter().collect()
+        let mut scale2 = vec![0.0_f64; out.len()];
+        for r in results {
+            for (s, c) in scale2.iter_mut().zip(r?) {
+                *s = s.max(c);
+            }
+        }
+        Ok(scale2)
     }
 
-    /// One chunk: `out[ch][p]` for the frequencies `freqs[p]`.
-    fn chunk(&self, kind: &Kind, freqs: &[f64], out: &mut [&mut [C64]]) -> Result<()> {
+    /// One chunk: `out[ch][p]` for the frequencies `freqs[p]`; returns the modal path's
+    /// largest `|H|²` per channel (zeros for the other paths).
+    fn chunk(&self, kind: &Kind, freqs: &[f64], out: &mut [&mut [C64]]) -> Result<Vec<f64>> {
         let nch = self.names.len();
+        let mut scale2 = vec![0.0_f64; nch];
         let mut wk = self.direct.work();
         let mut hp = vec![C64::new(0.0, 0.0); nch];
         let tau = std::f64::consts::TAU;
@@ -451,24 +468,13 @@ impl FrfPlan {
                 }
             }
             Kind::Modal(m) => {
-                let mut s = m.scratch();
-                let mut hb = vec![C64::new(0.0, 0.0); nch * MODAL_LANES];
-                let mut w = [0.0; MODAL_LANES];
-                for (b, fb) in freqs.chunks(MODAL_LANES).enumerate() {
-                    for (l, &f) in fb.iter().enumerate() {
-                        w[l] = tau * f;
-                    }
-                    let bad = m.eval_block(&w[..fb.len()], &mut s, &mut hb);
-                    for (l, &f) in fb.iter().enumerate() {
-                        let p = b * MODAL_LANES + l;
-                        if bad[l] {
-                            self.direct.eval_point(&mut wk, tau * f, &mut hp)?;
-                        } else {
-                            for ch in 0..nch {
-                                hp[ch] = hb[ch * MODAL_LANES + l];
-                            }
-                        }
-                        self.store(out, p, f, &hp)?;
+                let mut refused = Vec::new();
+                m.eval_chunk(freqs, out, &mut refused, &mut scale2);
+                for p in refused {
+                    self.direct.eval_point(&mut wk, tau * freqs[p], &mut hp)?;
+                    self.store(out, p, freqs[p], &hp)?;
+                    for (s2, h) in scale2.iter_mut().zip(&hp) {
+                        *s2 = s2.max(h.norm_sqr());
                     }
                 }
             }
@@ -482,7 +488,7 @@ impl FrfPlan {
                 }
             }
         }
-        Ok(())
+        Ok(scale2)
     }
 
     /// Stores one point, refusing an overflow.
