@@ -672,12 +672,18 @@ def table(rows, ours, peak):
         small = next((w for w in ours["workloads"] if w["name"] == "frf_n3" and "timing" in w), None)
         if best and small:
             n = 3
-            flops = 8 / 3 * n ** 3 + 11 * n ** 2  # direct complex LU + solve, one right-hand side
+            # The code's count (frf/small.rs's module docs, counted from the kernel: LDLᵀ with
+            # the guard, one input, one output row; an FMA is 2 flops) and, for comparison,
+            # the textbook complex LU + solve, one right-hand side, (8/3)n³ + 11n².
+            flops = 228
+            flops_lu = 8 / 3 * n ** 3 + 11 * n ** 2
             rate = small["size"] / small["timing"]["median_s"]
-            out += (f"\nSmall-system path (3 coordinates): {rate:.3g} points/s × {flops:.0f} flops "
-                    f"per point (complex LU (8/3)n³ + 11n²) = {rate * flops / 1e9:.3g} GFLOP/s, "
+            threads = max(p['threads'] for p in peak)
+            out += (f"\nSmall-system path (3 coordinates): {rate:.3g} points/s × {flops} flops "
+                    f"per point (counted from frf/small.rs) = {rate * flops / 1e9:.3g} GFLOP/s, "
                     f"{100 * rate * flops / 1e9 / best:.2g} % of the measured AVX-512 FMA peak "
-                    f"({best} GFLOP/s on {max(p['threads'] for p in peak)} threads).\n")
+                    f"({best} GFLOP/s on {threads} threads); with the complex-LU count "
+                    f"(8/3)n³ + 11n² = {flops_lu:.0f}: {100 * rate * flops_lu / 1e9 / best:.2g} %.\n")
     return out
 
 

@@ -835,3 +835,51 @@ fn small_path_refused_lanes_tail_blocks_and_many_channels() {
         assert_eq!(x, y);
     }
 }
+
+/// The modal kernel's one-division pair form near a pole (the rounding argued in
+/// `frf/modal_kernel.rs`): a lightly damped, non-proportional chain swept at relative offsets
+/// `±1e-3 … ±2e-6` from each damped natural frequency `Im λ_k` (and at `|λ_k|`), where the
+/// pair's numerators cancel most. The poles come from nalgebra's eigenvalues of the state
+/// matrix `[0 I; −M⁻¹K −M⁻¹C]` (independent of the plan's faer eigensolver). Checked against
+/// the direct reference to 1e-9 of the channel's size (plus the sensitivity term), as every
+/// path; the modal path must be the one taken (points within 1e-6|λ| are solved directly).
+#[test]
+fn modal_near_poles_equals_the_reference() {
+    let s = Spec {
+        n: 12,
+        free: false,
+        undamped: false,
+        ground_damper: false,
+        coords: (0..12)
+            .map(|i| (0.1, (i as f64 * 0.37) % 1.0, 0.05 + 0.02 * i as f64))
+            .collect(),
+        extra: vec![(0, 7, 0.9, 0.3), (2, 9, 0.7, 0.6)],
+        rigid: vec![],
+        freqs: vec![],
+        with_zero: false,
+    };
+    let lm = build(&s);
+    let r = lm.reduce().unwrap();
+    let n = r.m.nrows();
+    let minv = r.m.clone().try_inverse().expect("every coordinate massive");
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    a.view_mut((0, n), (n, n)).fill_with_identity();
+    a.view_mut((n, 0), (n, n)).copy_from(&(-&minv * &r.k));
+    a.view_mut((n, n), (n, n)).copy_from(&(-&minv * &r.c));
+    let lam = a.complex_eigenvalues();
+    let mut hz = Vec::new();
+    for l in lam.iter().filter(|l| l.im > 0.0) {
+        for base in [l.im, l.norm()] {
+            for d in [1e-3, 1e-4, 1e-5, 3e-6, 2e-6] {
+                for sign in [-1.0, 1.0] {
+                    hz.push(base * (1.0 + sign * d) / TAU);
+                }
+            }
+        }
+    }
+    assert!(hz.len() >= 100, "{} damped poles", hz.len() / 20);
+    hz.sort_by(f64::total_cmp);
+    let pairs = [(0, 0), (3, 1), (2, 0)];
+    let path = check_path(&lm, &pairs, &hz, Method::Modal);
+    assert_eq!(path, Path::Modal);
+}

@@ -205,23 +205,33 @@ impl Kernel {
                     let lim2 = lim * lim;
                     let (a2, s) = (a * a, a.mul_add(a, b * b));
                     let (m2a, m2b, m4ab) = (-2.0 * a, -2.0 * b, -4.0 * a * b);
+                    // Lane loops kept element-wise (one register operation each).
+                    let (mut dm, mut dp) = ([0.0; LANES], [0.0; LANES]);
+                    let (mut m1, mut m2) = ([0.0; LANES], [0.0; LANES]);
+                    for l in 0..LANES {
+                        (dm[l], dp[l]) = (b - om[l], b + om[l]);
+                        // |iω − λ|², |iω − λ̄|²: their product is |den|².
+                        m1[l] = dm[l].mul_add(dm[l], a2);
+                        m2[l] = dp[l].mul_add(dp[l], a2);
+                    }
+                    let mut inv = [0.0; LANES];
+                    for l in 0..LANES {
+                        let far = (m1[l] > lim2) & (m2[l] > lim2);
+                        near[l] += if far { 0.0 } else { 1.0 };
+                        inv[l] = 1.0 / (m1[l] * m2[l]);
+                    }
                     let (mut ur, mut ui, mut vr, mut vi) =
                         ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
                     for l in 0..LANES {
                         let w = om[l];
-                        let (dm, dp) = (b - w, b + w);
-                        // |iω − λ|², |iω − λ̄|²: their product is |den|².
-                        let (m1, m2) = (dm.mul_add(dm, a2), dp.mul_add(dp, a2));
-                        near[l] += if m1 > lim2 && m2 > lim2 { 0.0 } else { 1.0 };
-                        let inv = 1.0 / (m1 * m2);
                         // α² + β² + ω², β² − ω² − α², α² + β² − ω².
                         let t = w.mul_add(w, s);
-                        let pm = dm.mul_add(dp, -a2);
-                        let pp = dm.mul_add(dp, a2);
-                        ur[l] = m2a * t * inv;
-                        ui[l] = 2.0 * w * pm * inv;
-                        vr[l] = m2b * pp * inv;
-                        vi[l] = m4ab * w * inv;
+                        let pm = dm[l].mul_add(dp[l], -a2);
+                        let pp = dm[l].mul_add(dp[l], a2);
+                        ur[l] = m2a * t * inv[l];
+                        ui[l] = 2.0 * w * pm * inv[l];
+                        vr[l] = m2b * pp * inv[l];
+                        vi[l] = m4ab * w * inv[l];
                     }
                     xr[0] = ur;
                     xi[0] = ui;
@@ -429,21 +439,22 @@ impl pulp::WithSimd for Chunk<'_, '_, '_> {
             {
                 for l in 0..LANES {
                     // A refused lane's value may be NaN: it is masked to 0, not compared.
-                    let a2 = if keep[l] != 0.0 {
-                        yi[l].mul_add(yi[l], yr[l] * yr[l])
-                    } else {
-                        0.0
-                    };
-                    m[l] = m[l].max(a2);
+                    let a2 = yi[l].mul_add(yi[l], yr[l] * yr[l]);
+                    let a2 = if keep[l] != 0.0 { a2 } else { 0.0 };
+                    m[l] = if a2 > m[l] { a2 } else { m[l] };
                 }
-                let o = &mut o[p0..p0 + len];
+                // C64 is `#[repr(C)]` (re, im): the block is stored as 2·len interleaved f64.
+                let o: &mut [f64] = bytemuck::cast_slice_mut(&mut o[p0..p0 + len]);
                 if len == LANES {
+                    let o = &mut o[..2 * LANES];
                     for l in 0..LANES {
-                        o[l] = C64::new(yr[l], yi[l]);
+                        o[2 * l] = yr[l];
+                        o[2 * l + 1] = yi[l];
                     }
                 } else {
-                    for (l, ol) in o.iter_mut().enumerate() {
-                        *ol = C64::new(yr[l], yi[l]);
+                    for (l, ol) in o.chunks_exact_mut(2).enumerate() {
+                        ol[0] = yr[l];
+                        ol[1] = yi[l];
                     }
                 }
             }
@@ -456,5 +467,216 @@ impl pulp::WithSimd for Chunk<'_, '_, '_> {
         for (s, m) in scale2.iter_mut().zip(s2.iter()) {
             *s = m.iter().fold(*s, |a, &b| a.max(b));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The two-division form (the kernel before the one-division rewrite): `q(λ)`, `q(λ̄)`
+    /// each as `conj(iω − λ)/|iω − λ|²`, then `u = q(λ) + q(λ̄)`, `v = i(q(λ) − q(λ̄))`.
+    fn two_division(a: f64, b: f64, w: f64) -> (C64, C64) {
+        let q = |bb: f64| {
+            let (dr, di) = (-a, w - bb);
+            let m = dr * dr + di * di;
+            C64::new(dr / m, -di / m)
+        };
+        let (q1, q2) = (q(b), q(-b));
+        (q1 + q2, C64::new(0.0, 1.0) * (q1 - q2))
+    }
+
+    /// Evaluates `k` at `omega` (rad/s) in one chunk: values per column-channel, refused.
+    fn eval(k: &Kernel, omega: &[f64]) -> (Vec<Vec<C64>>, Vec<usize>, Vec<f64>) {
+        let nch = k.feed.len();
+        let mut out = vec![vec![C64::new(0.0, 0.0); omega.len()]; nch];
+        let mut refused = Vec::new();
+        let mut scale2 = vec![0.0; nch];
+        {
+            let mut o: Vec<&mut [C64]> = out.iter_mut().map(|v| &mut v[..]).collect();
+            k.eval_chunk(omega, 1.0, None, &mut o, &mut refused, &mut scale2);
+        }
+        (out, refused, scale2)
+    }
+
+    /// One column per basis function (coefficient 1): channel j is basis function j.
+    fn identity_kernel(basis: Basis, nb: usize) -> Kernel {
+        let columns = (0..nb)
+            .map(|j| {
+                let mut g = vec![0.0; nb];
+                g[j] = 1.0;
+                (j, Part::One, g)
+            })
+            .collect();
+        Kernel::new(basis, columns, vec![0.0; nb], 1e-6, 0.0)
+    }
+
+    /// The pair's `u`, `v` (one division) against the two-division form and against
+    /// `1/(iω − λ)` summed in complex arithmetic, from 10 % to 2e-6 of `β` off the pole (both
+    /// sides of it) and far away: to 1e-14 of `|u|`, `|v|` (each form rounds to a few ε of
+    /// them: 45 ε is a margin, and a form that lost `β/|iω − λ|` digits — up to 5e5 here —
+    /// would miss it by orders of magnitude). A lightly damped pole (ζ = 1e-4) and a heavily
+    /// damped one; points within 1e-6·(|α| + |β|) are refused.
+    #[test]
+    fn one_division_pair_equals_two_division_near_a_pole() {
+        for (a, b) in [(-0.025_f64, 250.0_f64), (-30.0, 80.0)] {
+            let k = identity_kernel(
+                Basis::Poles {
+                    al: vec![a],
+                    be: vec![b],
+                    npairs: 1,
+                },
+                2,
+            );
+            let mut omega = vec![0.0, 1e-3 * b, 0.5 * b, 3.0 * b, 1e4 * b];
+            for d in [1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 2e-6] {
+                omega.push(b * (1.0 - d));
+                omega.push(b * (1.0 + d));
+            }
+            let (h, refused, _) = eval(&k, &omega);
+            assert!(refused.is_empty(), "{refused:?}");
+            let lam = C64::new(a, b);
+            for (p, &w) in omega.iter().enumerate() {
+                let (u2, v2) = two_division(a, b, w);
+                let iw = C64::new(0.0, w);
+                let (q1, q2) = (1.0 / (iw - lam), 1.0 / (iw - lam.conj()));
+                let (u3, v3) = (q1 + q2, C64::new(0.0, 1.0) * (q1 - q2));
+                for (got, r2, r3) in [(h[0][p], u2, u3), (h[1][p], v2, v3)] {
+                    let tol = 1e-14 * r2.norm();
+                    assert!(
+                        (got - r2).norm() <= tol,
+                        "λ = {lam}, ω = {w}: {got} vs {r2}"
+                    );
+                    assert!(
+                        (got - r3).norm() <= tol,
+                        "λ = {lam}, ω = {w}: {got} vs {r3}"
+                    );
+                }
+            }
+            // Within the pole's resolution: refused (the caller solves directly).
+            let lim = 1e-6 * (a.abs() + b.abs());
+            let (_, refused, _) = eval(&k, &[b + 0.5 * lim, 2.0 * b, b - 0.9 * lim]);
+            assert_eq!(refused, vec![0, 2]);
+        }
+    }
+
+    /// A single pole's `q`, `iq` and the proportional form's `1/(ω_k² − ω² + iω d_k)` with its
+    /// velocity and acceleration parts against complex arithmetic (1e-14 relative: a few
+    /// roundings), a feedthrough added, and each channel's largest |H|² returned.
+    #[test]
+    fn single_pole_and_real_basis_equal_complex_arithmetic() {
+        let (a, b) = (-3.0, 40.0);
+        let k = identity_kernel(
+            Basis::Poles {
+                al: vec![a, -7.0],
+                be: vec![b, 0.0],
+                npairs: 0,
+            },
+            4,
+        );
+        let omega: Vec<f64> = (0..37).map(|i| 0.37 * i as f64 * b / 7.0).collect();
+        let (h, refused, scale2) = eval(&k, &omega);
+        assert!(refused.is_empty());
+        for (p, &w) in omega.iter().enumerate() {
+            let iw = C64::new(0.0, w);
+            let q0 = 1.0 / (iw - C64::new(a, b));
+            let q1 = 1.0 / (iw - C64::new(-7.0, 0.0));
+            let i = C64::new(0.0, 1.0);
+            for (ch, r) in [q0, i * q0, q1, i * q1].into_iter().enumerate() {
+                assert!((h[ch][p] - r).norm() <= 1e-14 * r.norm(), "{ch} at {w}");
+            }
+        }
+        for ch in 0..4 {
+            let m = h[ch].iter().map(|v| v.norm_sqr()).fold(0.0, f64::max);
+            assert!((scale2[ch] - m).abs() <= 1e-15 * m);
+        }
+        let (w2, d) = (vec![4.0e4, 9.0e6], vec![2.0, 30.0]);
+        let g = vec![1.5, -0.25];
+        let columns = vec![
+            (0, Part::One, g.clone()),
+            (0, Part::IOmega, g.clone()),
+            (0, Part::MinusOmega2, g.clone()),
+        ];
+        let k = Kernel::new(
+            Basis::Real {
+                w2: w2.clone(),
+                d: d.clone(),
+            },
+            columns,
+            vec![0.5],
+            1e-6,
+            0.0,
+        );
+        let omega: Vec<f64> = (1..300).map(|i| 13.0 * i as f64).collect();
+        let (h, refused, _) = eval(&k, &omega);
+        assert!(refused.is_empty());
+        for (p, &w) in omega.iter().enumerate() {
+            let s = C64::new(0.0, w);
+            let sum: C64 = (0..2)
+                .map(|j| g[j] / C64::new(w2[j] - w * w, w * d[j]))
+                .sum();
+            let r = 0.5 + (1.0 + s + s * s) * sum;
+            let terms: f64 = (0..2)
+                .map(|j| (g[j] / C64::new(w2[j] - w * w, w * d[j])).norm())
+                .sum();
+            let size = 0.5 + (1.0 + w + w * w) * terms;
+            assert!(
+                (h[0][p] - r).norm() <= 1e-14 * size,
+                "at {w}: {} vs {r}",
+                h[0][p]
+            );
+        }
+    }
+
+    /// Bit-identical whatever the chunking (one chunk, point by point, odd tails) and the
+    /// column grouping (columns in groups of 12, 8 and 4): 30 channels of a 7-pair kernel.
+    #[test]
+    fn chunking_and_grouping_do_not_change_a_bit() {
+        let al: Vec<f64> = (0..9).map(|k| -0.01 - 0.3 * k as f64).collect();
+        let be: Vec<f64> = (0..9)
+            .map(|k| if k < 7 { 10.0 + 17.0 * k as f64 } else { 0.0 })
+            .collect();
+        let nb = 18;
+        let columns: Vec<(usize, Part, Vec<f64>)> = (0..30)
+            .map(|c| {
+                let g = (0..nb)
+                    .map(|j| ((c * 31 + j * 7) % 11) as f64 - 5.0)
+                    .collect();
+                (c, Part::One, g)
+            })
+            .collect();
+        let k = Kernel::new(
+            Basis::Poles { al, be, npairs: 7 },
+            columns.clone(),
+            vec![0.1; 30],
+            1e-6,
+            0.0,
+        );
+        let omega: Vec<f64> = (0..53).map(|i| 1.3 + 2.9 * i as f64).collect();
+        let (all, r_all, _) = eval(&k, &omega);
+        for cut in [1, 5, 8, 13] {
+            let mut parts = vec![Vec::new(); 30];
+            for w in omega.chunks(cut) {
+                let (h, r, _) = eval(&k, w);
+                assert_eq!(r.is_empty(), r_all.is_empty());
+                for ch in 0..30 {
+                    parts[ch].extend(h[ch].iter().copied());
+                }
+            }
+            assert_eq!(parts, all, "chunks of {cut}");
+        }
+        // Channel 29 alone (a group of 4 padded columns) is the same as among 30 (groups of 12).
+        let one = Kernel::new(
+            k.basis.clone(),
+            vec![columns[29].clone()]
+                .into_iter()
+                .map(|(_, p, g)| (0, p, g))
+                .collect(),
+            vec![0.1],
+            1e-6,
+            0.0,
+        );
+        let (h, _, _) = eval(&one, &omega);
+        assert_eq!(h[0], all[29]);
     }
 }
