@@ -513,10 +513,12 @@ mod tests {
 
     /// The pair's `u`, `v` (one division) against the two-division form and against
     /// `1/(iω − λ)` summed in complex arithmetic, from 10 % to 2e-6 of `β` off the pole (both
-    /// sides of it) and far away: to 1e-14 of `|u|`, `|v|` (each form rounds to a few ε of
-    /// them: 45 ε is a margin, and a form that lost `β/|iω − λ|` digits — up to 5e5 here —
-    /// would miss it by orders of magnitude). A lightly damped pole (ζ = 1e-4) and a heavily
-    /// damped one; points within 1e-6·(|α| + |β|) are refused.
+    /// sides of it) and far away, to 1e-14 of `|q(λ)| + |q(λ̄)|` (those forms round to a few ε
+    /// of their terms, ≈ |u|, |v| near the pole: 45 ε is a margin, and a form that lost
+    /// `β/|iω − λ|` digits — up to 5e5 here — would miss it by orders of magnitude); away from
+    /// the pole, where `u`, `v` cancel in the two-division forms (10 digits of `v` at
+    /// ω = 1e4 β), against `(2iω − 2α)/den`, `−2β/den` to 1e-14 of |u|, |v|. A lightly damped
+    /// pole (ζ = 1e-4) and a heavily damped one; points within 1e-6·(|α| + |β|) are refused.
     #[test]
     fn one_division_pair_equals_two_division_near_a_pole() {
         for (a, b) in [(-0.025_f64, 250.0_f64), (-30.0, 80.0)] {
@@ -541,8 +543,10 @@ mod tests {
                 let iw = C64::new(0.0, w);
                 let (q1, q2) = (1.0 / (iw - lam), 1.0 / (iw - lam.conj()));
                 let (u3, v3) = (q1 + q2, C64::new(0.0, 1.0) * (q1 - q2));
+                // The two-division forms round to a few ε of their terms |q(λ)| + |q(λ̄)|
+                // (≈ |u|, |v| near the pole; far from it u, v cancel in them).
+                let tol = 1e-14 * (q1.norm() + q2.norm());
                 for (got, r2, r3) in [(h[0][p], u2, u3), (h[1][p], v2, v3)] {
-                    let tol = 1e-14 * r2.norm();
                     assert!(
                         (got - r2).norm() <= tol,
                         "λ = {lam}, ω = {w}: {got} vs {r2}"
@@ -552,12 +556,41 @@ mod tests {
                         "λ = {lam}, ω = {w}: {got} vs {r3}"
                     );
                 }
+                // Away from the pole (no cancellation in α² + β² − ω²) against the closed
+                // form over den = (iω − λ)(iω − λ̄) itself, relative to |u|, |v|.
+                if (w - b).abs() > 0.05 * b {
+                    let den = C64::new(a * a + b * b - w * w, -2.0 * a * w);
+                    let u4 = C64::new(-2.0 * a, 2.0 * w) / den;
+                    let v4 = C64::new(-2.0 * b, 0.0) / den;
+                    for (got, r4) in [(h[0][p], u4), (h[1][p], v4)] {
+                        let e = (got - r4).norm();
+                        assert!(e <= 1e-14 * r4.norm(), "λ = {lam}, ω = {w}: {got} vs {r4}");
+                    }
+                }
             }
-            // Within the pole's resolution: refused (the caller solves directly).
-            let lim = 1e-6 * (a.abs() + b.abs());
-            let (_, refused, _) = eval(&k, &[b + 0.5 * lim, 2.0 * b, b - 0.9 * lim]);
-            assert_eq!(refused, vec![0, 2]);
         }
+        // Within a pole's resolution (|iω − λ| ≤ 1e-6·(|α| + |β|), possible only for
+        // |α| below it): refused (the caller solves directly).
+        let (a, b) = (-1e-5, 250.0);
+        let k = identity_kernel(
+            Basis::Poles {
+                al: vec![a],
+                be: vec![b],
+                npairs: 1,
+            },
+            2,
+        );
+        let lim: f64 = 1e-6 * (a.abs() + b.abs());
+        let d = (lim * lim - a * a).sqrt();
+        let omega = [
+            b + 0.9 * d,
+            2.0 * b,
+            b - 0.9 * d,
+            -b + 0.5 * d,
+            b + 1.1 * lim,
+        ];
+        let (_, refused, _) = eval(&k, &omega);
+        assert_eq!(refused, vec![0, 2, 3]);
     }
 
     /// A single pole's `q`, `iq` and the proportional form's `1/(ω_k² − ω² + iω d_k)` with its
