@@ -45,8 +45,8 @@
 //!    with `w_k` the rows of V⁻¹; refused when `κ₁(V) = ‖V‖₁‖V⁻¹‖₁ > 1e6` (a defective or
 //!    nearly defective system, whose modal sum loses about `ε·κ(V)` of the channel's size).
 //!
-//! A frequency costs one complex reciprocal per pole (shared by the channels) and, per
-//! conjugate pair of poles and channel, two real-times-complex multiply-adds (`modal_kernel.rs`:
+//! A frequency costs one real reciprocal per conjugate pair of poles (shared by the channels)
+//! and, per pair and channel, two real-times-complex multiply-adds (`modal_kernel.rs`:
 //! `r q(λ) + r̄ q(λ̄) = a u + b v` with real `a`, `b`; eight frequencies per register): cost
 //! linear in the number of modes, and only the requested channels. Undamped rigid-body
 //! directions are split off exactly first (`split_rigid`). Refused altogether (the caller
