@@ -72,7 +72,7 @@ fn serve_prints_its_port_and_answers() {
 
     let page = http(
         port,
-        "GET / HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n",
+        &format!("GET / HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\r\n"),
     );
     assert!(
         page.starts_with("HTTP/1.1 200") && page.contains("aris studio"),
@@ -80,18 +80,24 @@ fn serve_prints_its_port_and_answers() {
     );
     let status = http(
         port,
-        "GET /api/status HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n",
+        &format!("GET /api/status HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nConnection: close\r\n\r\n"),
     );
     assert!(
         status.contains("\"version\":1") && status.contains("\"error\":null"),
         "{status}"
     );
+    // A DNS-rebinding page sends its own name as the host: refused over the socket too.
+    let rebound = http(
+        port,
+        "GET /api/model HTTP/1.1\r\nHost: evil.example:80\r\nConnection: close\r\n\r\n",
+    );
+    assert!(rebound.starts_with("HTTP/1.1 403"), "{rebound}");
 
     // The CLI's own message for the same value in a file.
     let body = r#"{"values":{"isolator.m_d":-1}}"#;
     let resp = http(
         port,
-        &format!("POST /api/evaluate HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}", body.len()),
+        &format!("POST /api/evaluate HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}", body.len()),
     );
     assert!(resp.starts_with("HTTP/1.1 422"), "{resp}");
     let edited = dir.path().join("edited.toml");
