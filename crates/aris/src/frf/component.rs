@@ -65,6 +65,9 @@ const MIN_D: f64 = 1e-8;
 const MIN_PIVOT: f64 = 1e-14;
 /// Largest admissible entry of U (the equilibrated matrix has entries ≤ 1).
 const MAX_GROWTH: f64 = 1e6;
+/// Largest backward error (and relative output difference) the set-up check accepts (see
+/// [`ComponentPlan::check`]).
+pub(crate) const CHECK_ETA: f64 = 1e-12;
 
 /// A multi-coordinate combination group touching Q.
 #[derive(Debug, Clone)]
@@ -124,6 +127,9 @@ pub(crate) struct ComponentPlan {
     channels: Vec<(usize, Vec<RowEntry>)>,
     n: usize,
     parallel: bool,
+    /// Solve [`LANES`] points at a time by [`Lanes`] (false: every point by the pivoted
+    /// [`Lu`]; for tests).
+    lanes: bool,
 }
 
 /// The combination with repeated coordinates summed, zeros dropped, sorted by coordinate.
@@ -380,6 +386,7 @@ impl ComponentPlan {
             channels,
             n,
             parallel,
+            lanes: true,
         })
     }
 
@@ -424,35 +431,131 @@ impl ComponentPlan {
         v
     }
 
-    /// One frequency (rad/s), every channel: `false` if the point is refused.
-    pub fn eval_point(&self, omega: f64, h: &mut [C64]) -> bool {
-        let mut hb = vec![C64::new(0.0, 0.0); h.len()];
-        let ok = self.eval_block(&[omega], &mut hb);
-        h.copy_from_slice(&hb);
-        ok[0]
+    /// The set-up check: at each of [`Self::check_omegas`] the path's full solution `x` of
+    /// every input (eliminated coordinates included) must satisfy the model's own system
+    /// `Z(ω) x = b` (K, M, C of the reduced model, assembled independently of this plan) to a
+    /// backward error of at most [`CHECK_ETA`], and each channel must equal its output row
+    /// applied to that `x` (see the module docs). A point the path refuses is not checked
+    /// (the direct path computes it in a sweep).
+    pub fn check(&self, direct: &DirectPlan) -> std::result::Result<(), String> {
+        for w in self.check_omegas() {
+            let (ok, eta, out) = self.backward_error(direct, w, |_| {});
+            if !ok {
+                continue;
+            }
+            let f = w / std::f64::consts::TAU;
+            if eta > CHECK_ETA {
+                return Err(format!(
+                    "the component-mode solution's backward error in the full system is                      {eta:.1e} > {CHECK_ETA:.0e} at {f:.6e} Hz"
+                ));
+            }
+            if out > CHECK_ETA {
+                return Err(format!(
+                    "a component-mode output differs from its row applied to the solution by                      {out:.1e} > {CHECK_ETA:.0e} at {f:.6e} Hz"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// At `omega` (rad/s): whether the point is accepted, the largest backward error over the
+    /// input slots of the (possibly `corrupt`ed) solutions, and the largest relative
+    /// difference of a channel from its output row applied to its solution.
+    ///
+    /// With `D = diag(1/√|Z_ii|)` (the direct path's equilibration), `Z̃ = D Z D`,
+    /// `x̃ = D⁻¹ x`, `b̃ = D b`: `η = ‖D (Z x − b)‖_∞ / (‖Z̃‖_∞ ‖x̃‖_∞ + ‖b̃‖_∞)`, the
+    /// normwise backward error of the equilibrated system (Rigal and Gaches 1967: the
+    /// smallest relative perturbation of `Z̃` and `b̃` of which `x̃` is the exact solution).
+    /// O(n²) per slot. Outputs: `|h − y·x| / Σ_k |y_k||x_k|` per channel.
+    pub(crate) fn backward_error(
+        &self,
+        direct: &DirectPlan,
+        omega: f64,
+        corrupt: impl Fn(&mut [Vec<C64>]),
+    ) -> (bool, f64, f64) {
+        let n = self.n;
+        let nch = self.channels.len();
+        let mut h = vec![C64::new(0.0, 0.0); nch];
+        let mut xs = vec![vec![C64::new(0.0, 0.0); n]; self.bq.len()];
+        if !self.eval_block(&[omega], &mut h, Some(&mut xs))[0] {
+            return (false, 0.0, 0.0);
+        }
+        corrupt(&mut xs);
+        let w2 = omega * omega;
+        let z = |idx: usize| C64::new(direct.k[idx] - w2 * direct.m[idx], omega * direct.c[idx]);
+        let d: Vec<f64> = (0..n)
+            .map(|i| {
+                let a = z(i + i * n).norm();
+                if a > 0.0 && a.is_finite() {
+                    1.0 / a.sqrt()
+                } else {
+                    1.0
+                }
+            })
+            .collect();
+        // ‖Z̃‖_∞: the largest row sum of |d_i Z_ij d_j|.
+        let mut rows = vec![0.0_f64; n];
+        for j in 0..n {
+            for i in 0..n {
+                rows[i] += z(i + j * n).norm() * d[i] * d[j];
+            }
+        }
+        let znorm = rows.iter().cloned().fold(0.0, f64::max);
+        let mut eta = 0.0_f64;
+        let mut r = vec![C64::new(0.0, 0.0); n];
+        for (x, b) in xs.iter().zip(&direct.inputs) {
+            for (ri, &bi) in r.iter_mut().zip(b) {
+                *ri = C64::new(-bi, 0.0);
+            }
+            for j in 0..n {
+                let xj = x[j];
+                for i in 0..n {
+                    r[i] += z(i + j * n) * xj;
+                }
+            }
+            let rn = (0..n).map(|i| r[i].norm() * d[i]).fold(0.0, f64::max);
+            let xn = (0..n).map(|i| x[i].norm() / d[i]).fold(0.0, f64::max);
+            let bn = (0..n).map(|i| b[i].abs() * d[i]).fold(0.0, f64::max);
+            let den = znorm * xn + bn;
+            let e = if den > 0.0 { rn / den } else { 0.0 };
+            eta = if e.is_nan() {
+                f64::INFINITY
+            } else {
+                eta.max(e)
+            };
+        }
+        let mut out = 0.0_f64;
+        for (ch, (sl, row)) in direct.channels.iter().enumerate() {
+            let x = &xs[*sl];
+            let (mut y, mut size) = (C64::new(0.0, 0.0), 0.0);
+            for k in 0..n {
+                let t = C64::new(row.d[k] - w2 * row.a[k], omega * row.v[k]) * x[k];
+                y += t;
+                size += t.norm();
+            }
+            let e = (h[ch] - y).norm();
+            let e = if e == 0.0 { 0.0 } else { e / size };
+            out = if e.is_nan() {
+                f64::INFINITY
+            } else {
+                out.max(e)
+            };
+        }
+        (true, eta, out)
     }
 
     /// A chunk of frequencies (rad/s): `out[ch][p]`, and the indices of refused points.
     pub fn eval_chunk(&self, omega: &[f64], out: &mut [&mut [C64]], refused: &mut Vec<usize>) {
         let nch = self.channels.len();
+        let one = |w: &[f64]| {
+            let mut hb = vec![C64::new(0.0, 0.0); nch * w.len()];
+            let ok = self.eval_block(w, &mut hb, None);
+            (hb, ok)
+        };
         let blocks: Vec<(Vec<C64>, Vec<bool>)> = if self.parallel && omega.len() > BLOCK {
-            omega
-                .par_chunks(BLOCK)
-                .map(|w| {
-                    let mut hb = vec![C64::new(0.0, 0.0); nch * w.len()];
-                    let ok = self.eval_block(w, &mut hb);
-                    (hb, ok)
-                })
-                .collect()
+            omega.par_chunks(BLOCK).map(one).collect()
         } else {
-            omega
-                .chunks(BLOCK)
-                .map(|w| {
-                    let mut hb = vec![C64::new(0.0, 0.0); nch * w.len()];
-                    let ok = self.eval_block(w, &mut hb);
-                    (hb, ok)
-                })
-                .collect()
+            omega.chunks(BLOCK).map(one).collect()
         };
         for (b, (hb, ok)) in blocks.iter().enumerate() {
             let np = ok.len();
@@ -472,25 +575,58 @@ impl ComponentPlan {
     /// A block of at most [`BLOCK`] frequencies: `h[ch * np + p]`; per point whether it was
     /// accepted.
     ///
-    /// On x86-64 with AVX2 the same code is compiled for AVX2 and chosen at run time (no FMA
-    /// contraction either way: the results are the same bit for bit).
-    fn eval_block(&self, omega: &[f64], h: &mut [C64]) -> Vec<bool> {
+    /// On x86-64 the same code is compiled for AVX-512F and for AVX2 and chosen at run time
+    /// (no FMA contraction in any: the results are the same bit for bit).
+    fn eval_block(&self, omega: &[f64], h: &mut [C64], xs: Option<&mut [Vec<C64>]>) -> Vec<bool> {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { self.eval_block_avx2(omega, h) };
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F (checked just above).
+                return unsafe { self.eval_block_avx512(omega, h, xs) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                return unsafe { self.eval_block_avx2(omega, h, xs) };
+            }
         }
-        self.eval_block_impl(omega, h)
+        self.eval_block_impl(omega, h, xs)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn eval_block_avx512(
+        &self,
+        omega: &[f64],
+        h: &mut [C64],
+        xs: Option<&mut [Vec<C64>]>,
+    ) -> Vec<bool> {
+        self.eval_block_impl(omega, h, xs)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn eval_block_avx2(&self, omega: &[f64], h: &mut [C64]) -> Vec<bool> {
-        self.eval_block_impl(omega, h)
+    unsafe fn eval_block_avx2(
+        &self,
+        omega: &[f64],
+        h: &mut [C64],
+        xs: Option<&mut [Vec<C64>]>,
+    ) -> Vec<bool> {
+        self.eval_block_impl(omega, h, xs)
     }
 
+    /// As [`Self::eval_block`]; with `xs` (one frequency only) the full solution `x` of each
+    /// input slot is also stored in `xs[slot]` (for the set-up check).
+    ///
+    /// The points go through the dense system [`LANES`] at a time ([`Lanes`]: unpivoted LU,
+    /// vectorised across the frequencies); a point its guard refuses is solved again alone
+    /// by the pivoted [`Lu`].
     #[inline(always)]
-    fn eval_block_impl(&self, omega: &[f64], h: &mut [C64]) -> Vec<bool> {
+    fn eval_block_impl(
+        &self,
+        omega: &[f64],
+        h: &mut [C64],
+        mut xs: Option<&mut [Vec<C64>]>,
+    ) -> Vec<bool> {
         let np = omega.len();
         let nq = self.q.len();
         let mut ok = vec![true; np];
@@ -516,121 +652,472 @@ impl ComponentPlan {
         } else {
             (DMatrix::zeros(np, 0), DMatrix::zeros(np, 0))
         };
+        let ev = Evals {
+            ere: &ere,
+            eim: &eim,
+            tre: &tre,
+            tim: &tim,
+        };
         let nr = self.rc.len();
         let ng = self.groups.len();
+        let ns = self.bq.len();
         let s = nr + ng;
-        let mut lu = Lu::new(s);
-        let mut wg = vec![C64::new(0.0, 0.0); ng];
-        let mut gm = vec![C64::new(0.0, 0.0); ng * ng];
-        let mut rhs = vec![vec![C64::new(0.0, 0.0); ng]; self.bq.len()];
-        let mut x = vec![C64::new(0.0, 0.0); s];
-        let mut xfull = vec![C64::new(0.0, 0.0); self.n];
-        let mut u = vec![C64::new(0.0, 0.0); ng];
-        let mut acc = vec![C64::new(0.0, 0.0); nq];
         let zero = C64::new(0.0, 0.0);
+        let mut sc = Scratch {
+            wg: vec![zero; ng],
+            gm: vec![zero; ng * ng],
+            rhs: vec![vec![zero; ng]; ns],
+            x: vec![zero; s],
+            xfull: vec![zero; self.n],
+            u: vec![zero; ng],
+            acc: vec![zero; nq],
+        };
+        let mut redo = vec![false; np];
+        let laned = s > 0 && self.lanes;
+        if laned {
+            let mut lanes = Lanes::new(s);
+            let mut lw = vec![zero; LANES * ng];
+            let mut lr = vec![zero; LANES * ns * ng];
+            let (mut xr, mut xi) = (vec![[0.0; LANES]; s], vec![[0.0; LANES]; s]);
+            for p0 in (0..np).step_by(LANES) {
+                let mut any = false;
+                for l in 0..LANES {
+                    let p = p0 + l;
+                    if p >= np || !ok[p] {
+                        lanes.identity(l);
+                        continue;
+                    }
+                    any = true;
+                    self.system(p, omega[p], &ev, &mut sc, |i, j, v| lanes.set(l, i, j, v));
+                    lw[l * ng..(l + 1) * ng].copy_from_slice(&sc.wg);
+                    for sl in 0..ns {
+                        lr[(l * ns + sl) * ng..(l * ns + sl + 1) * ng].copy_from_slice(&sc.rhs[sl]);
+                    }
+                }
+                if !any {
+                    continue;
+                }
+                let good = lanes.factor();
+                for l in 0..LANES {
+                    let p = p0 + l;
+                    if p < np && ok[p] && !good[l] {
+                        redo[p] = true;
+                        #[cfg(test)]
+                        tests::LANE_REFUSED.with(|c| c.set(c.get() + 1));
+                    }
+                }
+                for sl in 0..ns {
+                    for l in 0..LANES {
+                        let p = p0 + l;
+                        let live = p < np && ok[p] && good[l];
+                        for i in 0..s {
+                            let v = if !live {
+                                zero
+                            } else if i < nr {
+                                C64::new(self.br[sl][i], 0.0)
+                            } else {
+                                lr[(l * ns + sl) * ng + i - nr]
+                            };
+                            xr[i][l] = v.re;
+                            xi[i][l] = v.im;
+                        }
+                    }
+                    lanes.solve(&mut xr, &mut xi);
+                    for l in 0..LANES {
+                        let p = p0 + l;
+                        if !(p < np && ok[p] && good[l]) {
+                            continue;
+                        }
+                        for i in 0..s {
+                            sc.x[i] = C64::new(xr[i][l], xi[i][l]);
+                        }
+                        sc.wg.copy_from_slice(&lw[l * ng..(l + 1) * ng]);
+                        if !self.finish(p, np, omega[p], sl, &ev, &mut sc, h, xs.as_deref_mut()) {
+                            ok[p] = false;
+                        }
+                    }
+                }
+            }
+        }
+        let mut lu = Lu::new(s);
         for (p, &w) in omega.iter().enumerate() {
-            if !ok[p] {
+            if !ok[p] || (laned && !redo[p]) {
                 continue;
             }
-            let w2 = w * w;
-            // Terms.
-            gm.iter_mut().for_each(|v| *v = zero);
-            rhs.iter_mut()
-                .for_each(|r| r.iter_mut().for_each(|v| *v = zero));
-            for t in &self.terms {
-                let v = match t.dense {
-                    Some(c) => C64::new(tre[(p, c)], tim[(p, c)]),
-                    None => t.sparse.iter().fold(zero, |acc, &(j, wt)| {
-                        acc + C64::new(ere[(p, j)] * wt, eim[(p, j)] * wt)
-                    }),
-                };
-                match t.of {
-                    TermOf::Pair(g, hh) => {
-                        gm[g + hh * ng] = v;
-                        gm[hh + g * ng] = v;
-                    }
-                    TermOf::Rhs(sl, g) => rhs[sl][g] = v,
-                }
-            }
-            for (v, g) in wg.iter_mut().zip(&self.groups) {
-                *v = C64::new(g.k - w2 * g.m, w * g.c);
-            }
-            // The system S = [[Z'_RR, A_R W], [−A_Rᵀ, I + G W]].
-            for j in 0..nr {
-                for i in 0..nr {
-                    lu.set(
-                        i,
-                        j,
-                        C64::new(
-                            self.zk[i + j * nr] - w2 * self.zm[i + j * nr],
-                            w * self.zc[i + j * nr],
-                        ),
-                    );
-                }
-            }
-            for (g, grp) in self.groups.iter().enumerate() {
-                for i in 0..nr {
-                    lu.set(i, nr + g, zero);
-                    lu.set(nr + g, i, zero);
-                }
-                for &(i, c) in &grp.on_r {
-                    lu.set(i, nr + g, wg[g] * c);
-                    lu.set(nr + g, i, C64::new(-c, 0.0));
-                }
-            }
-            for hh in 0..ng {
-                for g in 0..ng {
-                    let one = if g == hh { 1.0 } else { 0.0 };
-                    lu.set(nr + g, nr + hh, gm[g + hh * ng] * wg[hh] + one);
-                }
-            }
+            self.system(p, w, &ev, &mut sc, |i, j, v| lu.set(i, j, v));
             if !lu.factor() {
                 ok[p] = false;
                 continue;
             }
-            for sl in 0..self.bq.len() {
+            for sl in 0..ns {
                 for i in 0..nr {
-                    x[i] = C64::new(self.br[sl][i], 0.0);
+                    sc.x[i] = C64::new(self.br[sl][i], 0.0);
                 }
-                x[nr..nr + ng].copy_from_slice(&rhs[sl]);
-                lu.solve(&mut x);
-                // x_Q = D⁻¹ (b_Q − A_Q W y)
-                for g in 0..ng {
-                    u[g] = wg[g] * x[nr + g];
-                }
-                acc.iter_mut().for_each(|v| *v = zero);
-                for (g, grp) in self.groups.iter().enumerate() {
-                    for &(j, c) in &grp.on_q {
-                        acc[j] += u[g] * c;
-                    }
-                }
-                for j in 0..nq {
-                    let e = C64::new(ere[(p, j)], eim[(p, j)]);
-                    xfull[self.q[j]] = e * (C64::new(self.bq[sl][j], 0.0) - acc[j]);
-                }
-                for i in 0..nr {
-                    xfull[self.rc[i]] = x[i];
-                }
-                if xfull
-                    .iter()
-                    .any(|v| !(v.re.is_finite() && v.im.is_finite()))
-                {
+                sc.x[nr..nr + ng].copy_from_slice(&sc.rhs[sl]);
+                lu.solve(&mut sc.x);
+                if !self.finish(p, np, w, sl, &ev, &mut sc, h, xs.as_deref_mut()) {
                     ok[p] = false;
                     break;
-                }
-                for (ch, (cs, row)) in self.channels.iter().enumerate() {
-                    if *cs != sl {
-                        continue;
-                    }
-                    let mut hv = zero;
-                    for &(k, d, v, aa) in row {
-                        hv += C64::new(d - w2 * aa, w * v) * xfull[k];
-                    }
-                    h[ch * np + p] = hv;
                 }
             }
         }
         ok
+    }
+
+    /// The terms, the groups' `w_g` and the right-hand sides of point `p` into `sc`, and the
+    /// system `S = [[Z'_RR, A_R W], [−A_Rᵀ, I + G W]]` entry by entry through `set(i, j, v)`
+    /// (every entry is set).
+    #[inline(always)]
+    fn system(
+        &self,
+        p: usize,
+        w: f64,
+        ev: &Evals<'_>,
+        sc: &mut Scratch,
+        mut set: impl FnMut(usize, usize, C64),
+    ) {
+        let zero = C64::new(0.0, 0.0);
+        let nr = self.rc.len();
+        let ng = self.groups.len();
+        let w2 = w * w;
+        sc.gm.iter_mut().for_each(|v| *v = zero);
+        sc.rhs
+            .iter_mut()
+            .for_each(|r| r.iter_mut().for_each(|v| *v = zero));
+        for t in &self.terms {
+            let v = match t.dense {
+                Some(c) => C64::new(ev.tre[(p, c)], ev.tim[(p, c)]),
+                None => t.sparse.iter().fold(zero, |acc, &(j, wt)| {
+                    acc + C64::new(ev.ere[(p, j)] * wt, ev.eim[(p, j)] * wt)
+                }),
+            };
+            match t.of {
+                TermOf::Pair(g, hh) => {
+                    sc.gm[g + hh * ng] = v;
+                    sc.gm[hh + g * ng] = v;
+                }
+                TermOf::Rhs(sl, g) => sc.rhs[sl][g] = v,
+            }
+        }
+        for (v, g) in sc.wg.iter_mut().zip(&self.groups) {
+            *v = C64::new(g.k - w2 * g.m, w * g.c);
+        }
+        for j in 0..nr {
+            for i in 0..nr {
+                set(
+                    i,
+                    j,
+                    C64::new(
+                        self.zk[i + j * nr] - w2 * self.zm[i + j * nr],
+                        w * self.zc[i + j * nr],
+                    ),
+                );
+            }
+        }
+        for (g, grp) in self.groups.iter().enumerate() {
+            for i in 0..nr {
+                set(i, nr + g, zero);
+                set(nr + g, i, zero);
+            }
+            for &(i, c) in &grp.on_r {
+                set(i, nr + g, sc.wg[g] * c);
+                set(nr + g, i, C64::new(-c, 0.0));
+            }
+        }
+        for hh in 0..ng {
+            for g in 0..ng {
+                let one = if g == hh { 1.0 } else { 0.0 };
+                set(nr + g, nr + hh, sc.gm[g + hh * ng] * sc.wg[hh] + one);
+            }
+        }
+    }
+
+    /// From the dense solution `sc.x = [x_R; y]` of input slot `sl` at point `p`:
+    /// `x_Q = D⁻¹ (b_Q − A_Q W y)`, the full `x` (into `xs[sl]` if asked) and the channels of
+    /// the slot into `h[ch * np + p]`. `false` when `x` is not finite.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn finish(
+        &self,
+        p: usize,
+        np: usize,
+        w: f64,
+        sl: usize,
+        ev: &Evals<'_>,
+        sc: &mut Scratch,
+        h: &mut [C64],
+        xs: Option<&mut [Vec<C64>]>,
+    ) -> bool {
+        let zero = C64::new(0.0, 0.0);
+        let nr = self.rc.len();
+        let w2 = w * w;
+        for (g, u) in sc.u.iter_mut().enumerate() {
+            *u = sc.wg[g] * sc.x[nr + g];
+        }
+        sc.acc.iter_mut().for_each(|v| *v = zero);
+        for (g, grp) in self.groups.iter().enumerate() {
+            let ug = sc.u[g];
+            for &(j, c) in &grp.on_q {
+                sc.acc[j] += ug * c;
+            }
+        }
+        for (j, &qj) in self.q.iter().enumerate() {
+            let e = C64::new(ev.ere[(p, j)], ev.eim[(p, j)]);
+            sc.xfull[qj] = e * (C64::new(self.bq[sl][j], 0.0) - sc.acc[j]);
+        }
+        for (i, &ri) in self.rc.iter().enumerate() {
+            sc.xfull[ri] = sc.x[i];
+        }
+        if sc
+            .xfull
+            .iter()
+            .any(|v| !(v.re.is_finite() && v.im.is_finite()))
+        {
+            return false;
+        }
+        if let Some(xs) = xs {
+            xs[sl].clone_from(&sc.xfull);
+        }
+        for (ch, (cs, row)) in self.channels.iter().enumerate() {
+            if *cs != sl {
+                continue;
+            }
+            let mut hv = zero;
+            for &(k, d, v, aa) in row {
+                hv += C64::new(d - w2 * aa, w * v) * sc.xfull[k];
+            }
+            h[ch * np + p] = hv;
+        }
+        true
+    }
+}
+
+/// The reciprocals `1/d_j` per point and the dense terms of a block.
+struct Evals<'a> {
+    ere: &'a DMatrix<f64>,
+    eim: &'a DMatrix<f64>,
+    tre: &'a DMatrix<f64>,
+    tim: &'a DMatrix<f64>,
+}
+
+/// Per-point buffers of a block.
+struct Scratch {
+    wg: Vec<C64>,
+    gm: Vec<C64>,
+    rhs: Vec<Vec<C64>>,
+    x: Vec<C64>,
+    xfull: Vec<C64>,
+    u: Vec<C64>,
+    acc: Vec<C64>,
+}
+
+/// Frequencies per lane group of [`Lanes`] (one AVX-512 register of `f64`).
+const LANES: usize = 8;
+/// One value per lane.
+type V = [f64; LANES];
+
+/// The dense system of [`LANES`] frequencies at once, `[f64; LANES]` per entry (split real
+/// and imaginary, column-major `s × s`), so every operation of the elimination is one
+/// vector operation across the frequencies (the loops over a lane array vectorise).
+///
+/// Row- and column-equilibrated as [`Lu`], then factored **without pivoting**,
+/// `diag(rsc) S diag(csc) = L U`. Without pivoting the backward error is bounded by
+/// `γ_s ‖|L||U|‖` (Higham, *Accuracy and Stability of Numerical Algorithms*, thm. 9.3), so a
+/// lane is accepted only when `max|L| · max|U| ≤` [`MAX_GROWTH`] (the bound [`Lu`] accepts
+/// for partial pivoting, whose `|L| ≤ 1`), its pivots are above [`MIN_PIVOT`] of its largest
+/// and everything is finite; a refused lane is solved again by the pivoted [`Lu`].
+#[derive(Debug, Clone)]
+struct Lanes {
+    s: usize,
+    re: Vec<V>,
+    im: Vec<V>,
+    rsc: Vec<V>,
+    csc: Vec<V>,
+}
+
+impl Lanes {
+    fn new(s: usize) -> Self {
+        Lanes {
+            s,
+            re: vec![[0.0; LANES]; s * s],
+            im: vec![[0.0; LANES]; s * s],
+            rsc: vec![[0.0; LANES]; s],
+            csc: vec![[0.0; LANES]; s],
+        }
+    }
+
+    #[inline(always)]
+    fn set(&mut self, l: usize, i: usize, j: usize, v: C64) {
+        self.re[i + j * self.s][l] = v.re;
+        self.im[i + j * self.s][l] = v.im;
+    }
+
+    /// Lane `l` holds the identity (an unused lane).
+    fn identity(&mut self, l: usize) {
+        let s = self.s;
+        for j in 0..s {
+            for i in 0..s {
+                self.re[i + j * s][l] = if i == j { 1.0 } else { 0.0 };
+                self.im[i + j * s][l] = 0.0;
+            }
+        }
+    }
+
+    /// Equilibrates and factors every lane in place; per lane whether it is accepted.
+    #[inline(always)]
+    fn factor(&mut self) -> [bool; LANES] {
+        let s = self.s;
+        let (re, im) = (&mut self.re, &mut self.im);
+        let mut good = [true; LANES];
+        // Row scales: 1/max_j |S_ij|.
+        for r in self.rsc.iter_mut() {
+            *r = [0.0; LANES];
+        }
+        for j in 0..s {
+            for i in 0..s {
+                let (a, b, r) = (&re[i + j * s], &im[i + j * s], &mut self.rsc[i]);
+                for l in 0..LANES {
+                    let v = a[l] * a[l] + b[l] * b[l];
+                    r[l] = if v > r[l] { v } else { r[l] };
+                }
+            }
+        }
+        for r in self.rsc.iter_mut() {
+            for l in 0..LANES {
+                good[l] &= r[l] > 0.0 && r[l].is_finite();
+                r[l] = 1.0 / r[l].sqrt();
+            }
+        }
+        // Column scales: 1/max_i |rsc_i S_ij|, then the scaling.
+        for j in 0..s {
+            let mut m = [0.0; LANES];
+            for i in 0..s {
+                let (a, b, r) = (&re[i + j * s], &im[i + j * s], &self.rsc[i]);
+                for l in 0..LANES {
+                    let v = (a[l] * a[l] + b[l] * b[l]) * (r[l] * r[l]);
+                    m[l] = if v > m[l] { v } else { m[l] };
+                }
+            }
+            let c = &mut self.csc[j];
+            for l in 0..LANES {
+                good[l] &= m[l] > 0.0 && m[l].is_finite();
+                c[l] = 1.0 / m[l].sqrt();
+            }
+            for i in 0..s {
+                let r = &self.rsc[i];
+                let (a, b) = (&mut re[i + j * s], &mut im[i + j * s]);
+                for l in 0..LANES {
+                    let f = r[l] * c[l];
+                    a[l] *= f;
+                    b[l] *= f;
+                }
+            }
+        }
+        let mut pmax = [0.0_f64; LANES];
+        let mut pmin = [f64::INFINITY; LANES];
+        let mut lmax = [0.0_f64; LANES];
+        let mut umax = [0.0_f64; LANES];
+        for k in 0..s {
+            let kk = k + k * s;
+            let (mut ir, mut ii) = ([0.0; LANES], [0.0; LANES]);
+            {
+                let (pr, pi) = (&re[kk], &im[kk]);
+                for l in 0..LANES {
+                    let a2 = pr[l] * pr[l] + pi[l] * pi[l];
+                    pmax[l] = if a2 > pmax[l] { a2 } else { pmax[l] };
+                    pmin[l] = if a2 < pmin[l] { a2 } else { pmin[l] };
+                    ir[l] = pr[l] / a2;
+                    ii[l] = -pi[l] / a2;
+                }
+            }
+            for i in k + 1..s {
+                let (a, b) = (&mut re[i + k * s], &mut im[i + k * s]);
+                for l in 0..LANES {
+                    let (x, y) = (a[l], b[l]);
+                    a[l] = x * ir[l] - y * ii[l];
+                    b[l] = x * ii[l] + y * ir[l];
+                    let v = a[l] * a[l] + b[l] * b[l];
+                    lmax[l] = if v > lmax[l] { v } else { lmax[l] };
+                }
+            }
+            for j in k + 1..s {
+                let (fr, fi) = (re[k + j * s], im[k + j * s]);
+                for l in 0..LANES {
+                    let v = fr[l] * fr[l] + fi[l] * fi[l];
+                    umax[l] = if v > umax[l] { v } else { umax[l] };
+                }
+                let (rlo, rhi) = re.split_at_mut(j * s);
+                let (ilo, ihi) = im.split_at_mut(j * s);
+                let lr = &rlo[k * s + k + 1..k * s + s];
+                let li = &ilo[k * s + k + 1..k * s + s];
+                let ur = &mut rhi[k + 1..s];
+                let ui = &mut ihi[k + 1..s];
+                for (((ur, ui), lr), li) in ur.iter_mut().zip(ui.iter_mut()).zip(lr).zip(li) {
+                    for l in 0..LANES {
+                        ur[l] -= lr[l] * fr[l] - li[l] * fi[l];
+                        ui[l] -= lr[l] * fi[l] + li[l] * fr[l];
+                    }
+                }
+            }
+        }
+        for l in 0..LANES {
+            // Squared magnitudes: the pivots' ratio and the growth bound squared.
+            let u2 = if umax[l] > pmax[l] { umax[l] } else { pmax[l] };
+            let l2 = if lmax[l] > 1.0 { lmax[l] } else { 1.0 };
+            good[l] &= pmin[l] > (MIN_PIVOT * MIN_PIVOT) * pmax[l]
+                && l2 * u2 <= MAX_GROWTH * MAX_GROWTH
+                && (l2 * u2).is_finite();
+        }
+        good
+    }
+
+    /// Solves every lane with its factor: `x ← S⁻¹ x` (`xr`, `xi`: `s` lane values each).
+    #[inline(always)]
+    fn solve(&self, xr: &mut [V], xi: &mut [V]) {
+        let s = self.s;
+        let (re, im) = (&self.re, &self.im);
+        for i in 0..s {
+            let r = &self.rsc[i];
+            for l in 0..LANES {
+                xr[i][l] *= r[l];
+                xi[i][l] *= r[l];
+            }
+        }
+        for k in 0..s {
+            let (kr, ki) = (xr[k], xi[k]);
+            for i in k + 1..s {
+                let (a, b) = (&re[i + k * s], &im[i + k * s]);
+                for l in 0..LANES {
+                    xr[i][l] -= a[l] * kr[l] - b[l] * ki[l];
+                    xi[i][l] -= a[l] * ki[l] + b[l] * kr[l];
+                }
+            }
+        }
+        for k in (0..s).rev() {
+            let (a, b) = (&re[k + k * s], &im[k + k * s]);
+            let (mut kr, mut ki) = ([0.0; LANES], [0.0; LANES]);
+            for l in 0..LANES {
+                let d = a[l] * a[l] + b[l] * b[l];
+                kr[l] = (xr[k][l] * a[l] + xi[k][l] * b[l]) / d;
+                ki[l] = (xi[k][l] * a[l] - xr[k][l] * b[l]) / d;
+            }
+            xr[k] = kr;
+            xi[k] = ki;
+            for i in 0..k {
+                let (a, b) = (&re[i + k * s], &im[i + k * s]);
+                for l in 0..LANES {
+                    xr[i][l] -= a[l] * kr[l] - b[l] * ki[l];
+                    xi[i][l] -= a[l] * ki[l] + b[l] * kr[l];
+                }
+            }
+        }
+        for i in 0..s {
+            let c = &self.csc[i];
+            for l in 0..LANES {
+                xr[i][l] *= c[l];
+                xi[i][l] *= c[l];
+            }
+        }
     }
 }
 
@@ -778,6 +1265,178 @@ impl Lu {
         }
         for i in 0..s {
             x[i] *= self.csc[i];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::frf::direct::Row;
+    use crate::system::{Input, Output, Quantity};
+
+    thread_local! {
+        /// Lanes refused by [`Lanes::factor`]'s guard on this thread.
+        pub(super) static LANE_REFUSED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    }
+
+    /// The direct plan and the component plan of every output of input 0 (serial).
+    fn plans(lm: &LinearModel) -> (DirectPlan, ComponentPlan) {
+        let r = lm.reduce().unwrap();
+        let channels = r.outputs.iter().map(|o| (0, Row::of(o))).collect();
+        let direct = DirectPlan::new(&r, &[0], channels);
+        let comp = ComponentPlan::new(lm, &direct, false).unwrap();
+        (direct, comp)
+    }
+
+    /// A free-free core of three coordinates and 20 modal coordinates (every fourth
+    /// undamped), coupled by two springs dense in the modal coordinates.
+    fn model() -> LinearModel {
+        let mut lm = LinearModel::new();
+        let c: Vec<usize> = (0..3).map(|i| lm.coordinate(&format!("c{i}"))).collect();
+        let q: Vec<usize> = (0..20).map(|j| lm.coordinate(&format!("q{j}"))).collect();
+        let add = |lm: &mut LinearModel, name: String, kind, on| {
+            lm.add(Element::new(&name, kind, on)).unwrap();
+        };
+        for i in 0..3 {
+            add(
+                &mut lm,
+                format!("m{i}"),
+                ElementKind::Inertia(10.0 + i as f64),
+                vec![(c[i], 1.0)],
+            );
+        }
+        add(
+            &mut lm,
+            "k01".into(),
+            ElementKind::Spring(1e5),
+            vec![(c[0], 1.0), (c[1], -1.0)],
+        );
+        add(
+            &mut lm,
+            "c12".into(),
+            ElementKind::Damper(20.0),
+            vec![(c[1], 1.0), (c[2], -1.0)],
+        );
+        for j in 0..20 {
+            let w = std::f64::consts::TAU * (10.0 + 37.0 * j as f64);
+            add(
+                &mut lm,
+                format!("mq{j}"),
+                ElementKind::Inertia(1.0),
+                vec![(q[j], 1.0)],
+            );
+            add(
+                &mut lm,
+                format!("kq{j}"),
+                ElementKind::Spring(w * w),
+                vec![(q[j], 1.0)],
+            );
+            if j % 4 != 0 {
+                add(
+                    &mut lm,
+                    format!("cq{j}"),
+                    ElementKind::Damper(0.04 * w),
+                    vec![(q[j], 1.0)],
+                );
+            }
+        }
+        for (g, core) in [(0, c[0]), (1, c[2])] {
+            let mut on = vec![(core, 1.0)];
+            for j in 0..20 {
+                on.push((q[j], 0.05 * (((g * 20 + j) * 7919 % 13) as f64 - 6.0)));
+            }
+            add(
+                &mut lm,
+                format!("kc{g}"),
+                ElementKind::Spring(2e5),
+                on.clone(),
+            );
+            add(&mut lm, format!("cc{g}"), ElementKind::Damper(30.0), on);
+        }
+        lm.add_input(Input {
+            name: "f".into(),
+            on: vec![(c[0], 1.0), (q[3], 0.5)],
+        })
+        .unwrap();
+        for (i, &k) in [c[0], c[2], q[0], q[7]].iter().enumerate() {
+            lm.add_output(Output::of(
+                format!("y{i}"),
+                "m/N",
+                Quantity::Displacement,
+                vec![(k, 1.0)],
+            ))
+            .unwrap();
+        }
+        lm
+    }
+
+    #[test]
+    fn the_residual_check_accepts_the_solution_and_refuses_a_corrupted_one() {
+        let (direct, comp) = plans(&model());
+        assert!(comp.check(&direct).is_ok());
+        for w in comp.check_omegas() {
+            let (ok, eta, out) = comp.backward_error(&direct, w, |_| {});
+            assert!(
+                ok && eta <= CHECK_ETA && out <= CHECK_ETA,
+                "{eta:e} {out:e}"
+            );
+            // One coordinate of the solution off by 1e-8 of the solution's size: the residual
+            // sees it (a solution wrong in one eliminated coordinate, as a wrong D_Q would
+            // make it).
+            let (_, bad, _) = comp.backward_error(&direct, w, |xs| {
+                let big = xs[0].iter().map(|v| v.norm()).fold(0.0, f64::max);
+                xs[0][10] += C64::new(1e-8 * big, 0.0);
+            });
+            assert!(bad > 1e3 * CHECK_ETA, "{bad:e}");
+        }
+    }
+
+    /// The lanes (unpivoted, vectorised) against the pivoted LU point by point, on the model
+    /// above and on the n = 200 benchmark gearbox (1000 frequencies, 1 … 2000 Hz as the
+    /// benchmark): the same system solved two backward-stable ways (growth-guarded), to 1e-11
+    /// of each channel's size; the lanes must refuse fewer than 1 % of the points.
+    #[test]
+    fn lanes_agree_with_the_pivoted_lu() {
+        let src = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../bench/models/n200.toml"
+        ))
+        .unwrap();
+        let gearbox = crate::config::Model::from_toml(&src).unwrap().linear;
+        for (lm, np) in [(model(), 400), (gearbox, 1000)] {
+            let (_, lane) = plans(&lm);
+            let mut piv = lane.clone();
+            piv.lanes = false;
+            let omega: Vec<f64> = (0..np)
+                .map(|k| std::f64::consts::TAU * (1.0 + 1999.0 * k as f64 / (np - 1) as f64))
+                .collect();
+            let nch = lane.channels.len();
+            let run = |c: &ComponentPlan| {
+                let mut out = vec![vec![C64::new(0.0, 0.0); np]; nch];
+                let mut refused = Vec::new();
+                let mut slices: Vec<&mut [C64]> = out.iter_mut().map(|v| &mut v[..]).collect();
+                c.eval_chunk(&omega, &mut slices, &mut refused);
+                (out, refused)
+            };
+            LANE_REFUSED.with(|c| c.set(0));
+            let (a, ra) = run(&lane);
+            let lane_refused = LANE_REFUSED.with(|c| c.get());
+            let (b, rb) = run(&piv);
+            assert_eq!(ra, rb);
+            assert!(
+                lane_refused * 100 < np,
+                "{lane_refused} of {np} lanes refused"
+            );
+            for (ca, cb) in a.iter().zip(&b) {
+                let scale = cb.iter().map(|v| v.norm()).fold(0.0, f64::max);
+                for (p, (x, y)) in ca.iter().zip(cb).enumerate() {
+                    if ra.contains(&p) {
+                        continue;
+                    }
+                    assert!((x - y).norm() <= 1e-11 * scale, "{p}: {x} {y} ({scale:e})");
+                }
+            }
         }
     }
 }

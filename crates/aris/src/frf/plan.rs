@@ -211,43 +211,38 @@ impl FrfPlan {
             }
             Err(e) => plan.used.reason = format!("modal refused: {e}"),
         };
-        let component = |plan: &FrfPlan| -> std::result::Result<ComponentPlan, String> {
-            let c = ComponentPlan::new(model, &plan.direct, opts.parallel)?;
-            plan.agrees_with(
-                &|w, h| c.eval_point(w, h),
-                "component-mode solve",
-                &c.check_omegas(),
-                None,
-            )?;
-            Ok(c)
-        };
         let mut refused_component = None;
         if opts.method == Method::ComponentModes
             || (opts.method == Method::Auto && n > MAX_N && opts.points_hint.is_none_or(|p| p >= 8))
         {
-            match component(&plan) {
-                Ok(c) if opts.method == Method::ComponentModes || c.pays() => {
-                    let why = if opts.method == Method::ComponentModes {
-                        "requested".to_string()
-                    } else {
-                        format!("{} unknowns per frequency ≤ {n}/2", c.size())
-                    };
-                    plan.used = MethodUsed {
-                        path: Path::ComponentModes,
-                        reason: format!(
-                            "{why}; {}, checked against the direct solve",
-                            c.describe()
-                        ),
-                    };
-                    plan.kind = Kind::Component(c);
-                    return Ok(plan);
-                }
-                Ok(c) => {
+            // Whether the path pays is asked before its set-up check, so a model where it does
+            // not pay costs only the grouping of its elements.
+            match ComponentPlan::new(model, &plan.direct, opts.parallel) {
+                Ok(c) if opts.method == Method::Auto && !c.pays() => {
                     refused_component = Some(format!(
                         "component modes do not pay: {} unknowns per frequency > {n}/2",
                         c.size()
                     ))
                 }
+                Ok(c) => match c.check(&plan.direct) {
+                    Ok(()) => {
+                        let why = if opts.method == Method::ComponentModes {
+                            "requested".to_string()
+                        } else {
+                            format!("{} unknowns per frequency ≤ {n}/2", c.size())
+                        };
+                        plan.used = MethodUsed {
+                            path: Path::ComponentModes,
+                            reason: format!(
+                                "{why}; {}, checked by its residual in the full system",
+                                c.describe()
+                            ),
+                        };
+                        plan.kind = Kind::Component(c);
+                        return Ok(plan);
+                    }
+                    Err(e) => refused_component = Some(format!("component modes refused: {e}")),
+                },
                 Err(e) => refused_component = Some(format!("component modes refused: {e}")),
             }
         }
