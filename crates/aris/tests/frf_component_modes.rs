@@ -258,6 +258,10 @@ fn auto_takes_the_path_when_it_pays_and_says_why() {
     let (path, reason, worst) = compare(&lm, &hz, Method::Auto);
     assert_eq!(path, Path::ComponentModes, "{reason}");
     assert!(reason.contains("eliminated exactly"), "{reason}");
+    assert!(
+        reason.contains("checked by its residual in the full system"),
+        "{reason}"
+    );
     assert!(worst <= TOL, "{worst:.2e}");
 }
 

@@ -24,10 +24,13 @@
 //! ```
 //!
 //! a dense system of `|R| + r` unknowns per frequency (42 for the 200- and 1000-coordinate
-//! benchmark gearboxes: 12 rigid-body coordinates, 30 isolator combinations), solved by a
-//! row- and column-equilibrated LU with partial pivoting (hand-written on split real and
-//! imaginary arrays, so its updates vectorise; compiled for AVX2 as well and chosen at run
-//! time, bit-identical: no FMA contraction). Uncoupled coordinates (no group) cost one
+//! benchmark gearboxes: 12 rigid-body coordinates, 30 isolator combinations). It is solved
+//! for 8 frequencies at once (`Lanes`: every entry an `[f64; 8]` of real and of imaginary
+//! parts, so each step of the elimination is one vector operation across the frequencies),
+//! row- and column-equilibrated, by an LU **without pivoting** under a growth guard; a
+//! frequency the guard refuses is solved again alone by the row- and column-equilibrated LU
+//! with partial pivoting (`Lu`). Both are compiled for AVX-512F and AVX2 as well and chosen
+//! at run time, bit-identical: no FMA contraction. Uncoupled coordinates (no group) cost one
 //! division each; a model with no R and no group solves nothing densely. The entries of `G` and of
 //! `A_Qᵀ D_Q⁻¹ b` are "terms" `t(ω) = Σ_j (1/d_j(ω)) p_tj` with fixed weights
 //! `p_tj = â_jg â_jh` (or `â_jg b_j`): terms with many nonzero weights are evaluated for a
@@ -39,14 +42,31 @@
 //! decides singularity as the reference does):
 //! * `|d_j| ≥ 1e-8 (|k_j| + ω²m_j + ω|c_j|)`: the elimination of `x_j` would otherwise divide
 //!   by a cancellation (an undamped coordinate's resonance hit within 1e-8);
-//! * LU pivots above `1e-14` of the largest and the largest entry of `U` at most `1e6` (the
-//!   equilibrated matrix has entries ≤ 1): partial pivoting's growth is bounded, so the
-//!   backward error is about `1e6 · s ε` of the system's size;
+//! * the dense LU (equilibrated: entries ≤ 1): pivots above `1e-14` of the largest, and
+//!   `max|L| · max|U| ≤ 1e6` (for partial pivoting `|L| ≤ 1`, so this is its growth bound
+//!   `max|U| ≤ 1e6`): the LU's backward error is at most `γ_s ‖|L||U|‖`, about
+//!   `1e6 · s² ε` of the system's size at the worst the guard admits (Higham, *Accuracy and
+//!   Stability of Numerical Algorithms*, 2nd ed., thm. 9.3); the unpivoted lanes failing it
+//!   are solved by the pivoted LU, which must pass it too;
 //! * the result finite.
 //!
-//! At set-up the plan is checked against the direct solve at three frequencies (just above
-//! the lowest `Q` resonance, the geometric middle, just below the highest) to 3e-10 of each
-//! channel's size there (see `plan.rs`), as the modal path is.
+//! **Set-up check** (`ComponentPlan::check`, independent of the elimination): at three
+//! frequencies (just above the lowest `Q` resonance, the geometric middle, just below the
+//! highest) the path's full solution `x` (eliminated coordinates included) is put back into
+//! the model's own `Z(ω) x = b` (the reduced model's K, M, C, assembled by the direct path's
+//! plan, not by this one), O(n²) per input: its normwise backward error in the direct path's
+//! equilibration `D = diag(1/√|Z_ii|)`,
+//! `η = ‖D (Z x − b)‖_∞ / (‖D Z D‖_∞ ‖D⁻¹ x‖_∞ + ‖D b‖_∞)`, must be at most `1e-12`, and
+//! every channel must equal its output row applied to `x` to `1e-12` of `Σ_k |y_k x_k|`.
+//! Why `1e-12`: η is the smallest relative change of the equilibrated `Z` and `b` of which
+//! `x` is the exact solution (Rigal and Gaches 1967), so the check accepts only a solution as
+//! good as a backward-stable solve of the whole system with a backward error of `1e-12`
+//! (the direct path's own is about `n ε ≈ 2e-14` at n = 200; the forward error of either is
+//! the condition number times it). Measured: η ≤ 6e-15 over the 26 random models of
+//! `tests/frf_component_modes.rs` and the n = 200 gearbox, so `1e-12` leaves a factor of
+//! about 200 for rounding, while an error of `1e-8` of the solution's size in one coordinate
+//! gives η ≫ `1e-9` (the unit test). A failed check refuses the path with its reason (the
+//! direct solve is kept as the reference in the tests, not at set-up).
 
 use nalgebra::DMatrix;
 use rayon::prelude::*;
@@ -964,53 +984,58 @@ impl Lanes {
     }
 
     /// Equilibrates and factors every lane in place; per lane whether it is accepted.
+    ///
+    /// Every lane operation reads whole lane arrays into values and writes them back
+    /// ([`msub`], [`vmax`]): the compiler cannot tell the real and imaginary arrays apart,
+    /// and with loads after stores it would not vectorise across the lanes.
     #[inline(always)]
     fn factor(&mut self) -> [bool; LANES] {
         let s = self.s;
         let (re, im) = (&mut self.re, &mut self.im);
         let mut good = [true; LANES];
         // Row scales: 1/max_j |S_ij|.
-        for r in self.rsc.iter_mut() {
-            *r = [0.0; LANES];
-        }
+        let mut rs = vec![[0.0; LANES]; s];
         for j in 0..s {
-            for i in 0..s {
-                let (a, b, r) = (&re[i + j * s], &im[i + j * s], &mut self.rsc[i]);
-                for l in 0..LANES {
-                    let v = a[l] * a[l] + b[l] * b[l];
-                    r[l] = if v > r[l] { v } else { r[l] };
-                }
+            for (i, r) in rs.iter_mut().enumerate() {
+                *r = vmax(*r, abs2(re[i + j * s], im[i + j * s]));
             }
         }
-        for r in self.rsc.iter_mut() {
+        for (r, out) in rs.iter_mut().zip(self.rsc.iter_mut()) {
+            let mut v = [0.0; LANES];
             for l in 0..LANES {
                 good[l] &= r[l] > 0.0 && r[l].is_finite();
-                r[l] = 1.0 / r[l].sqrt();
+                v[l] = 1.0 / r[l].sqrt();
             }
+            *r = v;
+            *out = v;
         }
         // Column scales: 1/max_i |rsc_i S_ij|, then the scaling.
         for j in 0..s {
             let mut m = [0.0; LANES];
-            for i in 0..s {
-                let (a, b, r) = (&re[i + j * s], &im[i + j * s], &self.rsc[i]);
+            for (i, r) in rs.iter().enumerate() {
+                let a = abs2(re[i + j * s], im[i + j * s]);
+                let mut v = [0.0; LANES];
                 for l in 0..LANES {
-                    let v = (a[l] * a[l] + b[l] * b[l]) * (r[l] * r[l]);
-                    m[l] = if v > m[l] { v } else { m[l] };
+                    v[l] = a[l] * (r[l] * r[l]);
                 }
+                m = vmax(m, v);
             }
-            let c = &mut self.csc[j];
+            let mut c = [0.0; LANES];
             for l in 0..LANES {
                 good[l] &= m[l] > 0.0 && m[l].is_finite();
                 c[l] = 1.0 / m[l].sqrt();
             }
-            for i in 0..s {
-                let r = &self.rsc[i];
-                let (a, b) = (&mut re[i + j * s], &mut im[i + j * s]);
+            self.csc[j] = c;
+            for (i, r) in rs.iter().enumerate() {
+                let (a, b) = (re[i + j * s], im[i + j * s]);
+                let (mut x, mut y) = ([0.0; LANES], [0.0; LANES]);
                 for l in 0..LANES {
                     let f = r[l] * c[l];
-                    a[l] *= f;
-                    b[l] *= f;
+                    x[l] = a[l] * f;
+                    y[l] = b[l] * f;
                 }
+                re[i + j * s] = x;
+                im[i + j * s] = y;
             }
         }
         let mut pmax = [0.0_f64; LANES];
@@ -1019,44 +1044,40 @@ impl Lanes {
         let mut umax = [0.0_f64; LANES];
         for k in 0..s {
             let kk = k + k * s;
+            let (pr, pi) = (re[kk], im[kk]);
+            let a2 = abs2(pr, pi);
+            pmax = vmax(pmax, a2);
             let (mut ir, mut ii) = ([0.0; LANES], [0.0; LANES]);
-            {
-                let (pr, pi) = (&re[kk], &im[kk]);
-                for l in 0..LANES {
-                    let a2 = pr[l] * pr[l] + pi[l] * pi[l];
-                    pmax[l] = if a2 > pmax[l] { a2 } else { pmax[l] };
-                    pmin[l] = if a2 < pmin[l] { a2 } else { pmin[l] };
-                    ir[l] = pr[l] / a2;
-                    ii[l] = -pi[l] / a2;
-                }
+            for l in 0..LANES {
+                pmin[l] = if a2[l] < pmin[l] { a2[l] } else { pmin[l] };
+                ir[l] = pr[l] / a2[l];
+                ii[l] = -pi[l] / a2[l];
             }
             for i in k + 1..s {
-                let (a, b) = (&mut re[i + k * s], &mut im[i + k * s]);
+                let (x, y) = (re[i + k * s], im[i + k * s]);
+                let (mut a, mut b) = ([0.0; LANES], [0.0; LANES]);
                 for l in 0..LANES {
-                    let (x, y) = (a[l], b[l]);
-                    a[l] = x * ir[l] - y * ii[l];
-                    b[l] = x * ii[l] + y * ir[l];
-                    let v = a[l] * a[l] + b[l] * b[l];
-                    lmax[l] = if v > lmax[l] { v } else { lmax[l] };
+                    a[l] = x[l] * ir[l] - y[l] * ii[l];
+                    b[l] = x[l] * ii[l] + y[l] * ir[l];
                 }
+                lmax = vmax(lmax, abs2(a, b));
+                re[i + k * s] = a;
+                im[i + k * s] = b;
             }
             for j in k + 1..s {
                 let (fr, fi) = (re[k + j * s], im[k + j * s]);
-                for l in 0..LANES {
-                    let v = fr[l] * fr[l] + fi[l] * fi[l];
-                    umax[l] = if v > umax[l] { v } else { umax[l] };
-                }
-                let (rlo, rhi) = re.split_at_mut(j * s);
-                let (ilo, ihi) = im.split_at_mut(j * s);
-                let lr = &rlo[k * s + k + 1..k * s + s];
-                let li = &ilo[k * s + k + 1..k * s + s];
-                let ur = &mut rhi[k + 1..s];
-                let ui = &mut ihi[k + 1..s];
-                for (((ur, ui), lr), li) in ur.iter_mut().zip(ui.iter_mut()).zip(lr).zip(li) {
-                    for l in 0..LANES {
-                        ur[l] -= lr[l] * fr[l] - li[l] * fi[l];
-                        ui[l] -= lr[l] * fi[l] + li[l] * fr[l];
-                    }
+                umax = vmax(umax, abs2(fr, fi));
+                for i in k + 1..s {
+                    let (a, b) = msub(
+                        re[i + j * s],
+                        im[i + j * s],
+                        re[i + k * s],
+                        im[i + k * s],
+                        fr,
+                        fi,
+                    );
+                    re[i + j * s] = a;
+                    im[i + j * s] = b;
                 }
             }
         }
@@ -1077,48 +1098,83 @@ impl Lanes {
         let s = self.s;
         let (re, im) = (&self.re, &self.im);
         for i in 0..s {
-            let r = &self.rsc[i];
+            let (r, a, b) = (self.rsc[i], xr[i], xi[i]);
+            let (mut x, mut y) = ([0.0; LANES], [0.0; LANES]);
             for l in 0..LANES {
-                xr[i][l] *= r[l];
-                xi[i][l] *= r[l];
+                x[l] = a[l] * r[l];
+                y[l] = b[l] * r[l];
             }
+            xr[i] = x;
+            xi[i] = y;
         }
         for k in 0..s {
             let (kr, ki) = (xr[k], xi[k]);
             for i in k + 1..s {
-                let (a, b) = (&re[i + k * s], &im[i + k * s]);
-                for l in 0..LANES {
-                    xr[i][l] -= a[l] * kr[l] - b[l] * ki[l];
-                    xi[i][l] -= a[l] * ki[l] + b[l] * kr[l];
-                }
+                let (a, b) = msub(xr[i], xi[i], re[i + k * s], im[i + k * s], kr, ki);
+                xr[i] = a;
+                xi[i] = b;
             }
         }
         for k in (0..s).rev() {
-            let (a, b) = (&re[k + k * s], &im[k + k * s]);
+            let (a, b) = (re[k + k * s], im[k + k * s]);
+            let (xk, yk) = (xr[k], xi[k]);
             let (mut kr, mut ki) = ([0.0; LANES], [0.0; LANES]);
             for l in 0..LANES {
                 let d = a[l] * a[l] + b[l] * b[l];
-                kr[l] = (xr[k][l] * a[l] + xi[k][l] * b[l]) / d;
-                ki[l] = (xi[k][l] * a[l] - xr[k][l] * b[l]) / d;
+                kr[l] = (xk[l] * a[l] + yk[l] * b[l]) / d;
+                ki[l] = (yk[l] * a[l] - xk[l] * b[l]) / d;
             }
             xr[k] = kr;
             xi[k] = ki;
             for i in 0..k {
-                let (a, b) = (&re[i + k * s], &im[i + k * s]);
-                for l in 0..LANES {
-                    xr[i][l] -= a[l] * kr[l] - b[l] * ki[l];
-                    xi[i][l] -= a[l] * ki[l] + b[l] * kr[l];
-                }
+                let (a, b) = msub(xr[i], xi[i], re[i + k * s], im[i + k * s], kr, ki);
+                xr[i] = a;
+                xi[i] = b;
             }
         }
         for i in 0..s {
-            let c = &self.csc[i];
+            let (c, a, b) = (self.csc[i], xr[i], xi[i]);
+            let (mut x, mut y) = ([0.0; LANES], [0.0; LANES]);
             for l in 0..LANES {
-                xr[i][l] *= c[l];
-                xi[i][l] *= c[l];
+                x[l] = a[l] * c[l];
+                y[l] = b[l] * c[l];
             }
+            xr[i] = x;
+            xi[i] = y;
         }
     }
+}
+
+/// `a − b·c` lane by lane (complex, split parts).
+#[inline(always)]
+fn msub(ar: V, ai: V, br: V, bi: V, cr: V, ci: V) -> (V, V) {
+    let (mut r, mut i) = ([0.0; LANES], [0.0; LANES]);
+    for l in 0..LANES {
+        r[l] = ar[l] - (br[l] * cr[l] - bi[l] * ci[l]);
+        i[l] = ai[l] - (br[l] * ci[l] + bi[l] * cr[l]);
+    }
+    (r, i)
+}
+
+/// `|z|²` lane by lane.
+#[inline(always)]
+fn abs2(re: V, im: V) -> V {
+    let mut v = [0.0; LANES];
+    for l in 0..LANES {
+        v[l] = re[l] * re[l] + im[l] * im[l];
+    }
+    v
+}
+
+/// The larger lane by lane (`a` where `b` is NaN: a NaN entry fails the finiteness checks
+/// later).
+#[inline(always)]
+fn vmax(a: V, b: V) -> V {
+    let mut v = [0.0; LANES];
+    for l in 0..LANES {
+        v[l] = if b[l] > a[l] { b[l] } else { a[l] };
+    }
+    v
 }
 
 /// The dense system's workspace in split real/imaginary, column-major arrays (`s × s`), so
