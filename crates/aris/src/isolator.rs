@@ -17,6 +17,25 @@ pub use crate::stage::Stage;
 use crate::system::LinearModel;
 use crate::tangent::{spring, ElementSink, Part, Scalar};
 
+/// `{prefix}{name}` (a coordinate's name), without allocating when there is no prefix.
+fn prefixed<'a>(prefix: &str, name: &'a str) -> std::borrow::Cow<'a, str> {
+    if prefix.is_empty() {
+        name.into()
+    } else {
+        format!("{prefix}{name}").into()
+    }
+}
+
+/// The element name `{prefix}isolator.{key}`, or an empty name (no allocation) for a sink
+/// that does not keep names ([`ElementSink::keeps_names`]).
+fn element_name(keeps: bool, prefix: &str, key: &str) -> String {
+    if keeps {
+        format!("{prefix}isolator.{key}")
+    } else {
+        String::new()
+    }
+}
+
 /// Compliance `g = 1/k`, 0 for a rigid (infinite) stiffness.
 fn compliance<T: Scalar>(k: T) -> T {
     if k.re().is_infinite() {
@@ -129,9 +148,10 @@ impl<T: Scalar> Mechanical<T> {
         zr: usize,
         zf: usize,
     ) -> Result<(usize, usize)> {
-        let zd = model.coordinate(&format!("{prefix}z_d"));
-        let ph = model.coordinate(&format!("{prefix}phi_d"));
-        let p = |s: &str| format!("{prefix}isolator.{s}");
+        let zd = model.coordinate(&prefixed(prefix, "z_d"));
+        let ph = model.coordinate(&prefixed(prefix, "phi_d"));
+        let names = model.keeps_names();
+        let p = |s: &str| element_name(names, prefix, s);
         let one = T::one();
         let rd = self.r_d;
         let spring_rel = vec![(zr, one), (zf, -one)];
@@ -331,8 +351,9 @@ impl<T: Scalar> Hydraulic<T> {
         zr: usize,
         zf: usize,
     ) -> Result<usize> {
-        let zd = model.coordinate(&format!("{prefix}z_d"));
-        let p = |s: &str| format!("{prefix}isolator.{s}");
+        let zd = model.coordinate(&prefixed(prefix, "z_d"));
+        let names = model.keeps_names();
+        let p = |s: &str| element_name(names, prefix, s);
         let one = T::one();
         let q = self.area_ratio();
         let rel = vec![(zr, one), (zf, -one)];

@@ -126,8 +126,10 @@ impl<T: Scalar> Rig<T> {
             ("rig.k_leaf_f", Part::Spring(self.k_leaf_f), zf),
             ("rig.c_leaf_f", Part::Damper(self.c_leaf_f), zf),
         ];
+        let names = m.keeps_names();
         for (name, kind, at) in els {
-            m.element(name.into(), kind, vec![(at, T::one())])?;
+            let name = if names { name.into() } else { String::new() };
+            m.element(name, kind, vec![(at, T::one())])?;
         }
         Ok(())
     }

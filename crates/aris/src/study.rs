@@ -361,6 +361,11 @@ struct RigTemplate<'a> {
     coordinates: Vec<String>,
     output: &'a str,
     input: &'a str,
+    /// The file's design's upper poles (one per conjugate pair), the starts of each
+    /// design's Newton poles ([`PoleResidue::near`]: the samples of a Monte Carlo are
+    /// tolerance perturbations of it); empty when it has a real pole or the kernel refuses
+    /// it (then every design takes the eigensolver's path).
+    start: Vec<C64>,
 }
 
 /// What a parameter sets on the template.
@@ -376,13 +381,23 @@ impl<'a> RigTemplate<'a> {
         let Kind::Rig(r) = &base.kind else {
             return None;
         };
+        let coordinates = base.linear.coordinates().to_vec();
+        let mut sink = DenseSink::new(&coordinates, input, output);
+        let start = match r.rig.build(&mut sink, &r.isolator) {
+            Ok(()) => PoleResidue::new(&sink, &[])
+                .ok()
+                .filter(|pr| pr.poles().1 == 0)
+                .map_or_else(Vec::new, |pr| pr.upper_poles().to_vec()),
+            Err(_) => Vec::new(),
+        };
         Some(Self {
             rig: &r.rig,
             isolator: &r.isolator,
             zeta: r.zeta_tot,
-            coordinates: base.linear.coordinates().to_vec(),
+            coordinates,
             output,
             input,
+            start,
         })
     }
 
@@ -464,7 +479,12 @@ impl<'a> RigTemplate<'a> {
         }
         let mut sink = DenseSink::new(&self.coordinates, self.input, self.output);
         rig.build(&mut sink, &iso).ok()?;
-        let pr = PoleResidue::new(&sink, omega).ok()?;
+        let pr = if self.start.is_empty() {
+            PoleResidue::new(&sink, omega)
+        } else {
+            PoleResidue::near(&sink, omega, &self.start)
+        }
+        .ok()?;
         pr.eval_into(omega, h).ok()
     }
 }

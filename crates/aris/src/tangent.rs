@@ -79,6 +79,11 @@ pub trait ElementSink<T> {
     fn coordinate(&mut self, name: &str) -> usize;
     /// Adds an element.
     fn element(&mut self, name: String, part: Part<T>, on: CombinationOf<T>) -> Result<()>;
+    /// Whether the sink keeps the elements' names: a builder may hand a sink that does not
+    /// (the study kernel's dense sink) empty names instead of formatting them.
+    fn keeps_names(&self) -> bool {
+        true
+    }
     /// Adds a named force input on a combination.
     fn input(&mut self, name: &str, on: CombinationOf<T>) -> Result<()>;
     /// Adds a named output `y = d·z + v·ż + a·z̈`.

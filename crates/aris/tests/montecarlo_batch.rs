@@ -372,3 +372,172 @@ fn the_kernel_accepts_random_designs_of_both_rigs() {
         assert!(accepted >= 190, "{file}: {accepted} of 200");
     }
 }
+
+/// Newton's poles from the nominal design's (`PoleResidue::from_start`, the Monte Carlo
+/// path of `band_responses`): on designs of both rigs at the benchmark's tolerances (±5 %
+/// at 3σ on every rig and isolator value) nearly every design is accepted without the
+/// eigensolver, and its curve equals the engine's direct solve over 200 frequencies to
+/// CHECK_TOLERANCE of the largest |H| (the kernel itself checks only three), with the
+/// eigensolver path's (`PoleResidue::new`) poles to 1e-9 relative (the slow air-spring pole
+/// is only defined to ≈ 1e-10 by f64: its Z(λ) cancels).
+#[test]
+fn newton_from_the_nominal_poles_equals_the_eigensolver_path() {
+    use aris::frf::batch::{DenseSink, PoleResidue, CHECK_TOLERANCE};
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    for file in ["braun1980-hydraulic.toml", "braun1980-mechanical.toml"] {
+        let space = ParameterSpace::from_toml(&example(file)).unwrap();
+        let aris::config::Kind::Rig(r) = &space.base().kind else {
+            panic!("{file} is a rig file")
+        };
+        let coords = space.base().linear.coordinates().to_vec();
+        let omega: Vec<f64> = (0..200)
+            .map(|k| std::f64::consts::TAU * (1.0 + 0.4 * k as f64))
+            .collect();
+        let mut nominal = DenseSink::new(&coords, "f_r", "transmissibility");
+        r.rig.build(&mut nominal, &r.isolator).unwrap();
+        let start = PoleResidue::new(&nominal, &[])
+            .unwrap()
+            .upper_poles()
+            .to_vec();
+        assert_eq!(start.len(), coords.len(), "{file}: one pair per coordinate");
+        let (mut accepted, mut worst, mut worst_slow) = (0, 0.0f64, 0.0f64);
+        for _ in 0..200 {
+            let f: Vec<f64> = (0..64)
+                .map(|_| 1.0 + 0.05 * (2.0 * rng.random::<f64>() - 1.0))
+                .collect();
+            let rig = r.rig.map(|_, v| v * f[0]);
+            let keys = std::cell::Cell::new(1);
+            let iso = r.isolator.map(|_, v| {
+                let i = keys.get();
+                keys.set(i + 1);
+                v * f[i]
+            });
+            let mut sink = DenseSink::new(&coords, "f_r", "transmissibility");
+            if rig.build(&mut sink, &iso).is_err() {
+                continue;
+            }
+            let Ok(fast) = PoleResidue::from_start(&sink, &omega, &start) else {
+                continue;
+            };
+            accepted += 1;
+            let slow = PoleResidue::new(&sink, &omega).unwrap();
+            let near = PoleResidue::near(&sink, &omega, &start).unwrap();
+            let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());
+            fast.eval_into(&omega, &mut a).unwrap();
+            slow.eval_into(&omega, &mut b).unwrap();
+            near.eval_into(&omega, &mut c).unwrap();
+            assert_eq!(
+                a, c,
+                "{file}: `near` takes the Newton poles when they are accepted"
+            );
+            // The reference: the engine's direct solve of the same design's model.
+            let model = rig.model(&iso).unwrap();
+            let pair = (
+                model.output_index("transmissibility").unwrap(),
+                model.input_index("f_r").unwrap(),
+            );
+            let hz: Vec<f64> = omega.iter().map(|w| w / std::f64::consts::TAU).collect();
+            let opts = aris::frf::FrfOptions {
+                method: Method::Direct,
+                ..Default::default()
+            };
+            let want = aris::frf::frequency_response_with(&model, &[pair], &hz, &opts)
+                .unwrap()
+                .channels
+                .remove(0)
+                .values;
+            let scale = want.iter().map(|v| v.norm()).fold(0.0, f64::max);
+            let off = |h: &[C64]| {
+                h.iter()
+                    .zip(&want)
+                    .map(|(x, y)| (x - y).norm())
+                    .fold(0.0, f64::max)
+                    / scale
+            };
+            let (e_fast, e_slow) = (off(&a), off(&b));
+            worst = worst.max(e_fast);
+            worst_slow = worst_slow.max(e_slow);
+            assert!(
+                e_fast <= CHECK_TOLERANCE,
+                "{file}: Newton {e_fast:e}, eigensolver {e_slow:e} of the largest |H|"
+            );
+            for p in fast.upper_poles() {
+                let q = slow
+                    .upper_poles()
+                    .iter()
+                    .min_by(|x, y| (*x - p).norm().total_cmp(&(*y - p).norm()))
+                    .unwrap();
+                assert!(
+                    (q - p).norm() <= 1e-9 * p.norm(),
+                    "{file}: pole {p} against {q}"
+                );
+            }
+        }
+        eprintln!(
+            "{file}: {accepted} of 200 by Newton, worst {worst:e} of the largest |H| against \
+             the direct solve (the eigensolver path: {worst_slow:e})"
+        );
+        assert!(accepted >= 190, "{file}: {accepted} of 200");
+    }
+}
+
+/// What Newton's path must refuse, so that `near` answers by the eigensolver (bit for bit
+/// `PoleResidue::new`): starts of which two reach one pole (merged, or a pair of starts that
+/// swapped onto one pole), starts for a design whose poles are real (overdamped: no upper
+/// pole to converge to), a design far from the starts (the stiffness 100× the nominal's, its
+/// poles 10× faster: two starts reach one pole), and starts that are not one upper pole per
+/// coordinate.
+#[test]
+fn newton_from_the_nominal_poles_refuses_merged_real_and_far_poles() {
+    use aris::frf::batch::PoleResidue;
+    let coords: Vec<String> = ["a", "b", "c"].iter().map(|s| s.to_string()).collect();
+    let m = [1.0, 0.0, 0.0, 0.0, 2.0, 0.1, 0.0, 0.1, 3.0];
+    let light = [0.02, -0.01, 0.0, -0.01, 0.03, -0.02, 0.0, -0.02, 0.05];
+    let heavy = [400.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0, 300.0];
+    let soft = [10.0, -5.0, 0.0, -5.0, 20.0, -5.0, 0.0, -5.0, 30.0];
+    let stiff: Vec<f64> = soft.iter().map(|k| 100.0 * k).collect();
+    let (b, d, a) = ([0.0, 1.0, 0.0], [1.0, 0.0, -1.0], [0.0, 0.0, 3.0]);
+    let omega: Vec<f64> = (1..300).map(|i| 0.05 * i as f64).collect();
+    let nominal = sink_of(&coords, [&m, &light, &soft], &b, &d, &a);
+    let start = PoleResidue::new(&nominal, &omega)
+        .unwrap()
+        .upper_poles()
+        .to_vec();
+    assert_eq!(start.len(), 3);
+    // The nominal design from its own poles: accepted, the same curve.
+    let own = PoleResidue::from_start(&nominal, &omega, &start).unwrap();
+    assert_eq!(own.poles(), (3, 0));
+    let same = |x: &PoleResidue, y: &PoleResidue| {
+        let (mut p, mut q) = (Vec::new(), Vec::new());
+        x.eval_into(&omega, &mut p).unwrap();
+        y.eval_into(&omega, &mut q).unwrap();
+        p == q
+    };
+    // Two starts at one pole (merged), and the first two swapped onto the first one.
+    let merged = [start[0], start[0] * 1.001, start[2]];
+    let swapped = [start[0], start[0] * 0.999, start[1]];
+    for s in [&merged, &swapped] {
+        let e = PoleResidue::from_start(&nominal, &omega, s).unwrap_err();
+        assert!(e.to_string().contains("reached the pole"), "{e}");
+        let near = PoleResidue::near(&nominal, &omega, s).unwrap();
+        assert!(same(&near, &PoleResidue::new(&nominal, &omega).unwrap()));
+    }
+    // Overdamped: one pair and four real poles.
+    let over = sink_of(&coords, [&m, &heavy, &soft], &b, &d, &a);
+    assert!(PoleResidue::from_start(&over, &omega, &start).is_err());
+    let near = PoleResidue::near(&over, &omega, &start).unwrap();
+    assert_eq!(near.poles(), (1, 4));
+    assert!(same(&near, &PoleResidue::new(&over, &omega).unwrap()));
+    // Far: every pole 10× faster than its start.
+    let far = sink_of(&coords, [&m, &light, &stiff], &b, &d, &a);
+    let e = PoleResidue::from_start(&far, &omega, &start).unwrap_err();
+    assert!(e.to_string().contains("reached the pole"), "{e}");
+    let near = PoleResidue::near(&far, &omega, &start).unwrap();
+    assert_eq!(near.poles(), (3, 0));
+    assert!(same(&near, &PoleResidue::new(&far, &omega).unwrap()));
+    // Not one upper pole per coordinate.
+    assert!(PoleResidue::from_start(&nominal, &omega, &start[..2]).is_err());
+    let lower: Vec<C64> = start.iter().map(|l| l.conj()).collect();
+    assert!(PoleResidue::from_start(&nominal, &omega, &lower).is_err());
+}

@@ -65,6 +65,25 @@ pub const MAX_N: usize = 4;
 /// Newton steps polishing each pole on the quadratic eigenproblem.
 const POLISH_STEPS: usize = 2;
 
+/// Newton steps allowed to each pole started from a nearby design's pole
+/// ([`PoleResidue::near`]); a pole not converged by then sends the design to the Schur path.
+pub const NEWTON_STEPS: usize = 8;
+
+/// A Newton step from a nearby pole has converged when it moves λ by at most this much of
+/// |λ|: the null vector φ of the last step was then computed at a λ that far from the pole,
+/// so the residue carries a relative error of that order (times the modes' conditioning),
+/// far below [`CHECK_TOLERANCE`], which the direct check holds anyway.
+const NEWTON_TOLERANCE: f64 = 1e-12;
+
+/// A Newton step from a nearby pole has also converged when it is below 1e-8 of |λ| and
+/// within this many times the rounding level of the step ([`rounding`]): the steps of a slow
+/// pole beside stiff springs stall at that level, above [`NEWTON_TOLERANCE`].
+const STALL_FACTOR: f64 = 16.0;
+
+/// Two converged poles closer than this (relative to the larger |λ|) are taken for one pole
+/// reached twice (the starts swapped or merged): the design goes to the Schur path.
+const DISTINCT_TOLERANCE: f64 = 1e-6;
+
 /// Frequencies per block of the evaluation kernel.
 pub const LANES: usize = 8;
 
@@ -145,6 +164,10 @@ impl ElementSink<f64> for DenseSink<'_> {
         }
     }
 
+    fn keeps_names(&self) -> bool {
+        false
+    }
+
     fn element(&mut self, _name: String, part: Part<f64>, on: CombinationOf<f64>) -> Result<()> {
         if !self.inside(&on) {
             return Ok(());
@@ -217,6 +240,8 @@ pub struct PoleResidue {
     be: [f64; MAX_N],
     ae: [f64; MAX_N],
     b: [f64; MAX_N],
+    /// The upper pole λ = p + iβ of each pair (the starts [`PoleResidue::near`] takes).
+    upper: [C64; MAX_N],
     /// Real poles: how many, and their λ and r (kept complex: the polish's rounding).
     singles: usize,
     l_re: [f64; 2 * MAX_N],
@@ -427,45 +452,280 @@ fn dot_real<const N: usize>(r: &[f64; MAX_N], x: &[C64; N]) -> C64 {
     (0..N).map(|i| x[i] * r[i]).sum()
 }
 
+/// The symmetric Rayleigh step `φᵀZφ / φᵀZ'φ` of Newton's method on `Z(λ)φ = 0`.
+fn rayleigh<const N: usize>(z: &[[C64; N]; N], zp: &[[C64; N]; N], phi: &[C64; N]) -> C64 {
+    dot(phi, &mat_vec(z, phi)) / dot(phi, &mat_vec(zp, phi))
+}
+
+/// A first-order eigenvalue polished by [`POLISH_STEPS`] Newton steps on the quadratic
+/// problem, with the null vector φ of the last step's `Z(λ)`.
+///
+/// The first-order eigenvalues carry an absolute error ~ε‖A‖ ~ ε ω_max², which is a large
+/// relative error on a slow, lightly damped pole beside stiff springs: two Newton steps on
+/// `Z(λ)φ = 0` (φ the null vector of Z(λ), λ ← λ − φᵀZφ / φᵀZ'φ: the symmetric Rayleigh
+/// step) restore it to rounding. φ and the Rayleigh quotient are free of φ's scale, so φ is
+/// not normalised.
+fn polish<const N: usize>(
+    m: &[[f64; N]; N],
+    c: &[[f64; N]; N],
+    k: &[[f64; N]; N],
+    lam0: C64,
+) -> Result<(C64, [C64; N])> {
+    let mut lam = lam0;
+    let mut phi = [C64::new(0.0, 0.0); N];
+    for step in 0..POLISH_STEPS {
+        let (z, zp) = pencil(m, c, k, lam);
+        let Some(p) = Lu::new(z).null_vector() else {
+            if step == 0 {
+                return Err(untrusted(format!(
+                    "Z({lam0}) has no single null vector (a repeated pole)"
+                )));
+            }
+            break; // the previous φ stands
+        };
+        phi = p;
+        let delta = rayleigh(&z, &zp, &phi);
+        if !finite(delta) {
+            break;
+        }
+        lam -= delta;
+    }
+    Ok((lam, phi))
+}
+
+/// Newton's method on `Z(λ)φ = 0` from a nearby design's upper pole `lam0`: at most
+/// [`NEWTON_STEPS`] steps, converged when a step moves λ by at most [`NEWTON_TOLERANCE`] of
+/// |λ| (φ: the null vector of that step's Z(λ)), and the pole must stay in the upper
+/// half-plane; an `Err` otherwise.
+fn newton<const N: usize>(
+    m: &[[f64; N]; N],
+    c: &[[f64; N]; N],
+    k: &[[f64; N]; N],
+    lam0: C64,
+) -> Result<(C64, [C64; N])> {
+    let mut lam = lam0;
+    let mut phi: Option<[C64; N]> = None;
+    for _ in 0..NEWTON_STEPS {
+        let (z, zp) = pencil(m, c, k, lam);
+        let lu = Lu::new(z);
+        // Inverse iteration x = Z(λ)⁻¹ Z'(λ) φ once a φ exists (with the Rayleigh step:
+        // cubic convergence), the null vector first and where Z(λ) is singular to working
+        // precision.
+        let next = match phi {
+            Some(p) => lu.solve(mat_vec(&zp, &p)).or_else(|| lu.null_vector()),
+            None => lu.null_vector(),
+        }
+        .ok_or_else(|| untrusted(format!("Z({lam}) has no single null vector")))?;
+        let next = normalised(next);
+        // The Rayleigh functional: the root of φᵀZ(μ)φ = a μ² + b μ + c = 0 nearest λ.
+        let (a, b, cq) = (quad(m, &next), quad(c, &next), quad(k, &next));
+        let disc = sqrt(b * b - 4.0 * a * cq);
+        let q = if (b.conj() * disc).re >= 0.0 {
+            -(b + disc) * 0.5
+        } else {
+            -(b - disc) * 0.5
+        };
+        let (r1, r2) = (q / a, cq / q);
+        let root = if (r1 - lam).norm_sqr() <= (r2 - lam).norm_sqr() {
+            r1
+        } else {
+            r2
+        };
+        phi = Some(next);
+        if !finite(root) {
+            break;
+        }
+        let delta = lam - root;
+        lam = root;
+        let d2 = delta.norm_sqr();
+        let l2 = lam.norm_sqr();
+        if d2 <= NEWTON_TOLERANCE * NEWTON_TOLERANCE * l2
+            || (d2 <= 1e-16 * l2 && d2.sqrt() <= STALL_FACTOR * rounding(m, c, k, lam, &next))
+        {
+            if lam.im > 0.0 && finite(lam) {
+                return Ok((lam, next));
+            }
+            break;
+        }
+    }
+    Err(untrusted(format!(
+        "Newton's method from the pole {lam0} did not converge to an upper pole"
+    )))
+}
+
+/// The principal square root of z by real square roots (no trigonometry, no hypot:
+/// |z| = √(re² + im²), which cannot overflow at the magnitudes of a design's quadratic
+/// forms, and a non-finite result is refused by the caller).
+fn sqrt(z: C64) -> C64 {
+    let r = z.norm_sqr().sqrt();
+    let t = ((r + z.re.abs()) * 0.5).sqrt();
+    if t == 0.0 {
+        return C64::new(0.0, 0.0);
+    }
+    if z.re >= 0.0 {
+        C64::new(t, z.im / (2.0 * t))
+    } else {
+        C64::new(z.im.abs() / (2.0 * t), t.copysign(z.im))
+    }
+}
+
+/// φᵀAφ of a real symmetric A (the transpose, not the conjugate: Z is complex symmetric).
+fn quad<const N: usize>(a: &[[f64; N]; N], x: &[C64; N]) -> C64 {
+    (0..N)
+        .map(|i| x[i] * (0..N).map(|j| x[j] * a[i][j]).sum::<C64>())
+        .sum()
+}
+
+/// The rounding level of the Rayleigh step at λ with φ,
+/// `ε (|λ|² |φ|ᵀ|M||φ| + |λ| |φ|ᵀ|C||φ| + |φ|ᵀ|K||φ|) / |φᵀZ'(λ)φ|`: the error with which φᵀZ(λ)φ is formed (its terms cancel at
+/// a slow pole beside stiff springs), as a change of λ: Newton's steps stall there.
+fn rounding<const N: usize>(
+    m: &[[f64; N]; N],
+    c: &[[f64; N]; N],
+    k: &[[f64; N]; N],
+    lam: C64,
+    phi: &[C64; N],
+) -> f64 {
+    // |re| + |im| ≥ |v|: a bound, without a hypot.
+    let abs: [f64; N] = phi.map(|v| v.re.abs() + v.im.abs());
+    let form = |a: &[[f64; N]; N]| -> f64 {
+        (0..N)
+            .map(|i| abs[i] * (0..N).map(|j| abs[j] * a[i][j].abs()).sum::<f64>())
+            .sum()
+    };
+    let l = lam.norm_sqr().sqrt();
+    let zp = lam * (2.0 * quad(m, phi)) + quad(c, phi);
+    f64::EPSILON * (l * l * form(m) + l * form(c) + form(k)) / zp.norm_sqr().sqrt()
+}
+
+/// `x` scaled by a power of two so that its largest component is about 1 (inverse iteration
+/// grows it by 1/|λ − λ_k| per step), exactly, without a division.
+fn normalised<const N: usize>(x: [C64; N]) -> [C64; N] {
+    let big = x
+        .iter()
+        .fold(0.0f64, |b, v| b.max(v.re.abs()).max(v.im.abs()));
+    if !(big > 0.0 && big.is_finite()) {
+        return x;
+    }
+    // 2^(1023 − e) for big = 1.x · 2^(e − 1023): big · scale in [1, 2).
+    let e = (big.to_bits() >> 52) & 0x7ff;
+    let scale = f64::from_bits((2046 - e).clamp(1, 2046) << 52);
+    x.map(|v| v * scale)
+}
+
 impl PoleResidue {
     /// Poles and residues of the sink's channel (module docs), checked by the invariants and
     /// against the direct solve at the first, middle and last of `omega` (rad/s); an `Err`
     /// when the structure is not the template's, M is not positive definite, the eigensolver
     /// fails or a check fails.
     pub fn new(s: &DenseSink<'_>, omega: &[f64]) -> Result<Self> {
+        Self::dispatch(s, omega, None)
+    }
+
+    /// [`PoleResidue::new`] started from the upper poles `start` of a nearby design (a
+    /// Monte Carlo sample's nominal design, [`PoleResidue::upper_poles`]) instead of the
+    /// first-order eigensolver: [`PoleResidue::from_start`], and where it refuses, the
+    /// eigensolver's path. Either way the same invariants and direct check hold.
+    pub fn near(s: &DenseSink<'_>, omega: &[f64], start: &[C64]) -> Result<Self> {
+        Self::from_start(s, omega, start).or_else(|_| Self::new(s, omega))
+    }
+
+    /// Poles by Newton's method on `Z(λ)φ = 0` from each of `start` (the upper poles of a
+    /// nearby design, one per conjugate pair, as many as coordinates), without the
+    /// eigensolver: each pole takes at most [`NEWTON_STEPS`] steps (the null vector φ of
+    /// `Z(λ)` by the complete-pivot LU, `λ ← λ − φᵀZφ / φᵀZ'φ`) and is accepted only when a
+    /// step moved it by at most 1e-12 of |λ|, it stayed in the upper half-plane, and no two
+    /// converged poles are one (distinct to 1e-6 relative): N distinct upper poles and their
+    /// conjugates are then all 2N poles. The invariants and the direct check of
+    /// [`PoleResidue::new`] follow. An `Err` (the caller's cue for [`PoleResidue::new`]) when
+    /// any of this fails: a design far from `start`, a real (overdamped) pole, two starts
+    /// reaching one pole.
+    pub fn from_start(s: &DenseSink<'_>, omega: &[f64], start: &[C64]) -> Result<Self> {
+        if start.len() != s.n || start.iter().any(|l| !(finite(*l) && l.im > 0.0)) {
+            return Err(untrusted(
+                "the starting poles are not one upper pole per coordinate",
+            ));
+        }
+        Self::dispatch(s, omega, Some(start))
+    }
+
+    /// The upper pole λ = p + iβ (β > 0) of each conjugate pair, the starts
+    /// [`PoleResidue::near`] takes for nearby designs.
+    pub fn upper_poles(&self) -> &[C64] {
+        &self.upper[..self.pairs]
+    }
+
+    fn dispatch(s: &DenseSink<'_>, omega: &[f64], start: Option<&[C64]>) -> Result<Self> {
         if !s.complete() {
             return Err(untrusted("the design's structure is not the template's"));
         }
         match s.n {
-            1 => Self::fixed::<1>(s, omega),
-            2 => Self::fixed::<2>(s, omega),
-            3 => Self::fixed::<3>(s, omega),
-            4 => Self::fixed::<4>(s, omega),
+            1 => Self::fixed::<1>(s, omega, start),
+            2 => Self::fixed::<2>(s, omega, start),
+            3 => Self::fixed::<3>(s, omega, start),
+            4 => Self::fixed::<4>(s, omega, start),
             _ => Err(untrusted(
                 "the structure has more coordinates than the kernel's",
             )),
         }
     }
 
-    fn fixed<const N: usize>(s: &DenseSink<'_>, omega: &[f64]) -> Result<Self> {
+    fn fixed<const N: usize>(
+        s: &DenseSink<'_>,
+        omega: &[f64],
+        start: Option<&[C64]>,
+    ) -> Result<Self> {
         let (m, c, k) = (square::<N>(&s.m), square::<N>(&s.c), square::<N>(&s.k));
         let sm = SMatrix::<f64, N, N>::from_fn(|i, j| m[i][j]);
         let chol = sm
             .cholesky()
             .ok_or_else(|| untrusted("M is not positive definite (a massless coordinate)"))?;
-        let minv_k = chol.solve(&SMatrix::<f64, N, N>::from_fn(|i, j| k[i][j]));
         let minv_c = chol.solve(&SMatrix::<f64, N, N>::from_fn(|i, j| c[i][j]));
-        let d2 = 2 * N;
-        let mut a = [0.0; 4 * MAX_N * MAX_N];
-        for i in 0..N {
-            a[i + d2 * (N + i)] = 1.0;
-            for j in 0..N {
-                a[N + i + d2 * j] = -minv_k[(i, j)];
-                a[N + i + d2 * (N + j)] = -minv_c[(i, j)];
+        // The poles (upper of each pair, and the real ones) with their null vectors.
+        // (λ, φ, whether λ is the upper pole of a conjugate pair).
+        let mut poles = [(C64::new(0.0, 0.0), [C64::new(0.0, 0.0); N], false); 2 * MAX_N];
+        let mut count = 0;
+        if let Some(start) = start {
+            for &lam0 in start {
+                let (lam, phi) = newton(&m, &c, &k, lam0)?;
+                if poles[..count].iter().any(|(l, _, _)| {
+                    (l - lam).norm_sqr()
+                        <= DISTINCT_TOLERANCE
+                            * DISTINCT_TOLERANCE
+                            * l.norm_sqr().max(lam.norm_sqr())
+                }) {
+                    return Err(untrusted(format!(
+                        "two starting poles reached the pole {lam} (the starts swapped or merged)"
+                    )));
+                }
+                poles[count] = (lam, phi, true);
+                count += 1;
+            }
+        } else {
+            let minv_k = chol.solve(&SMatrix::<f64, N, N>::from_fn(|i, j| k[i][j]));
+            let d2 = 2 * N;
+            let mut a = [0.0; 4 * MAX_N * MAX_N];
+            for i in 0..N {
+                a[i + d2 * (N + i)] = 1.0;
+                for j in 0..N {
+                    a[N + i + d2 * j] = -minv_k[(i, j)];
+                    a[N + i + d2 * (N + j)] = -minv_c[(i, j)];
+                }
+            }
+            let ev = first_order_eigenvalues(d2, &a)
+                .ok_or_else(|| untrusted("the Schur decomposition did not converge"))?;
+            for &lam0 in &ev[..d2] {
+                if !finite(lam0) {
+                    return Err(untrusted("the eigensolver gave a non-finite eigenvalue"));
+                }
+                if lam0.im < 0.0 {
+                    continue; // the lower pole of a pair: its upper partner carries it
+                }
+                let (lam, phi) = polish(&m, &c, &k, lam0)?;
+                poles[count] = (lam, phi, lam0.im > 0.0);
+                count += 1;
             }
         }
-        let ev = first_order_eigenvalues(d2, &a)
-            .ok_or_else(|| untrusted("the Schur decomposition did not converge"))?;
         let b: [f64; N] = std::array::from_fn(|i| s.b[i]);
         let minv_b = chol.solve(&nalgebra::SVector::<f64, N>::from_fn(|i, _| b[i]));
         let d = (0..N).map(|i| s.rows[2][i] * minv_b[i]).sum::<f64>();
@@ -479,6 +739,7 @@ impl PoleResidue {
             be: [0.0; MAX_N],
             ae: [0.0; MAX_N],
             b: [0.0; MAX_N],
+            upper: [C64::new(0.0, 0.0); MAX_N],
             singles: 0,
             l_re: [0.0; 2 * MAX_N],
             l_im: [0.0; 2 * MAX_N],
@@ -486,37 +747,7 @@ impl PoleResidue {
             r_im: [0.0; 2 * MAX_N],
         };
         let (mut sum, mut sum_abs, mut prod) = (0.0f64, 0.0f64, 1.0f64);
-        for &lam0 in &ev[..d2] {
-            if !finite(lam0) {
-                return Err(untrusted("the eigensolver gave a non-finite eigenvalue"));
-            }
-            if lam0.im < 0.0 {
-                continue; // the lower pole of a pair: its upper partner carries it
-            }
-            // The first-order eigenvalues carry an absolute error ~ε‖A‖ ~ ε ω_max², which is
-            // a large relative error on a slow, lightly damped pole beside stiff springs: two
-            // Newton steps on the quadratic problem Z(λ)φ = 0 (φ the null vector of Z(λ),
-            // λ ← λ − φᵀZφ / φᵀZ'φ: the symmetric Rayleigh step) restore it to rounding. φ
-            // and the Rayleigh quotient are free of φ's scale, so φ is not normalised.
-            let mut lam = lam0;
-            let mut phi = [C64::new(0.0, 0.0); N];
-            for step in 0..POLISH_STEPS {
-                let (z, zp) = pencil(&m, &c, &k, lam);
-                let Some(p) = Lu::new(z).null_vector() else {
-                    if step == 0 {
-                        return Err(untrusted(format!(
-                            "Z({lam0}) has no single null vector (a repeated pole)"
-                        )));
-                    }
-                    break; // the previous φ stands
-                };
-                phi = p;
-                let delta = dot(&phi, &mat_vec(&z, &phi)) / dot(&phi, &mat_vec(&zp, &phi));
-                if !finite(delta) {
-                    break;
-                }
-                lam -= delta;
-            }
+        for &(lam, phi, pair) in &poles[..count] {
             let (_, zp) = pencil(&m, &c, &k, lam);
             let den = dot(&phi, &mat_vec(&zp, &phi));
             let cl = dot_real(&s.rows[0], &phi)
@@ -528,7 +759,7 @@ impl PoleResidue {
                     "pole {lam} has no finite residue (a defective or rigid-body pole)"
                 )));
             }
-            if lam0.im > 0.0 {
+            if pair {
                 // (A + iBω)/(D − iEω): A = −2 Re(r λ̄), B = 2 Re r, E = 2 Re λ.
                 let j = out.pairs;
                 if j == MAX_N {
@@ -541,9 +772,10 @@ impl PoleResidue {
                 out.be[j] = bb * e;
                 out.ae[j] = aa * e;
                 out.b[j] = bb;
+                out.upper[j] = lam;
                 out.pairs += 1;
                 sum += 2.0 * lam.re;
-                sum_abs += 2.0 * lam.norm();
+                sum_abs += 2.0 * lam.norm_sqr().sqrt();
                 prod *= lam.norm_sqr();
             } else {
                 let j = out.singles;
@@ -553,7 +785,7 @@ impl PoleResidue {
                 out.r_im[j] = r.im;
                 out.singles += 1;
                 sum += lam.re;
-                sum_abs += lam.norm();
+                sum_abs += lam.re.abs();
                 prod *= lam.re;
             }
         }
@@ -562,7 +794,7 @@ impl PoleResidue {
         let det = det_real(k) / det_real(m);
         let sum_ok = (sum + trace).abs() <= INVARIANT_TOLERANCE * sum_abs;
         let prod_ok = (prod - det).abs() <= INVARIANT_TOLERANCE * det.abs();
-        if 2 * out.pairs + out.singles != d2 || !sum_ok || !prod_ok {
+        if 2 * out.pairs + out.singles != 2 * N || !sum_ok || !prod_ok {
             return Err(untrusted(format!(
                 "its poles' sum {sum:e} and product {prod:e} are not −tr(M⁻¹C) = {:e} and \
                  det K/det M = {det:e} (a lost or duplicated pole)",
