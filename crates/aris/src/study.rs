@@ -361,11 +361,13 @@ struct RigTemplate<'a> {
     coordinates: Vec<String>,
     output: &'a str,
     input: &'a str,
-    /// The file's design's upper poles (one per conjugate pair), the starts of each
+    /// The file's design's upper poles (one per conjugate pair) and their null vectors, the
+    /// starts of each
     /// design's Newton poles ([`PoleResidue::near`]: the samples of a Monte Carlo are
     /// tolerance perturbations of it); empty when it has a real pole or the kernel refuses
     /// it (then every design takes the eigensolver's path).
     start: Vec<C64>,
+    vectors: Vec<[C64; crate::frf::batch::MAX_N]>,
 }
 
 /// What a parameter sets on the template.
@@ -383,12 +385,14 @@ impl<'a> RigTemplate<'a> {
         };
         let coordinates = base.linear.coordinates().to_vec();
         let mut sink = DenseSink::new(&coordinates, input, output);
-        let start = match r.rig.build(&mut sink, &r.isolator) {
+        let (start, vectors) = match r.rig.build(&mut sink, &r.isolator) {
             Ok(()) => PoleResidue::new(&sink, &[])
                 .ok()
                 .filter(|pr| pr.poles().1 == 0)
-                .map_or_else(Vec::new, |pr| pr.upper_poles().to_vec()),
-            Err(_) => Vec::new(),
+                .map_or_else(Default::default, |pr| {
+                    (pr.upper_poles().to_vec(), pr.upper_vectors().to_vec())
+                }),
+            Err(_) => Default::default(),
         };
         Some(Self {
             rig: &r.rig,
@@ -398,6 +402,7 @@ impl<'a> RigTemplate<'a> {
             output,
             input,
             start,
+            vectors,
         })
     }
 
@@ -482,7 +487,7 @@ impl<'a> RigTemplate<'a> {
         let pr = if self.start.is_empty() {
             PoleResidue::new(&sink, omega)
         } else {
-            PoleResidue::near(&sink, omega, &self.start)
+            PoleResidue::near(&sink, omega, &self.start, &self.vectors)
         }
         .ok()?;
         pr.eval_into(omega, h).ok()

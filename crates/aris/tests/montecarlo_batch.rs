@@ -396,10 +396,8 @@ fn newton_from_the_nominal_poles_equals_the_eigensolver_path() {
             .collect();
         let mut nominal = DenseSink::new(&coords, "f_r", "transmissibility");
         r.rig.build(&mut nominal, &r.isolator).unwrap();
-        let start = PoleResidue::new(&nominal, &[])
-            .unwrap()
-            .upper_poles()
-            .to_vec();
+        let pr0 = PoleResidue::new(&nominal, &[]).unwrap();
+        let (start, vectors) = (pr0.upper_poles(), pr0.upper_vectors());
         assert_eq!(start.len(), coords.len(), "{file}: one pair per coordinate");
         let (mut accepted, mut worst, mut worst_slow) = (0, 0.0f64, 0.0f64);
         for _ in 0..200 {
@@ -417,12 +415,12 @@ fn newton_from_the_nominal_poles_equals_the_eigensolver_path() {
             if rig.build(&mut sink, &iso).is_err() {
                 continue;
             }
-            let Ok(fast) = PoleResidue::from_start(&sink, &omega, &start) else {
+            let Ok(fast) = PoleResidue::from_start(&sink, &omega, start, vectors) else {
                 continue;
             };
             accepted += 1;
             let slow = PoleResidue::new(&sink, &omega).unwrap();
-            let near = PoleResidue::near(&sink, &omega, &start).unwrap();
+            let near = PoleResidue::near(&sink, &omega, start, vectors).unwrap();
             let (mut a, mut b, mut c) = (Vec::new(), Vec::new(), Vec::new());
             fast.eval_into(&omega, &mut a).unwrap();
             slow.eval_into(&omega, &mut b).unwrap();
@@ -500,13 +498,11 @@ fn newton_from_the_nominal_poles_refuses_merged_real_and_far_poles() {
     let (b, d, a) = ([0.0, 1.0, 0.0], [1.0, 0.0, -1.0], [0.0, 0.0, 3.0]);
     let omega: Vec<f64> = (1..300).map(|i| 0.05 * i as f64).collect();
     let nominal = sink_of(&coords, [&m, &light, &soft], &b, &d, &a);
-    let start = PoleResidue::new(&nominal, &omega)
-        .unwrap()
-        .upper_poles()
-        .to_vec();
+    let pr0 = PoleResidue::new(&nominal, &omega).unwrap();
+    let (start, vectors) = (pr0.upper_poles().to_vec(), pr0.upper_vectors().to_vec());
     assert_eq!(start.len(), 3);
     // The nominal design from its own poles: accepted, the same curve.
-    let own = PoleResidue::from_start(&nominal, &omega, &start).unwrap();
+    let own = PoleResidue::from_start(&nominal, &omega, &start, &vectors).unwrap();
     assert_eq!(own.poles(), (3, 0));
     let same = |x: &PoleResidue, y: &PoleResidue| {
         let (mut p, mut q) = (Vec::new(), Vec::new());
@@ -518,26 +514,43 @@ fn newton_from_the_nominal_poles_refuses_merged_real_and_far_poles() {
     let merged = [start[0], start[0] * 1.001, start[2]];
     let swapped = [start[0], start[0] * 0.999, start[1]];
     for s in [&merged, &swapped] {
-        let e = PoleResidue::from_start(&nominal, &omega, s).unwrap_err();
+        // (Without vectors: the starts' own null vectors.)
+        let e = PoleResidue::from_start(&nominal, &omega, s, &[]).unwrap_err();
         assert!(e.to_string().contains("reached the pole"), "{e}");
-        let near = PoleResidue::near(&nominal, &omega, s).unwrap();
+        let near = PoleResidue::near(&nominal, &omega, s, &[]).unwrap();
         assert!(same(&near, &PoleResidue::new(&nominal, &omega).unwrap()));
     }
     // Overdamped: one pair and four real poles.
     let over = sink_of(&coords, [&m, &heavy, &soft], &b, &d, &a);
-    assert!(PoleResidue::from_start(&over, &omega, &start).is_err());
-    let near = PoleResidue::near(&over, &omega, &start).unwrap();
+    assert!(PoleResidue::from_start(&over, &omega, &start, &vectors).is_err());
+    let near = PoleResidue::near(&over, &omega, &start, &vectors).unwrap();
     assert_eq!(near.poles(), (1, 4));
     assert!(same(&near, &PoleResidue::new(&over, &omega).unwrap()));
-    // Far: every pole 10× faster than its start.
+    // Far: every pole 10× faster than its start. From the poles alone two starts reach one
+    // pole: refused, and `near` is the eigensolver's path; with the start's vectors Newton
+    // reaches all three (then they are the poles: the same curve as the eigensolver's).
     let far = sink_of(&coords, [&m, &light, &stiff], &b, &d, &a);
-    let e = PoleResidue::from_start(&far, &omega, &start).unwrap_err();
+    let e = PoleResidue::from_start(&far, &omega, &start, &[]).unwrap_err();
     assert!(e.to_string().contains("reached the pole"), "{e}");
-    let near = PoleResidue::near(&far, &omega, &start).unwrap();
+    let near = PoleResidue::near(&far, &omega, &start, &[]).unwrap();
+    let schur = PoleResidue::new(&far, &omega).unwrap();
     assert_eq!(near.poles(), (3, 0));
-    assert!(same(&near, &PoleResidue::new(&far, &omega).unwrap()));
+    assert!(same(&near, &schur));
+    if let Ok(f) = PoleResidue::from_start(&far, &omega, &start, &vectors) {
+        let (mut p, mut q) = (Vec::new(), Vec::new());
+        f.eval_into(&omega, &mut p).unwrap();
+        schur.eval_into(&omega, &mut q).unwrap();
+        let scale = q.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        let err = p
+            .iter()
+            .zip(&q)
+            .map(|(x, y)| (x - y).norm())
+            .fold(0.0, f64::max);
+        assert!(err <= 1e-11 * scale, "{err:e} of {scale:e}");
+    }
     // Not one upper pole per coordinate.
-    assert!(PoleResidue::from_start(&nominal, &omega, &start[..2]).is_err());
+    assert!(PoleResidue::from_start(&nominal, &omega, &start[..2], &[]).is_err());
+    assert!(PoleResidue::from_start(&nominal, &omega, &start, &vectors[..2]).is_err());
     let lower: Vec<C64> = start.iter().map(|l| l.conj()).collect();
-    assert!(PoleResidue::from_start(&nominal, &omega, &lower).is_err());
+    assert!(PoleResidue::from_start(&nominal, &omega, &lower, &[]).is_err());
 }

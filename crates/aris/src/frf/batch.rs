@@ -69,16 +69,14 @@ const POLISH_STEPS: usize = 2;
 /// ([`PoleResidue::near`]); a pole not converged by then sends the design to the Schur path.
 pub const NEWTON_STEPS: usize = 8;
 
-/// A Newton step from a nearby pole has converged when it moves λ by at most this much of
-/// |λ|: the null vector φ of the last step was then computed at a λ that far from the pole,
-/// so the residue carries a relative error of that order (times the modes' conditioning),
-/// far below [`CHECK_TOLERANCE`], which the direct check holds anyway.
-const NEWTON_TOLERANCE: f64 = 1e-12;
-
-/// A Newton step from a nearby pole has also converged when it is below 1e-8 of |λ| and
-/// within this many times the rounding level of the step ([`rounding`]): the steps of a slow
-/// pole beside stiff springs stall at that level, above [`NEWTON_TOLERANCE`].
-const STALL_FACTOR: f64 = 16.0;
+/// A Newton pole (λ, φ) from a nearby design's is accepted when its component-wise
+/// backward error `max_i |Z(λ)φ|_i / (|λ|²|M||φ| + |λ||C||φ| + |K||φ|)_i` is at most this:
+/// (λ, φ) is then an exact eigenpair of a design whose M, C, K entries differ from this one's
+/// by at most 1e-14 relative (about 45 rounding errors; an exact pair formed in f64 has a
+/// few), and the component-wise measure holds a slow pole beside stiff springs to its own
+/// scale (a norm-wise one would not). (1e-13 was measured too loose: the curves' agreement
+/// with the direct solve fell from 1.0e-10 to 2.9e-10 of the largest |H|.)
+pub const BACKWARD_TOLERANCE: f64 = 1e-14;
 
 /// Two converged poles closer than this (relative to the larger |λ|) are taken for one pole
 /// reached twice (the starts swapped or merged): the design goes to the Schur path.
@@ -240,8 +238,10 @@ pub struct PoleResidue {
     be: [f64; MAX_N],
     ae: [f64; MAX_N],
     b: [f64; MAX_N],
-    /// The upper pole λ = p + iβ of each pair (the starts [`PoleResidue::near`] takes).
+    /// The upper pole λ = p + iβ of each pair and its null vector (the starts
+    /// [`PoleResidue::near`] takes).
     upper: [C64; MAX_N],
+    vectors: [[C64; MAX_N]; MAX_N],
     /// Real poles: how many, and their λ and r (kept complex: the polish's rounding).
     singles: usize,
     l_re: [f64; 2 * MAX_N],
@@ -249,6 +249,9 @@ pub struct PoleResidue {
     r_re: [f64; 2 * MAX_N],
     r_im: [f64; 2 * MAX_N],
 }
+
+/// Starting poles and (possibly no) vectors of [`PoleResidue::from_start`].
+type Start<'a> = (&'a [C64], &'a [[C64; MAX_N]]);
 
 fn untrusted(condition: impl Into<String>) -> Error {
     Error::Untrusted {
@@ -493,64 +496,111 @@ fn polish<const N: usize>(
     Ok((lam, phi))
 }
 
-/// Newton's method on `Z(λ)φ = 0` from a nearby design's upper pole `lam0`: at most
-/// [`NEWTON_STEPS`] steps, converged when a step moves λ by at most [`NEWTON_TOLERANCE`] of
-/// |λ| (φ: the null vector of that step's Z(λ)), and the pole must stay in the upper
+/// Newton's method on `Z(λ)φ = 0` from a nearby design's upper pole `lam0` (and its null
+/// vector `phi0`, where known): the first step takes the root of the design's Rayleigh
+/// functional at `phi0` (no factorization), then at most [`NEWTON_STEPS`] steps of inverse
+/// iteration (`φ ← Z(λ)⁻¹ Z'(λ) φ` by the complete-pivot LU; the null vector of Z(λ) first
+/// when there is no `phi0`) each followed by the Rayleigh functional's root nearest λ
+/// (cubic convergence). Accepted when the pair's component-wise backward error
+/// ([`backward_error`]) is at most [`BACKWARD_TOLERANCE`] and λ is in the upper
 /// half-plane; an `Err` otherwise.
 fn newton<const N: usize>(
     m: &[[f64; N]; N],
     c: &[[f64; N]; N],
     k: &[[f64; N]; N],
     lam0: C64,
+    phi0: Option<[C64; N]>,
 ) -> Result<(C64, [C64; N])> {
+    let fail = || {
+        untrusted(format!(
+            "Newton's method from the pole {lam0} did not converge to an upper pole"
+        ))
+    };
     let mut lam = lam0;
-    let mut phi: Option<[C64; N]> = None;
+    let mut phi = phi0;
+    if let Some(p) = &phi {
+        lam = functional_root(m, c, k, lam, p).ok_or_else(fail)?;
+    }
     for _ in 0..NEWTON_STEPS {
         let (z, zp) = pencil(m, c, k, lam);
         let lu = Lu::new(z);
-        // Inverse iteration x = Z(λ)⁻¹ Z'(λ) φ once a φ exists (with the Rayleigh step:
-        // cubic convergence), the null vector first and where Z(λ) is singular to working
-        // precision.
+        // Inverse iteration x = Z(λ)⁻¹ Z'(λ) φ once a φ exists, the null vector first and
+        // where Z(λ) is singular to working precision.
         let next = match phi {
             Some(p) => lu.solve(mat_vec(&zp, &p)).or_else(|| lu.null_vector()),
             None => lu.null_vector(),
         }
         .ok_or_else(|| untrusted(format!("Z({lam}) has no single null vector")))?;
         let next = normalised(next);
-        // The Rayleigh functional: the root of φᵀZ(μ)φ = a μ² + b μ + c = 0 nearest λ.
-        let (a, b, cq) = (quad(m, &next), quad(c, &next), quad(k, &next));
-        let disc = sqrt(b * b - 4.0 * a * cq);
-        let q = if (b.conj() * disc).re >= 0.0 {
-            -(b + disc) * 0.5
-        } else {
-            -(b - disc) * 0.5
-        };
-        let (r1, r2) = (q / a, cq / q);
-        let root = if (r1 - lam).norm_sqr() <= (r2 - lam).norm_sqr() {
-            r1
-        } else {
-            r2
-        };
         phi = Some(next);
-        if !finite(root) {
-            break;
-        }
-        let delta = lam - root;
-        lam = root;
-        let d2 = delta.norm_sqr();
-        let l2 = lam.norm_sqr();
-        if d2 <= NEWTON_TOLERANCE * NEWTON_TOLERANCE * l2
-            || (d2 <= 1e-16 * l2 && d2.sqrt() <= STALL_FACTOR * rounding(m, c, k, lam, &next))
-        {
-            if lam.im > 0.0 && finite(lam) {
+        lam = functional_root(m, c, k, lam, &next).ok_or_else(fail)?;
+        if backward_error(m, c, k, lam, &next) <= BACKWARD_TOLERANCE {
+            if lam.im > 0.0 {
                 return Ok((lam, next));
             }
             break;
         }
     }
-    Err(untrusted(format!(
-        "Newton's method from the pole {lam0} did not converge to an upper pole"
-    )))
+    Err(fail())
+}
+
+/// The root nearest `lam` of the Rayleigh functional at φ, φᵀZ(μ)φ = a μ² + b μ + c = 0
+/// (a = φᵀMφ, b = φᵀCφ, c = φᵀKφ; the smaller root by c/q, without cancellation); `None`
+/// if it is not finite.
+fn functional_root<const N: usize>(
+    m: &[[f64; N]; N],
+    c: &[[f64; N]; N],
+    k: &[[f64; N]; N],
+    lam: C64,
+    phi: &[C64; N],
+) -> Option<C64> {
+    let (a, b, cq) = (quad(m, phi), quad(c, phi), quad(k, phi));
+    let disc = sqrt(b * b - 4.0 * a * cq);
+    let q = if (b.conj() * disc).re >= 0.0 {
+        -(b + disc) * 0.5
+    } else {
+        -(b - disc) * 0.5
+    };
+    let (r1, r2) = (q / a, cq / q);
+    let root = if (r1 - lam).norm_sqr() <= (r2 - lam).norm_sqr() {
+        r1
+    } else {
+        r2
+    };
+    finite(root).then_some(root)
+}
+
+/// The component-wise backward error of (λ, φ) on the quadratic problem,
+/// `max_i |Z(λ)φ|_i / (|λ|²|M||φ| + |λ||C||φ| + |K||φ|)_i` (infinite for a row that is zero
+/// in the denominator but not in the residual, NaN-free: a NaN compares as infinite).
+fn backward_error<const N: usize>(
+    m: &[[f64; N]; N],
+    c: &[[f64; N]; N],
+    k: &[[f64; N]; N],
+    lam: C64,
+    phi: &[C64; N],
+) -> f64 {
+    let l2 = lam * lam;
+    let (al2, al) = (lam.norm_sqr(), lam.norm_sqr().sqrt());
+    let abs: [f64; N] = phi.map(|v| v.norm_sqr().sqrt());
+    let mut worst = 0.0f64;
+    for i in 0..N {
+        let mut r = C64::new(0.0, 0.0);
+        let mut d = 0.0;
+        for j in 0..N {
+            r += phi[j] * (l2 * m[i][j] + lam * c[i][j] + k[i][j]);
+            d += abs[j] * (al2 * m[i][j].abs() + al * c[i][j].abs() + k[i][j].abs());
+        }
+        let e = r.norm_sqr().sqrt() / d;
+        // r = 0 = d: a row the pair does not touch.
+        if e.is_nan() && r.norm_sqr() == 0.0 {
+            continue;
+        }
+        if !(e <= worst) {
+            worst = if e.is_nan() { f64::INFINITY } else { e };
+        }
+    }
+    worst
 }
 
 /// The principal square root of z by real square roots (no trigonometry, no hypot:
@@ -574,28 +624,6 @@ fn quad<const N: usize>(a: &[[f64; N]; N], x: &[C64; N]) -> C64 {
     (0..N)
         .map(|i| x[i] * (0..N).map(|j| x[j] * a[i][j]).sum::<C64>())
         .sum()
-}
-
-/// The rounding level of the Rayleigh step at λ with φ,
-/// `ε (|λ|² |φ|ᵀ|M||φ| + |λ| |φ|ᵀ|C||φ| + |φ|ᵀ|K||φ|) / |φᵀZ'(λ)φ|`: the error with which φᵀZ(λ)φ is formed (its terms cancel at
-/// a slow pole beside stiff springs), as a change of λ: Newton's steps stall there.
-fn rounding<const N: usize>(
-    m: &[[f64; N]; N],
-    c: &[[f64; N]; N],
-    k: &[[f64; N]; N],
-    lam: C64,
-    phi: &[C64; N],
-) -> f64 {
-    // |re| + |im| ≥ |v|: a bound, without a hypot.
-    let abs: [f64; N] = phi.map(|v| v.re.abs() + v.im.abs());
-    let form = |a: &[[f64; N]; N]| -> f64 {
-        (0..N)
-            .map(|i| abs[i] * (0..N).map(|j| abs[j] * a[i][j].abs()).sum::<f64>())
-            .sum()
-    };
-    let l = lam.norm_sqr().sqrt();
-    let zp = lam * (2.0 * quad(m, phi)) + quad(c, phi);
-    f64::EPSILON * (l * l * form(m) + l * form(c) + form(k)) / zp.norm_sqr().sqrt()
 }
 
 /// `x` scaled by a power of two so that its largest component is about 1 (inverse iteration
@@ -626,27 +654,42 @@ impl PoleResidue {
     /// Monte Carlo sample's nominal design, [`PoleResidue::upper_poles`]) instead of the
     /// first-order eigensolver: [`PoleResidue::from_start`], and where it refuses, the
     /// eigensolver's path. Either way the same invariants and direct check hold.
-    pub fn near(s: &DenseSink<'_>, omega: &[f64], start: &[C64]) -> Result<Self> {
-        Self::from_start(s, omega, start).or_else(|_| Self::new(s, omega))
+    pub fn near(
+        s: &DenseSink<'_>,
+        omega: &[f64],
+        start: &[C64],
+        vectors: &[[C64; MAX_N]],
+    ) -> Result<Self> {
+        Self::from_start(s, omega, start, vectors).or_else(|_| Self::new(s, omega))
     }
 
     /// Poles by Newton's method on `Z(λ)φ = 0` from each of `start` (the upper poles of a
-    /// nearby design, one per conjugate pair, as many as coordinates), without the
-    /// eigensolver: each pole takes at most [`NEWTON_STEPS`] steps (the null vector φ of
-    /// `Z(λ)` by the complete-pivot LU, `λ ← λ − φᵀZφ / φᵀZ'φ`) and is accepted only when a
-    /// step moved it by at most 1e-12 of |λ|, it stayed in the upper half-plane, and no two
-    /// converged poles are one (distinct to 1e-6 relative): N distinct upper poles and their
-    /// conjugates are then all 2N poles. The invariants and the direct check of
-    /// [`PoleResidue::new`] follow. An `Err` (the caller's cue for [`PoleResidue::new`]) when
-    /// any of this fails: a design far from `start`, a real (overdamped) pole, two starts
-    /// reaching one pole.
-    pub fn from_start(s: &DenseSink<'_>, omega: &[f64], start: &[C64]) -> Result<Self> {
-        if start.len() != s.n || start.iter().any(|l| !(finite(*l) && l.im > 0.0)) {
+    /// nearby design, one per conjugate pair, as many as coordinates) and, where given, their
+    /// null vectors `vectors` (empty, or one per start: [`PoleResidue::upper_vectors`]),
+    /// without the eigensolver: per pole a first step by the design's Rayleigh functional at
+    /// the start's vector, then at most [`NEWTON_STEPS`] steps of inverse iteration and the
+    /// functional's root (`newton` in the source); a pole is accepted only when its
+    /// component-wise backward error is at most [`BACKWARD_TOLERANCE`] and it lies in the
+    /// upper half-plane, and the design only when no two converged poles are one (distinct to
+    /// 1e-6 relative): N distinct upper poles and their conjugates are then all 2N poles. The
+    /// invariants and the direct check of [`PoleResidue::new`] follow. An `Err` (the
+    /// caller's cue for [`PoleResidue::new`]) when any of this fails: a design far from
+    /// `start`, a real (overdamped) pole, two starts reaching one pole.
+    pub fn from_start(
+        s: &DenseSink<'_>,
+        omega: &[f64],
+        start: &[C64],
+        vectors: &[[C64; MAX_N]],
+    ) -> Result<Self> {
+        if start.len() != s.n
+            || !(vectors.is_empty() || vectors.len() == start.len())
+            || start.iter().any(|l| !(finite(*l) && l.im > 0.0))
+        {
             return Err(untrusted(
                 "the starting poles are not one upper pole per coordinate",
             ));
         }
-        Self::dispatch(s, omega, Some(start))
+        Self::dispatch(s, omega, Some((start, vectors)))
     }
 
     /// The upper pole λ = p + iβ (β > 0) of each conjugate pair, the starts
@@ -655,7 +698,13 @@ impl PoleResidue {
         &self.upper[..self.pairs]
     }
 
-    fn dispatch(s: &DenseSink<'_>, omega: &[f64], start: Option<&[C64]>) -> Result<Self> {
+    /// The null vector φ of `Z(λ)` at each upper pole (coordinates past n are 0; φ's scale
+    /// is arbitrary), the starting vectors [`PoleResidue::near`] takes.
+    pub fn upper_vectors(&self) -> &[[C64; MAX_N]] {
+        &self.vectors[..self.pairs]
+    }
+
+    fn dispatch(s: &DenseSink<'_>, omega: &[f64], start: Option<Start<'_>>) -> Result<Self> {
         if !s.complete() {
             return Err(untrusted("the design's structure is not the template's"));
         }
@@ -673,7 +722,7 @@ impl PoleResidue {
     fn fixed<const N: usize>(
         s: &DenseSink<'_>,
         omega: &[f64],
-        start: Option<&[C64]>,
+        start: Option<Start<'_>>,
     ) -> Result<Self> {
         let (m, c, k) = (square::<N>(&s.m), square::<N>(&s.c), square::<N>(&s.k));
         let sm = SMatrix::<f64, N, N>::from_fn(|i, j| m[i][j]);
@@ -686,8 +735,10 @@ impl PoleResidue {
         let mut poles = [(C64::new(0.0, 0.0), [C64::new(0.0, 0.0); N], false); 2 * MAX_N];
         let mut count = 0;
         if let Some(start) = start {
-            for &lam0 in start {
-                let (lam, phi) = newton(&m, &c, &k, lam0)?;
+            let (start, vectors) = start;
+            for (j, &lam0) in start.iter().enumerate() {
+                let phi0 = vectors.get(j).map(|v| std::array::from_fn(|i| v[i]));
+                let (lam, phi) = newton(&m, &c, &k, lam0, phi0)?;
                 if poles[..count].iter().any(|(l, _, _)| {
                     (l - lam).norm_sqr()
                         <= DISTINCT_TOLERANCE
@@ -740,6 +791,7 @@ impl PoleResidue {
             ae: [0.0; MAX_N],
             b: [0.0; MAX_N],
             upper: [C64::new(0.0, 0.0); MAX_N],
+            vectors: [[C64::new(0.0, 0.0); MAX_N]; MAX_N],
             singles: 0,
             l_re: [0.0; 2 * MAX_N],
             l_im: [0.0; 2 * MAX_N],
@@ -773,6 +825,7 @@ impl PoleResidue {
                 out.ae[j] = aa * e;
                 out.b[j] = bb;
                 out.upper[j] = lam;
+                out.vectors[j][..N].copy_from_slice(&phi);
                 out.pairs += 1;
                 sum += 2.0 * lam.re;
                 sum_abs += 2.0 * lam.norm_sqr().sqrt();
