@@ -596,9 +596,11 @@ fn backward_error<const N: usize>(
         if e.is_nan() && r.norm_sqr() == 0.0 {
             continue;
         }
-        if !(e <= worst) {
-            worst = if e.is_nan() { f64::INFINITY } else { e };
-        }
+        worst = if e.is_nan() {
+            f64::INFINITY
+        } else {
+            worst.max(e)
+        };
     }
     worst
 }
