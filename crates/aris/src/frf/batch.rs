@@ -554,7 +554,7 @@ fn functional_root<const N: usize>(
     lam: C64,
     phi: &[C64; N],
 ) -> Option<C64> {
-    let (a, b, cq) = (quad(m, phi), quad(c, phi), quad(k, phi));
+    let [a, b, cq] = quads(m, c, k, phi);
     let disc = sqrt(b * b - 4.0 * a * cq);
     let q = if (b.conj() * disc).re >= 0.0 {
         -(b + disc) * 0.5
@@ -621,11 +621,28 @@ fn sqrt(z: C64) -> C64 {
     }
 }
 
-/// φᵀAφ of a real symmetric A (the transpose, not the conjugate: Z is complex symmetric).
-fn quad<const N: usize>(a: &[[f64; N]; N], x: &[C64; N]) -> C64 {
-    (0..N)
-        .map(|i| x[i] * (0..N).map(|j| x[j] * a[i][j]).sum::<C64>())
-        .sum()
+/// φᵀMφ, φᵀCφ, φᵀKφ (the transpose, not the conjugate: Z is complex symmetric) from the
+/// products φ_i φ_j formed once: Σ_i a_ii φ_i² + Σ_{i<j} (a_ij + a_ji) φ_i φ_j.
+fn quads<const N: usize>(
+    m: &[[f64; N]; N],
+    c: &[[f64; N]; N],
+    k: &[[f64; N]; N],
+    phi: &[C64; N],
+) -> [C64; 3] {
+    let mut out = [C64::new(0.0, 0.0); 3];
+    for i in 0..N {
+        let p = phi[i] * phi[i];
+        for (o, a) in out.iter_mut().zip([m, c, k]) {
+            *o += p * a[i][i];
+        }
+        for j in i + 1..N {
+            let p = phi[i] * phi[j];
+            for (o, a) in out.iter_mut().zip([m, c, k]) {
+                *o += p * (a[i][j] + a[j][i]);
+            }
+        }
+    }
+    out
 }
 
 /// `x` scaled by a power of two so that its largest component is about 1 (inverse iteration
