@@ -37,6 +37,18 @@
 //! so the same bits on every instruction set; each point's value does not depend on its
 //! neighbours, the chunk or the thread).
 //!
+//! A Monte Carlo's designs are tolerance perturbations of one nominal design, so
+//! [`PoleResidue::near`] (the path of [`crate::study::band_responses`]) starts each design's
+//! poles from the nominal design's upper poles and null vectors instead of the eigensolver:
+//! per pole one step by the root of the design's Rayleigh functional `φᵀZ(μ)φ = 0` at the
+//! nominal φ (no factorization), then inverse iteration `φ ← Z(λ)⁻¹Z'(λ)φ` (the same LU)
+//! with the functional's root nearest λ, cubic, at most [`NEWTON_STEPS`] steps (2–3 at ±5 %
+//! tolerances); a pole is accepted when its component-wise backward error
+//! `max_i |Z(λ)φ|_i / (|λ|²|M||φ| + |λ||C||φ| + |K||φ|)_i` is at most [`BACKWARD_TOLERANCE`]
+//! and it lies in the upper half-plane, the design when its N poles are distinct (N distinct
+//! upper poles and their conjugates are all 2N). A design any of this refuses (far from the
+//! nominal, a real pole, two starts reaching one pole) takes the eigensolver's path above.
+//!
 //! Trust, per design: the poles' sum and product must be the invariants of A
 //! (`Σλ_k = −tr(M⁻¹C)`, `Πλ_k = det K / det M`: a lost or duplicated pole after the polish),
 //! and the pole–residue form must agree with a direct solve of `Z(iω) z = b` (fixed-size
