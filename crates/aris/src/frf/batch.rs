@@ -37,6 +37,18 @@
 //! so the same bits on every instruction set; each point's value does not depend on its
 //! neighbours, the chunk or the thread).
 //!
+//! A Monte Carlo's designs are tolerance perturbations of one nominal design, so
+//! [`PoleResidue::near`] (the path of [`crate::study::band_responses`]) starts each design's
+//! poles from the nominal design's upper poles and null vectors instead of the eigensolver:
+//! per pole one step by the root of the design's Rayleigh functional `φᵀZ(μ)φ = 0` at the
+//! nominal φ (no factorization), then inverse iteration `φ ← Z(λ)⁻¹Z'(λ)φ` (the same LU)
+//! with the functional's root nearest λ, cubic, at most [`NEWTON_STEPS`] steps (2–3 at ±5 %
+//! tolerances); a pole is accepted when its component-wise backward error
+//! `max_i |Z(λ)φ|_i / (|λ|²|M||φ| + |λ||C||φ| + |K||φ|)_i` is at most [`BACKWARD_TOLERANCE`]
+//! and it lies in the upper half-plane, the design when its N poles are distinct (N distinct
+//! upper poles and their conjugates are all 2N). A design any of this refuses (far from the
+//! nominal, a real pole, two starts reaching one pole) takes the eigensolver's path above.
+//!
 //! Trust, per design: the poles' sum and product must be the invariants of A
 //! (`Σλ_k = −tr(M⁻¹C)`, `Πλ_k = det K / det M`: a lost or duplicated pole after the polish),
 //! and the pole–residue form must agree with a direct solve of `Z(iω) z = b` (fixed-size
@@ -64,6 +76,23 @@ pub const MAX_N: usize = 4;
 
 /// Newton steps polishing each pole on the quadratic eigenproblem.
 const POLISH_STEPS: usize = 2;
+
+/// Newton steps allowed to each pole started from a nearby design's pole
+/// ([`PoleResidue::near`]); a pole not converged by then sends the design to the Schur path.
+pub const NEWTON_STEPS: usize = 8;
+
+/// A Newton pole (λ, φ) from a nearby design's is accepted when its component-wise
+/// backward error `max_i |Z(λ)φ|_i / (|λ|²|M||φ| + |λ||C||φ| + |K||φ|)_i` is at most this:
+/// (λ, φ) is then an exact eigenpair of a design whose M, C, K entries differ from this one's
+/// by at most 1e-14 relative (about 45 rounding errors; an exact pair formed in f64 has a
+/// few), and the component-wise measure holds a slow pole beside stiff springs to its own
+/// scale (a norm-wise one would not). (1e-13 was measured too loose: the curves' agreement
+/// with the direct solve fell from 1.0e-10 to 2.9e-10 of the largest |H|.)
+pub const BACKWARD_TOLERANCE: f64 = 1e-14;
+
+/// Two converged poles closer than this (relative to the larger |λ|) are taken for one pole
+/// reached twice (the starts swapped or merged): the design goes to the Schur path.
+const DISTINCT_TOLERANCE: f64 = 1e-6;
 
 /// Frequencies per block of the evaluation kernel.
 pub const LANES: usize = 8;
@@ -145,6 +174,10 @@ impl ElementSink<f64> for DenseSink<'_> {
         }
     }
 
+    fn keeps_names(&self) -> bool {
+        false
+    }
+
     fn element(&mut self, _name: String, part: Part<f64>, on: CombinationOf<f64>) -> Result<()> {
         if !self.inside(&on) {
             return Ok(());
@@ -217,6 +250,10 @@ pub struct PoleResidue {
     be: [f64; MAX_N],
     ae: [f64; MAX_N],
     b: [f64; MAX_N],
+    /// The upper pole λ = p + iβ of each pair and its null vector (the starts
+    /// [`PoleResidue::near`] takes).
+    upper: [C64; MAX_N],
+    vectors: [[C64; MAX_N]; MAX_N],
     /// Real poles: how many, and their λ and r (kept complex: the polish's rounding).
     singles: usize,
     l_re: [f64; 2 * MAX_N],
@@ -224,6 +261,9 @@ pub struct PoleResidue {
     r_re: [f64; 2 * MAX_N],
     r_im: [f64; 2 * MAX_N],
 }
+
+/// Starting poles and (possibly no) vectors of [`PoleResidue::from_start`].
+type Start<'a> = (&'a [C64], &'a [[C64; MAX_N]]);
 
 fn untrusted(condition: impl Into<String>) -> Error {
     Error::Untrusted {
@@ -427,45 +467,347 @@ fn dot_real<const N: usize>(r: &[f64; MAX_N], x: &[C64; N]) -> C64 {
     (0..N).map(|i| x[i] * r[i]).sum()
 }
 
+/// The symmetric Rayleigh step `φᵀZφ / φᵀZ'φ` of Newton's method on `Z(λ)φ = 0`.
+fn rayleigh<const N: usize>(z: &[[C64; N]; N], zp: &[[C64; N]; N], phi: &[C64; N]) -> C64 {
+    dot(phi, &mat_vec(z, phi)) / dot(phi, &mat_vec(zp, phi))
+}
+
+/// A first-order eigenvalue polished by [`POLISH_STEPS`] Newton steps on the quadratic
+/// problem, with the null vector φ of the last step's `Z(λ)`.
+///
+/// The first-order eigenvalues carry an absolute error ~ε‖A‖ ~ ε ω_max², which is a large
+/// relative error on a slow, lightly damped pole beside stiff springs: two Newton steps on
+/// `Z(λ)φ = 0` (φ the null vector of Z(λ), λ ← λ − φᵀZφ / φᵀZ'φ: the symmetric Rayleigh
+/// step) restore it to rounding. φ and the Rayleigh quotient are free of φ's scale, so φ is
+/// not normalised.
+fn polish<const N: usize>(
+    m: &[[f64; N]; N],
+    c: &[[f64; N]; N],
+    k: &[[f64; N]; N],
+    lam0: C64,
+) -> Result<(C64, [C64; N])> {
+    let mut lam = lam0;
+    let mut phi = [C64::new(0.0, 0.0); N];
+    for step in 0..POLISH_STEPS {
+        let (z, zp) = pencil(m, c, k, lam);
+        let Some(p) = Lu::new(z).null_vector() else {
+            if step == 0 {
+                return Err(untrusted(format!(
+                    "Z({lam0}) has no single null vector (a repeated pole)"
+                )));
+            }
+            break; // the previous φ stands
+        };
+        phi = p;
+        let delta = rayleigh(&z, &zp, &phi);
+        if !finite(delta) {
+            break;
+        }
+        lam -= delta;
+    }
+    Ok((lam, phi))
+}
+
+/// Newton's method on `Z(λ)φ = 0` from a nearby design's upper pole `lam0` (and its null
+/// vector `phi0`, where known): the first step takes the root of the design's Rayleigh
+/// functional at `phi0` (no factorization), then at most [`NEWTON_STEPS`] steps of inverse
+/// iteration (`φ ← Z(λ)⁻¹ Z'(λ) φ` by the complete-pivot LU; the null vector of Z(λ) first
+/// when there is no `phi0`) each followed by the Rayleigh functional's root nearest λ
+/// (cubic convergence). Accepted when the pair's component-wise backward error
+/// ([`backward_error`]) is at most [`BACKWARD_TOLERANCE`] and λ is in the upper
+/// half-plane; an `Err` otherwise.
+fn newton<const N: usize>(
+    m: &[[f64; N]; N],
+    c: &[[f64; N]; N],
+    k: &[[f64; N]; N],
+    lam0: C64,
+    phi0: Option<[C64; N]>,
+) -> Result<(C64, [C64; N])> {
+    let fail = || {
+        untrusted(format!(
+            "Newton's method from the pole {lam0} did not converge to an upper pole"
+        ))
+    };
+    let mut lam = lam0;
+    let mut phi = phi0;
+    if let Some(p) = &phi {
+        lam = functional_root(m, c, k, lam, p).ok_or_else(fail)?;
+    }
+    for _ in 0..NEWTON_STEPS {
+        let (z, zp) = pencil(m, c, k, lam);
+        let lu = Lu::new(z);
+        // Inverse iteration x = Z(λ)⁻¹ Z'(λ) φ once a φ exists, the null vector first and
+        // where Z(λ) is singular to working precision.
+        let next = match phi {
+            Some(p) => lu.solve(mat_vec(&zp, &p)).or_else(|| lu.null_vector()),
+            None => lu.null_vector(),
+        }
+        .ok_or_else(|| untrusted(format!("Z({lam}) has no single null vector")))?;
+        let next = normalised(next);
+        phi = Some(next);
+        lam = functional_root(m, c, k, lam, &next).ok_or_else(fail)?;
+        if backward_error(m, c, k, lam, &next) <= BACKWARD_TOLERANCE {
+            if lam.im > 0.0 {
+                return Ok((lam, next));
+            }
+            break;
+        }
+    }
+    Err(fail())
+}
+
+/// The root nearest `lam` of the Rayleigh functional at φ, φᵀZ(μ)φ = a μ² + b μ + c = 0
+/// (a = φᵀMφ, b = φᵀCφ, c = φᵀKφ; the smaller root by c/q, without cancellation); `None`
+/// if it is not finite.
+fn functional_root<const N: usize>(
+    m: &[[f64; N]; N],
+    c: &[[f64; N]; N],
+    k: &[[f64; N]; N],
+    lam: C64,
+    phi: &[C64; N],
+) -> Option<C64> {
+    let [a, b, cq] = quads(m, c, k, phi);
+    let disc = sqrt(b * b - 4.0 * a * cq);
+    let q = if (b.conj() * disc).re >= 0.0 {
+        -(b + disc) * 0.5
+    } else {
+        -(b - disc) * 0.5
+    };
+    let (r1, r2) = (q / a, cq / q);
+    let root = if (r1 - lam).norm_sqr() <= (r2 - lam).norm_sqr() {
+        r1
+    } else {
+        r2
+    };
+    finite(root).then_some(root)
+}
+
+/// The component-wise backward error of (λ, φ) on the quadratic problem,
+/// `max_i |Z(λ)φ|_i / (|λ|²|M||φ| + |λ||C||φ| + |K||φ|)_i` (infinite for a row that is zero
+/// in the denominator but not in the residual, NaN-free: a NaN compares as infinite).
+fn backward_error<const N: usize>(
+    m: &[[f64; N]; N],
+    c: &[[f64; N]; N],
+    k: &[[f64; N]; N],
+    lam: C64,
+    phi: &[C64; N],
+) -> f64 {
+    let l2 = lam * lam;
+    let (al2, al) = (lam.norm_sqr(), lam.norm_sqr().sqrt());
+    let abs: [f64; N] = phi.map(|v| v.norm_sqr().sqrt());
+    let mut worst = 0.0f64;
+    for i in 0..N {
+        let mut r = C64::new(0.0, 0.0);
+        let mut d = 0.0;
+        for j in 0..N {
+            r += phi[j] * (l2 * m[i][j] + lam * c[i][j] + k[i][j]);
+            d += abs[j] * (al2 * m[i][j].abs() + al * c[i][j].abs() + k[i][j].abs());
+        }
+        let e = r.norm_sqr().sqrt() / d;
+        // r = 0 = d: a row the pair does not touch.
+        if e.is_nan() && r.norm_sqr() == 0.0 {
+            continue;
+        }
+        worst = if e.is_nan() {
+            f64::INFINITY
+        } else {
+            worst.max(e)
+        };
+    }
+    worst
+}
+
+/// The principal square root of z by real square roots (no trigonometry, no hypot:
+/// |z| = √(re² + im²), which cannot overflow at the magnitudes of a design's quadratic
+/// forms, and a non-finite result is refused by the caller).
+fn sqrt(z: C64) -> C64 {
+    let r = z.norm_sqr().sqrt();
+    let t = ((r + z.re.abs()) * 0.5).sqrt();
+    if t == 0.0 {
+        return C64::new(0.0, 0.0);
+    }
+    if z.re >= 0.0 {
+        C64::new(t, z.im / (2.0 * t))
+    } else {
+        C64::new(z.im.abs() / (2.0 * t), t.copysign(z.im))
+    }
+}
+
+/// φᵀMφ, φᵀCφ, φᵀKφ (the transpose, not the conjugate: Z is complex symmetric) from the
+/// products φ_i φ_j formed once: Σ_i a_ii φ_i² + Σ_{i<j} (a_ij + a_ji) φ_i φ_j.
+fn quads<const N: usize>(
+    m: &[[f64; N]; N],
+    c: &[[f64; N]; N],
+    k: &[[f64; N]; N],
+    phi: &[C64; N],
+) -> [C64; 3] {
+    let mut out = [C64::new(0.0, 0.0); 3];
+    for i in 0..N {
+        let p = phi[i] * phi[i];
+        for (o, a) in out.iter_mut().zip([m, c, k]) {
+            *o += p * a[i][i];
+        }
+        for j in i + 1..N {
+            let p = phi[i] * phi[j];
+            for (o, a) in out.iter_mut().zip([m, c, k]) {
+                *o += p * (a[i][j] + a[j][i]);
+            }
+        }
+    }
+    out
+}
+
+/// `x` scaled by a power of two so that its largest component is about 1 (inverse iteration
+/// grows it by 1/|λ − λ_k| per step), exactly, without a division.
+fn normalised<const N: usize>(x: [C64; N]) -> [C64; N] {
+    let big = x
+        .iter()
+        .fold(0.0f64, |b, v| b.max(v.re.abs()).max(v.im.abs()));
+    if !(big > 0.0 && big.is_finite()) {
+        return x;
+    }
+    // 2^(1023 − e) for big = 1.x · 2^(e − 1023): big · scale in [1, 2).
+    let e = (big.to_bits() >> 52) & 0x7ff;
+    let scale = f64::from_bits((2046 - e).clamp(1, 2046) << 52);
+    x.map(|v| v * scale)
+}
+
 impl PoleResidue {
     /// Poles and residues of the sink's channel (module docs), checked by the invariants and
     /// against the direct solve at the first, middle and last of `omega` (rad/s); an `Err`
     /// when the structure is not the template's, M is not positive definite, the eigensolver
     /// fails or a check fails.
     pub fn new(s: &DenseSink<'_>, omega: &[f64]) -> Result<Self> {
+        Self::dispatch(s, omega, None)
+    }
+
+    /// [`PoleResidue::new`] started from the upper poles `start` of a nearby design (a
+    /// Monte Carlo sample's nominal design, [`PoleResidue::upper_poles`]) instead of the
+    /// first-order eigensolver: [`PoleResidue::from_start`], and where it refuses, the
+    /// eigensolver's path. Either way the same invariants and direct check hold.
+    pub fn near(
+        s: &DenseSink<'_>,
+        omega: &[f64],
+        start: &[C64],
+        vectors: &[[C64; MAX_N]],
+    ) -> Result<Self> {
+        Self::from_start(s, omega, start, vectors).or_else(|_| Self::new(s, omega))
+    }
+
+    /// Poles by Newton's method on `Z(λ)φ = 0` from each of `start` (the upper poles of a
+    /// nearby design, one per conjugate pair, as many as coordinates) and, where given, their
+    /// null vectors `vectors` (empty, or one per start: [`PoleResidue::upper_vectors`]),
+    /// without the eigensolver: per pole a first step by the design's Rayleigh functional at
+    /// the start's vector, then at most [`NEWTON_STEPS`] steps of inverse iteration and the
+    /// functional's root (`newton` in the source); a pole is accepted only when its
+    /// component-wise backward error is at most [`BACKWARD_TOLERANCE`] and it lies in the
+    /// upper half-plane, and the design only when no two converged poles are one (distinct to
+    /// 1e-6 relative): N distinct upper poles and their conjugates are then all 2N poles. The
+    /// invariants and the direct check of [`PoleResidue::new`] follow. An `Err` (the
+    /// caller's cue for [`PoleResidue::new`]) when any of this fails: a design far from
+    /// `start`, a real (overdamped) pole, two starts reaching one pole.
+    pub fn from_start(
+        s: &DenseSink<'_>,
+        omega: &[f64],
+        start: &[C64],
+        vectors: &[[C64; MAX_N]],
+    ) -> Result<Self> {
+        if start.len() != s.n
+            || !(vectors.is_empty() || vectors.len() == start.len())
+            || start.iter().any(|l| !(finite(*l) && l.im > 0.0))
+        {
+            return Err(untrusted(
+                "the starting poles are not one upper pole per coordinate",
+            ));
+        }
+        Self::dispatch(s, omega, Some((start, vectors)))
+    }
+
+    /// The upper pole λ = p + iβ (β > 0) of each conjugate pair, the starts
+    /// [`PoleResidue::near`] takes for nearby designs.
+    pub fn upper_poles(&self) -> &[C64] {
+        &self.upper[..self.pairs]
+    }
+
+    /// The null vector φ of `Z(λ)` at each upper pole (coordinates past n are 0; φ's scale
+    /// is arbitrary), the starting vectors [`PoleResidue::near`] takes.
+    pub fn upper_vectors(&self) -> &[[C64; MAX_N]] {
+        &self.vectors[..self.pairs]
+    }
+
+    fn dispatch(s: &DenseSink<'_>, omega: &[f64], start: Option<Start<'_>>) -> Result<Self> {
         if !s.complete() {
             return Err(untrusted("the design's structure is not the template's"));
         }
         match s.n {
-            1 => Self::fixed::<1>(s, omega),
-            2 => Self::fixed::<2>(s, omega),
-            3 => Self::fixed::<3>(s, omega),
-            4 => Self::fixed::<4>(s, omega),
+            1 => Self::fixed::<1>(s, omega, start),
+            2 => Self::fixed::<2>(s, omega, start),
+            3 => Self::fixed::<3>(s, omega, start),
+            4 => Self::fixed::<4>(s, omega, start),
             _ => Err(untrusted(
                 "the structure has more coordinates than the kernel's",
             )),
         }
     }
 
-    fn fixed<const N: usize>(s: &DenseSink<'_>, omega: &[f64]) -> Result<Self> {
+    fn fixed<const N: usize>(
+        s: &DenseSink<'_>,
+        omega: &[f64],
+        start: Option<Start<'_>>,
+    ) -> Result<Self> {
         let (m, c, k) = (square::<N>(&s.m), square::<N>(&s.c), square::<N>(&s.k));
         let sm = SMatrix::<f64, N, N>::from_fn(|i, j| m[i][j]);
         let chol = sm
             .cholesky()
             .ok_or_else(|| untrusted("M is not positive definite (a massless coordinate)"))?;
-        let minv_k = chol.solve(&SMatrix::<f64, N, N>::from_fn(|i, j| k[i][j]));
         let minv_c = chol.solve(&SMatrix::<f64, N, N>::from_fn(|i, j| c[i][j]));
-        let d2 = 2 * N;
-        let mut a = [0.0; 4 * MAX_N * MAX_N];
-        for i in 0..N {
-            a[i + d2 * (N + i)] = 1.0;
-            for j in 0..N {
-                a[N + i + d2 * j] = -minv_k[(i, j)];
-                a[N + i + d2 * (N + j)] = -minv_c[(i, j)];
+        // The poles (upper of each pair, and the real ones) with their null vectors.
+        // (λ, φ, whether λ is the upper pole of a conjugate pair).
+        let mut poles = [(C64::new(0.0, 0.0), [C64::new(0.0, 0.0); N], false); 2 * MAX_N];
+        let mut count = 0;
+        if let Some(start) = start {
+            let (start, vectors) = start;
+            for (j, &lam0) in start.iter().enumerate() {
+                let phi0 = vectors.get(j).map(|v| std::array::from_fn(|i| v[i]));
+                let (lam, phi) = newton(&m, &c, &k, lam0, phi0)?;
+                if poles[..count].iter().any(|(l, _, _)| {
+                    (l - lam).norm_sqr()
+                        <= DISTINCT_TOLERANCE
+                            * DISTINCT_TOLERANCE
+                            * l.norm_sqr().max(lam.norm_sqr())
+                }) {
+                    return Err(untrusted(format!(
+                        "two starting poles reached the pole {lam} (the starts swapped or merged)"
+                    )));
+                }
+                poles[count] = (lam, phi, true);
+                count += 1;
+            }
+        } else {
+            let minv_k = chol.solve(&SMatrix::<f64, N, N>::from_fn(|i, j| k[i][j]));
+            let d2 = 2 * N;
+            let mut a = [0.0; 4 * MAX_N * MAX_N];
+            for i in 0..N {
+                a[i + d2 * (N + i)] = 1.0;
+                for j in 0..N {
+                    a[N + i + d2 * j] = -minv_k[(i, j)];
+                    a[N + i + d2 * (N + j)] = -minv_c[(i, j)];
+                }
+            }
+            let ev = first_order_eigenvalues(d2, &a)
+                .ok_or_else(|| untrusted("the Schur decomposition did not converge"))?;
+            for &lam0 in &ev[..d2] {
+                if !finite(lam0) {
+                    return Err(untrusted("the eigensolver gave a non-finite eigenvalue"));
+                }
+                if lam0.im < 0.0 {
+                    continue; // the lower pole of a pair: its upper partner carries it
+                }
+                let (lam, phi) = polish(&m, &c, &k, lam0)?;
+                poles[count] = (lam, phi, lam0.im > 0.0);
+                count += 1;
             }
         }
-        let ev = first_order_eigenvalues(d2, &a)
-            .ok_or_else(|| untrusted("the Schur decomposition did not converge"))?;
         let b: [f64; N] = std::array::from_fn(|i| s.b[i]);
         let minv_b = chol.solve(&nalgebra::SVector::<f64, N>::from_fn(|i, _| b[i]));
         let d = (0..N).map(|i| s.rows[2][i] * minv_b[i]).sum::<f64>();
@@ -479,6 +821,8 @@ impl PoleResidue {
             be: [0.0; MAX_N],
             ae: [0.0; MAX_N],
             b: [0.0; MAX_N],
+            upper: [C64::new(0.0, 0.0); MAX_N],
+            vectors: [[C64::new(0.0, 0.0); MAX_N]; MAX_N],
             singles: 0,
             l_re: [0.0; 2 * MAX_N],
             l_im: [0.0; 2 * MAX_N],
@@ -486,37 +830,7 @@ impl PoleResidue {
             r_im: [0.0; 2 * MAX_N],
         };
         let (mut sum, mut sum_abs, mut prod) = (0.0f64, 0.0f64, 1.0f64);
-        for &lam0 in &ev[..d2] {
-            if !finite(lam0) {
-                return Err(untrusted("the eigensolver gave a non-finite eigenvalue"));
-            }
-            if lam0.im < 0.0 {
-                continue; // the lower pole of a pair: its upper partner carries it
-            }
-            // The first-order eigenvalues carry an absolute error ~ε‖A‖ ~ ε ω_max², which is
-            // a large relative error on a slow, lightly damped pole beside stiff springs: two
-            // Newton steps on the quadratic problem Z(λ)φ = 0 (φ the null vector of Z(λ),
-            // λ ← λ − φᵀZφ / φᵀZ'φ: the symmetric Rayleigh step) restore it to rounding. φ
-            // and the Rayleigh quotient are free of φ's scale, so φ is not normalised.
-            let mut lam = lam0;
-            let mut phi = [C64::new(0.0, 0.0); N];
-            for step in 0..POLISH_STEPS {
-                let (z, zp) = pencil(&m, &c, &k, lam);
-                let Some(p) = Lu::new(z).null_vector() else {
-                    if step == 0 {
-                        return Err(untrusted(format!(
-                            "Z({lam0}) has no single null vector (a repeated pole)"
-                        )));
-                    }
-                    break; // the previous φ stands
-                };
-                phi = p;
-                let delta = dot(&phi, &mat_vec(&z, &phi)) / dot(&phi, &mat_vec(&zp, &phi));
-                if !finite(delta) {
-                    break;
-                }
-                lam -= delta;
-            }
+        for &(lam, phi, pair) in &poles[..count] {
             let (_, zp) = pencil(&m, &c, &k, lam);
             let den = dot(&phi, &mat_vec(&zp, &phi));
             let cl = dot_real(&s.rows[0], &phi)
@@ -528,7 +842,7 @@ impl PoleResidue {
                     "pole {lam} has no finite residue (a defective or rigid-body pole)"
                 )));
             }
-            if lam0.im > 0.0 {
+            if pair {
                 // (A + iBω)/(D − iEω): A = −2 Re(r λ̄), B = 2 Re r, E = 2 Re λ.
                 let j = out.pairs;
                 if j == MAX_N {
@@ -541,9 +855,11 @@ impl PoleResidue {
                 out.be[j] = bb * e;
                 out.ae[j] = aa * e;
                 out.b[j] = bb;
+                out.upper[j] = lam;
+                out.vectors[j][..N].copy_from_slice(&phi);
                 out.pairs += 1;
                 sum += 2.0 * lam.re;
-                sum_abs += 2.0 * lam.norm();
+                sum_abs += 2.0 * lam.norm_sqr().sqrt();
                 prod *= lam.norm_sqr();
             } else {
                 let j = out.singles;
@@ -553,7 +869,7 @@ impl PoleResidue {
                 out.r_im[j] = r.im;
                 out.singles += 1;
                 sum += lam.re;
-                sum_abs += lam.norm();
+                sum_abs += lam.re.abs();
                 prod *= lam.re;
             }
         }
@@ -562,7 +878,7 @@ impl PoleResidue {
         let det = det_real(k) / det_real(m);
         let sum_ok = (sum + trace).abs() <= INVARIANT_TOLERANCE * sum_abs;
         let prod_ok = (prod - det).abs() <= INVARIANT_TOLERANCE * det.abs();
-        if 2 * out.pairs + out.singles != d2 || !sum_ok || !prod_ok {
+        if 2 * out.pairs + out.singles != 2 * N || !sum_ok || !prod_ok {
             return Err(untrusted(format!(
                 "its poles' sum {sum:e} and product {prod:e} are not −tr(M⁻¹C) = {:e} and \
                  det K/det M = {det:e} (a lost or duplicated pole)",
