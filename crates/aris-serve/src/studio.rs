@@ -370,7 +370,7 @@ pub fn evaluate(
         unit: ch.unit.clone(),
         magnitude: ch.magnitude(),
         phase_deg: ch.phase_deg(),
-        frequencies_hz: r.frequencies_hz.clone(),
+        frequencies_hz: r.frequencies_hz.to_vec(),
         method: format!("{:?}: {}", r.method.path, r.method.reason),
     };
     timing.frf_ms = ms(t);

@@ -8,21 +8,40 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use aris::config::Model;
-use aris::frf::FrequencyResponse;
+use aris::frf::{FrequencyResponse, FrfOptions};
 use aris::modes::Modes;
 use aris::system::{LinearModel, Reduced};
 use aris::time::{Excitation, Start, TimeHistory, TimeOptions};
 use aris::zeros::PathZeros;
 
-/// Frequency response of (output, input) pairs at frequencies in Hz.
+/// Frequency response of (output, input) pairs at frequencies in Hz: the result shares the
+/// caller's frequencies (as numpy's result leaves the caller's array alone) and allocates its
+/// output fresh on every call, as numpy does.
 pub fn frf(
     lm: &LinearModel,
     pairs: &[(usize, usize)],
-    hz: &[f64],
+    hz: &Arc<[f64]>,
 ) -> aris::Result<FrequencyResponse> {
-    aris::frf::frequency_response(lm, pairs, hz)
+    aris::frf::frequency_response_shared(lm, pairs, hz.clone(), &FrfOptions::default())
+}
+
+/// As [`frf`] into output vectors the caller keeps between calls (`FrfPlan::eval_into`; the
+/// plan is set up inside the call, as in [`frf`]): the "output buffer reused" row.
+pub fn frf_into(
+    lm: &LinearModel,
+    pairs: &[(usize, usize)],
+    hz: &[f64],
+    out: &mut [Vec<aris::frf::C64>],
+) -> aris::Result<()> {
+    let opts = FrfOptions {
+        points_hint: Some(hz.len()),
+        ..FrfOptions::default()
+    };
+    aris::frf::FrfPlan::new(lm, pairs, &opts)?.eval_into(hz, out)?;
+    Ok(())
 }
 
 /// Damped modes with shapes.
@@ -48,12 +67,12 @@ pub fn setup(lm: &LinearModel) -> aris::Result<Reduced> {
 
 /// The W1 grid of the peers: `linspace(1, 2000, N)` Hz, computed as numpy does
 /// (`start + k·step`, the last point set to `stop`).
-pub fn grid(n: usize) -> Vec<f64> {
+pub fn grid(n: usize) -> Arc<[f64]> {
     let (a, b) = (1.0, 2000.0);
     let step = (b - a) / (n - 1) as f64;
     let mut v: Vec<f64> = (0..n).map(|k| a + k as f64 * step).collect();
     v[n - 1] = b;
-    v
+    v.into()
 }
 
 /// W2: u(t) = sin(2π·20·t) N from rest, Δt = 1e-4 s, `steps` samples (t = 0 … (steps−1)Δt).

@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! cargo run --release -p aris --example workloads -- [--smoke] [--only NAME,NAME]
-//!     [--budget SECONDS] [--cost-vs-n MAX_EXPONENT] [--json OUT.json]
+//!     [--budget SECONDS] [--cost-vs-n MAX_EXPONENT] [--json OUT.json] [--reps N] [--no-into]
 //! ```
 //!
 //! Each workload loads its model file (`bench/models/n<N>.toml`, or `$ARIS_BENCH_MODELS`),
@@ -11,7 +11,9 @@
 //! median; a call longer than the budget is measured once (that call). Check values (responses at up to 64 evenly spaced points, eigenvalues, zeros, time
 //! samples, each with the channel's largest magnitude over the whole run as its scale) let
 //! `bench/peers.py` compare every peer against aris. `--cost-vs-n K` adds the 3-coordinate
-//! response at 1e2 … 1eK frequencies (cost linear in N).
+//! response at 1e2 … 1eK frequencies (cost linear in N). Each FRF workload is also timed into
+//! output vectors kept between calls (`timing_eval_into`, "output buffer reused"), beside the
+//! fresh-output call that is compared with the peers.
 
 mod entries;
 
@@ -19,6 +21,12 @@ use std::time::Instant;
 
 use entries::{Kind, Workload};
 use serde_json::{json, Value};
+
+/// `--reps N`: exactly N timed calls after the warm-up (for CPU-time counts under load).
+static FIXED_REPS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// `--no-into`: skip the "output buffer reused" timing.
+static NO_INTO: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 fn median(mut t: Vec<f64>) -> f64 {
     t.sort_by(f64::total_cmp);
@@ -33,17 +41,22 @@ fn median(mut t: Vec<f64>) -> f64 {
 /// Median seconds of `f` (after one warm-up call, whose result is returned); with a budget
 /// of 0, only that call.
 fn time_it<T>(budget: f64, mut f: impl FnMut() -> T) -> (T, Value) {
+    let fixed = FIXED_REPS.load(std::sync::atomic::Ordering::Relaxed);
     let t0 = Instant::now();
     let first = f();
     let t_first = t0.elapsed().as_secs_f64();
-    if budget <= 0.0 || t_first > budget {
+    if fixed == 0 && (budget <= 0.0 || t_first > budget) {
         // Agreement only (smoke), or a call longer than the budget: the one call.
         return (
             first,
             json!({ "median_s": t_first, "min_s": t_first, "reps": 1, "first_s": t_first }),
         );
     }
-    let reps = ((budget / t_first.max(1e-9)) as usize).clamp(3, 31);
+    let reps = if fixed > 0 {
+        fixed
+    } else {
+        ((budget / t_first.max(1e-9)) as usize).clamp(3, 31)
+    };
     let mut ts = Vec::with_capacity(reps);
     for _ in 0..reps {
         let t0 = Instant::now();
@@ -90,6 +103,19 @@ fn run(w: &Workload, budget: f64) -> Result<Value, String> {
             });
             out["points_per_s"] =
                 json!(w.size as f64 / out["timing"]["median_s"].as_f64().unwrap());
+            // Beside it (not the target row): the same call into output vectors kept between
+            // calls (`FrfPlan::eval_into`), which faults no fresh pages.
+            if NO_INTO.load(std::sync::atomic::Ordering::Relaxed) {
+                return Ok(out);
+            }
+            let mut buf = vec![Vec::new(); pairs.len()];
+            let (r2, t2) = time_it(budget, || entries::frf_into(lm, &pairs, &hz, &mut buf));
+            r2.map_err(err)?;
+            eprintln!(
+                "  output buffer reused (eval_into): median {:.4e} s",
+                t2["median_s"].as_f64().unwrap()
+            );
+            out["timing_eval_into"] = t2;
         }
         Kind::Modes => {
             let (r, t) = time_it(budget, || entries::modes(lm));
@@ -156,6 +182,11 @@ fn main() {
             "--budget" => budget = value().parse().expect("--budget SECONDS"),
             "--cost-vs-n" => cost_vs_n = Some(value().parse().expect("--cost-vs-n EXPONENT")),
             "--json" => json_out = Some(value()),
+            "--reps" => FIXED_REPS.store(
+                value().parse().expect("--reps N"),
+                std::sync::atomic::Ordering::Relaxed,
+            ),
+            "--no-into" => NO_INTO.store(true, std::sync::atomic::Ordering::Relaxed),
             other => {
                 eprintln!("unknown argument {other}; see the source's doc comment");
                 std::process::exit(2);

@@ -36,6 +36,9 @@ mod modal_kernel;
 mod plan;
 mod small;
 
+use std::mem::MaybeUninit;
+use std::sync::Arc;
+
 use nalgebra::Complex;
 
 use crate::error::{Error, Result};
@@ -46,6 +49,30 @@ pub use plan::{FrfOptions, FrfPlan, Method, MethodUsed, Path};
 
 /// Complex numbers used throughout.
 pub type C64 = Complex<f64>;
+
+/// An output slice not yet written: the paths' chunk evaluations write every element of it
+/// (each one's contract, tested in tests/frf_outputs.rs), so a fresh output is never zero-filled
+/// first and its pages are first touched by the thread that computes them.
+pub(crate) type Uninit<'a> = &'a mut [MaybeUninit<C64>];
+
+/// An initialised slice seen as a slice to be written (for a reused output or a point
+/// evaluation).
+#[inline]
+pub(crate) fn as_uninit(v: &mut [C64]) -> &mut [MaybeUninit<C64>] {
+    // SAFETY: `MaybeUninit<C64>` has the layout of `C64`; every caller writes only initialised
+    // values (`MaybeUninit::write`, `write_copy_of_slice`), never `MaybeUninit::uninit()`, so
+    // the slice stays initialised for its owner.
+    unsafe { &mut *(v as *mut [C64] as *mut [MaybeUninit<C64>]) }
+}
+
+/// Writes `src` into the start of `dst` (`dst` at least as long); the MSRV's
+/// `MaybeUninit::write` per element, which the compiler turns into vector moves.
+#[inline(always)]
+pub(crate) fn write_slice<T: Copy>(dst: &mut [MaybeUninit<T>], src: &[T]) {
+    for (d, &s) in dst[..src.len()].iter_mut().zip(src) {
+        d.write(s);
+    }
+}
 
 /// One output's response to one input over a sweep.
 #[derive(Debug, Clone, PartialEq)]
@@ -75,8 +102,10 @@ impl Channel {
 /// The frequency response of several channels over a list of frequencies.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrequencyResponse {
-    /// Frequencies, Hz.
-    pub frequencies_hz: Vec<f64>,
+    /// Frequencies, Hz: shared with the caller when given as an `Arc<[f64]>`
+    /// ([`frequency_response_shared`], [`FrfPlan::eval_shared`]), else a copy. Reads as a
+    /// `&[f64]` (`&r.frequencies_hz[..]`, `.iter()`, `.len()`); `.to_vec()` for an owned one.
+    pub frequencies_hz: Arc<[f64]>,
     /// One per (output, input) pair requested.
     pub channels: Vec<Channel>,
     /// The path that produced it and why.
@@ -169,6 +198,20 @@ pub fn frequency_response_with(
     let mut o = opts.clone();
     o.points_hint = o.points_hint.or(Some(frequencies_hz.len()));
     FrfPlan::new(model, pairs, &o)?.eval(frequencies_hz)
+}
+
+/// As [`frequency_response_with`], for frequencies the caller already holds as an
+/// `Arc<[f64]>`: the result's [`FrequencyResponse::frequencies_hz`] shares them (no copy of
+/// the sweep; a million frequencies are 8 MB).
+pub fn frequency_response_shared(
+    model: &LinearModel,
+    pairs: &[(usize, usize)],
+    frequencies_hz: Arc<[f64]>,
+    opts: &FrfOptions,
+) -> Result<FrequencyResponse> {
+    let mut o = opts.clone();
+    o.points_hint = o.points_hint.or(Some(frequencies_hz.len()));
+    FrfPlan::new(model, pairs, &o)?.eval_shared(frequencies_hz)
 }
 
 /// The largest |H| of one path between two frequencies and where it is: a 400-point

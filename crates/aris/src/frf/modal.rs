@@ -1191,7 +1191,7 @@ impl ModalPlan {
     pub fn eval_chunk(
         &self,
         freqs: &[f64],
-        out: &mut [&mut [C64]],
+        out: &mut [super::Uninit<'_>],
         refused: &mut Vec<usize>,
         scale2: &mut [f64],
     ) {
@@ -1210,7 +1210,7 @@ impl ModalPlan {
     pub fn eval_point(&self, omega: f64, h: &mut [C64]) -> bool {
         let mut refused = Vec::new();
         let mut scale2 = vec![0.0; h.len()];
-        let mut out: Vec<&mut [C64]> = h.chunks_mut(1).collect();
+        let mut out: Vec<super::Uninit<'_>> = super::as_uninit(h).chunks_mut(1).collect();
         self.kernel.eval_chunk(
             &[omega],
             1.0,

@@ -46,7 +46,9 @@
 //! sweep check's scale) and writes straight into the caller's output. No allocation per
 //! frequency (two small buffers per chunk).
 
-use super::C64;
+use std::mem::MaybeUninit;
+
+use super::{write_slice, Uninit};
 
 /// Frequencies per block (lanes).
 pub(crate) const LANES: usize = 8;
@@ -152,13 +154,15 @@ impl Kernel {
     /// is refused. Appends to `refused` the (ascending) indices of the points within a pole's
     /// resolution or whose value is not finite (their `out` values are meaningless: the
     /// caller solves them directly), and raises `scale2[ch]` to the largest `|H|²` of the
-    /// points not refused.
+    /// points not refused for nearness to a pole (a NaN never raises it; an infinite `|H|²`
+    /// does, and the caller then measures the scale from the values). Every element `out[ch][..freqs.len()]` is written (the output may
+    /// be uninitialised).
     pub fn eval_chunk(
         &self,
         freqs: &[f64],
         to_omega: f64,
         rigid: Option<(&[[f64; 3]], f64)>,
-        out: &mut [&mut [C64]],
+        out: &mut [Uninit<'_>],
         refused: &mut Vec<usize>,
         scale2: &mut [f64],
     ) {
@@ -347,7 +351,7 @@ struct Chunk<'a, 'b, 'c> {
     freqs: &'a [f64],
     to_omega: f64,
     rigid: Option<(&'a [[f64; 3]], f64)>,
-    out: &'b mut [&'c mut [C64]],
+    out: &'b mut [Uninit<'c>],
     refused: &'b mut Vec<usize>,
     scale2: &'b mut [f64],
     /// `2·nb` lanes: the basis' real parts, then imaginary parts.
@@ -418,19 +422,16 @@ impl pulp::WithSimd for Chunk<'_, '_, '_> {
                     }
                 }
             }
-            for (yr, yi) in hr.iter().zip(hi.iter()) {
-                for l in 0..LANES {
-                    near[l] += if yr[l].is_finite() && yi[l].is_finite() {
-                        0.0
-                    } else {
-                        1.0
-                    };
-                }
-            }
+            // Lanes kept for the scale: not near a pole, not padding.
             let mut keep = [0.0; LANES];
             for l in 0..len {
                 keep[l] = if near[l] == 0.0 { 1.0 } else { 0.0 };
             }
+            // Per channel: |H|² (for the scale and the finiteness test: `a2 < ∞` fails for
+            // a NaN or infinite part, and for |H| > 1e154, whose square overflows: such a
+            // point is recomputed by the direct path too), independent per channel (no
+            // dependency chain), and the block stored.
+            let mut fin = [true; LANES];
             for (((yr, yi), m), o) in hr
                 .iter()
                 .zip(hi.iter())
@@ -438,25 +439,37 @@ impl pulp::WithSimd for Chunk<'_, '_, '_> {
                 .zip(out.iter_mut())
             {
                 for l in 0..LANES {
-                    // A refused lane's value may be NaN: it is masked to 0, not compared.
                     let a2 = yi[l].mul_add(yi[l], yr[l] * yr[l]);
+                    fin[l] &= a2 < f64::INFINITY;
+                    // A lane near a pole is masked to 0; a NaN never compares greater.
                     let a2 = if keep[l] != 0.0 { a2 } else { 0.0 };
                     m[l] = if a2 > m[l] { a2 } else { m[l] };
                 }
-                // C64 is `#[repr(C)]` (re, im): the block is stored as 2·len interleaved f64.
-                let o: &mut [f64] = bytemuck::cast_slice_mut(&mut o[p0..p0 + len]);
-                if len == LANES {
-                    let o = &mut o[..2 * LANES];
-                    for l in 0..LANES {
-                        o[2 * l] = yr[l];
-                        o[2 * l + 1] = yi[l];
-                    }
-                } else {
-                    for (l, ol) in o.chunks_exact_mut(2).enumerate() {
-                        ol[0] = yr[l];
-                        ol[1] = yi[l];
-                    }
+                // C64 is `#[repr(C)]` (re, im): the block is interleaved in registers (a
+                // local array the compiler keeps in two shuffled registers) and stored as
+                // 2·len f64, written once.
+                let mut t = [0.0; 2 * LANES];
+                for l in 0..LANES {
+                    t[2 * l] = yr[l];
+                    t[2 * l + 1] = yi[l];
                 }
+                let o = &mut o[p0..p0 + len];
+                // SAFETY: `MaybeUninit<C64>` is laid out as `C64`, `#[repr(C)] { re, im }`
+                // of two f64 with no padding: `len` of them are `2·len` `MaybeUninit<f64>`.
+                let o: &mut [MaybeUninit<f64>] =
+                    unsafe { std::slice::from_raw_parts_mut(o.as_mut_ptr().cast(), 2 * o.len()) };
+                match o.first_chunk_mut::<{ 2 * LANES }>() {
+                    // A full block: a fixed-size store (two registers), no copy call.
+                    Some(o) => {
+                        for (d, &v) in o.iter_mut().zip(&t) {
+                            d.write(v);
+                        }
+                    }
+                    None => write_slice(o, &t[..2 * len]),
+                }
+            }
+            for l in 0..LANES {
+                near[l] += if fin[l] { 0.0 } else { 1.0 };
             }
             for l in 0..len {
                 if near[l] != 0.0 {
@@ -473,6 +486,7 @@ impl pulp::WithSimd for Chunk<'_, '_, '_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::frf::C64;
 
     /// The two-division form (the kernel before the one-division rewrite): `q(λ)`, `q(λ̄)`
     /// each as `conj(iω − λ)/|iω − λ|²`, then `u = q(λ) + q(λ̄)`, `v = i(q(λ) − q(λ̄))`.
@@ -493,7 +507,8 @@ mod tests {
         let mut refused = Vec::new();
         let mut scale2 = vec![0.0; nch];
         {
-            let mut o: Vec<&mut [C64]> = out.iter_mut().map(|v| &mut v[..]).collect();
+            let mut o: Vec<Uninit<'_>> =
+                out.iter_mut().map(|v| super::super::as_uninit(v)).collect();
             k.eval_chunk(omega, 1.0, None, &mut o, &mut refused, &mut scale2);
         }
         (out, refused, scale2)

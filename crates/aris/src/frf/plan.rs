@@ -1,13 +1,16 @@
 //! The frequency-response plan: set up once (reduce, choose the path, precompute), evaluate
 //! many frequencies cheaply, in parallel chunks.
 
+use std::mem::MaybeUninit;
+use std::sync::Arc;
+
 use rayon::prelude::*;
 
 use super::component::ComponentPlan;
 use super::direct::{DirectPlan, Row};
 use super::modal::ModalPlan;
 use super::small::{SmallPlan, MAX_N};
-use super::{Channel, FrequencyResponse, C64};
+use super::{as_uninit, write_slice, Channel, FrequencyResponse, Uninit, C64};
 use crate::error::{Error, Result};
 use crate::system::{LinearModel, Reduced};
 
@@ -385,7 +388,9 @@ impl FrfPlan {
     }
 
     /// Evaluates every channel at `frequencies_hz`: `out[ch]` is resized to the number of
-    /// frequencies and filled with H. Returns the path used: the plan's, or the direct path
+    /// frequencies and filled with H (written once, never zero-filled first: a vector's
+    /// capacity is reused, a fresh one is allocated and its pages first touched by the
+    /// threads that compute them). On an error the vectors are left empty. Returns the path used: the plan's, or the direct path
     /// when the modal sum fails its check against the direct solve at three points of this
     /// sweep (the frequency nearest the worst pole by `κ(λ)·η`, or first, middle and last for a
     /// form without that indicator; 3e-10 of the channel's largest |H| over the sweep).
@@ -400,24 +405,30 @@ impl FrfPlan {
                 expected: format!("one per channel ({})", self.names.len()),
             });
         }
-        if let Some(f) = frequencies_hz.iter().find(|f| !f.is_finite()) {
-            return Err(Error::InvalidArgument {
-                what: format!("frequency {f} Hz"),
-                expected: "finite frequencies".into(),
-            });
-        }
         let nf = frequencies_hz.len();
+        let scale2 = {
+            let mut slots: Vec<Uninit<'_>> = out
+                .iter_mut()
+                .map(|v| {
+                    v.clear();
+                    v.reserve(nf);
+                    &mut v.spare_capacity_mut()[..nf]
+                })
+                .collect();
+            // Each chunk checks its own frequencies are finite (in parallel, while they are
+            // in cache); a non-finite frequency anywhere is reported before any other error.
+            self.run(&self.kind, frequencies_hz, &mut slots)
+                .map_err(|e| non_finite(frequencies_hz).unwrap_or(e))?
+        };
         for v in out.iter_mut() {
-            v.clear();
-            if self.parallel && nf > CHUNK {
-                // Fresh pages are faulted in and zeroed on both threads (a 1e6-point channel
-                // is 16 MB: serially that was a fifth of a small-path sweep).
-                v.par_extend(rayon::iter::repeat_n(C64::new(0.0, 0.0), nf));
-            } else {
-                v.resize(nf, C64::new(0.0, 0.0));
-            }
+            // SAFETY: `run` returned Ok, so every chunk of every path wrote every element
+            // `0..nf` of every channel (each path's `eval_chunk` contract: the small and modal
+            // kernels store every lane of every block, refused points are stored again by the
+            // direct path, the direct and component paths store every point; tested with
+            // NaN-poisoned reused buffers in tests/frf_outputs.rs). On an error `run` returns early
+            // and the vectors stay empty (length 0, set by `clear`).
+            unsafe { v.set_len(nf) };
         }
-        let scale2 = self.run(&self.kind, frequencies_hz, out)?;
         let Kind::Modal(m) = &self.kind else {
             return Ok(self.used.clone());
         };
@@ -460,7 +471,8 @@ impl FrfPlan {
         match self.agrees_scaled(m, &omegas, Some(&scale)) {
             Ok(()) => Ok(self.used.clone()),
             Err(why) => {
-                self.run(&Kind::Direct, frequencies_hz, out)?;
+                let mut slots: Vec<Uninit<'_>> = out.iter_mut().map(|v| as_uninit(v)).collect();
+                self.run(&Kind::Direct, frequencies_hz, &mut slots)?;
                 Ok(MethodUsed {
                     path: Path::Direct,
                     reason: format!("modal refused for this sweep: {why}"),
@@ -484,7 +496,7 @@ impl FrfPlan {
             v.push(C64::new(0.0, 0.0));
         }
         {
-            let mut slices: Vec<&mut [C64]> = out.iter_mut().map(|v| &mut v[..]).collect();
+            let mut slices: Vec<Uninit<'_>> = out.iter_mut().map(|v| as_uninit(v)).collect();
             self.chunk(&self.kind, &one, &mut slices)?;
         }
         for (hc, v) in h.iter_mut().zip(&out) {
@@ -496,9 +508,9 @@ impl FrfPlan {
     /// Evaluates into `out` in chunks of [`CHUNK`] frequencies, over rayon's pool when
     /// `parallel`; the error of the lowest-index failing chunk is returned, else the modal
     /// path's largest `|H|²` per channel.
-    fn run(&self, kind: &Kind, freqs: &[f64], out: &mut [Vec<C64>]) -> Result<Vec<f64>> {
+    fn run(&self, kind: &Kind, freqs: &[f64], out: &mut [Uninit<'_>]) -> Result<Vec<f64>> {
         let nchunks = freqs.len().div_ceil(CHUNK);
-        let mut per: Vec<Vec<&mut [C64]>> = (0..nchunks)
+        let mut per: Vec<Vec<Uninit<'_>>> = (0..nchunks)
             .map(|_| Vec::with_capacity(out.len()))
             .collect();
         for v in out.iter_mut() {
@@ -526,9 +538,13 @@ impl FrfPlan {
         Ok(scale2)
     }
 
-    /// One chunk: `out[ch][p]` for the frequencies `freqs[p]`; returns the modal path's
-    /// largest `|H|²` per channel (zeros for the other paths).
-    fn chunk(&self, kind: &Kind, freqs: &[f64], out: &mut [&mut [C64]]) -> Result<Vec<f64>> {
+    /// One chunk: `out[ch][p]` for the frequencies `freqs[p]`, every element written when it
+    /// returns Ok; returns the modal path's largest `|H|²` per channel (zeros for the other
+    /// paths).
+    fn chunk(&self, kind: &Kind, freqs: &[f64], out: &mut [Uninit<'_>]) -> Result<Vec<f64>> {
+        if let Some(e) = non_finite(freqs) {
+            return Err(e);
+        }
         let nch = self.names.len();
         let mut scale2 = vec![0.0_f64; nch];
         let mut wk = self.direct.work();
@@ -555,17 +571,31 @@ impl FrfPlan {
             Kind::Component(c) => {
                 let omega: Vec<f64> = freqs.iter().map(|&f| tau * f).collect();
                 let mut refused = Vec::new();
-                c.eval_chunk(&omega, out, &mut refused);
+                // This path reads its output back: initialised here, on the computing thread.
+                let mut init: Vec<&mut [C64]> = out
+                    .iter_mut()
+                    .map(|o| {
+                        for x in o.iter_mut() {
+                            x.write(C64::new(0.0, 0.0));
+                        }
+                        // SAFETY: every element was just written; `MaybeUninit<C64>` is
+                        // laid out as `C64`.
+                        unsafe { &mut *(&mut **o as *mut [MaybeUninit<C64>] as *mut [C64]) }
+                    })
+                    .collect();
+                c.eval_chunk(&omega, &mut init, &mut refused);
                 for p in refused {
                     self.direct.eval_point(&mut wk, omega[p], &mut hp)?;
-                    self.store(out, p, freqs[p], &hp)?;
+                    for (o, &h) in init.iter_mut().zip(&hp) {
+                        o[p] = h;
+                    }
                 }
-                // Accepted points are checked for overflow as every path's are.
+                // Every point is checked for overflow as every path's are.
                 for (p, &f) in freqs.iter().enumerate() {
                     for ch in 0..nch {
-                        hp[ch] = out[ch][p];
+                        hp[ch] = init[ch][p];
                     }
-                    self.store(out, p, f, &hp)?;
+                    self.check(f, &hp)?;
                 }
             }
             Kind::Small(s) => {
@@ -583,7 +613,17 @@ impl FrfPlan {
 
     /// Stores one point, refusing an overflow.
     #[inline]
-    fn store(&self, out: &mut [&mut [C64]], p: usize, f: f64, h: &[C64]) -> Result<()> {
+    fn store(&self, out: &mut [Uninit<'_>], p: usize, f: f64, h: &[C64]) -> Result<()> {
+        self.check(f, h)?;
+        for (o, &v) in out.iter_mut().zip(h) {
+            o[p].write(v);
+        }
+        Ok(())
+    }
+
+    /// Refuses an overflow of one point's values.
+    #[inline]
+    fn check(&self, f: f64, h: &[C64]) -> Result<()> {
         for (ch, &v) in h.iter().enumerate() {
             if !(v.re.is_finite() && v.im.is_finite()) {
                 return Err(Error::Untrusted {
@@ -594,15 +634,34 @@ impl FrfPlan {
                     condition: format!("it overflowed at {f} Hz ({v})"),
                 });
             }
-            out[ch][p] = v;
         }
         Ok(())
     }
 
-    /// Evaluates the plan over `frequencies_hz` into a [`FrequencyResponse`].
+    /// Evaluates the plan over `frequencies_hz` into a [`FrequencyResponse`] (which keeps a
+    /// copy of the frequencies; [`FrfPlan::eval_shared`] shares the caller's).
     pub fn eval(&self, frequencies_hz: &[f64]) -> Result<FrequencyResponse> {
+        let mut freqs = Arc::<[f64]>::new_uninit_slice(frequencies_hz.len());
+        let dst = Arc::get_mut(&mut freqs).expect("a fresh Arc is not shared");
+        if self.parallel && frequencies_hz.len() > CHUNK {
+            dst.par_chunks_mut(CHUNK)
+                .zip(frequencies_hz.par_chunks(CHUNK))
+                .for_each(|(d, s)| {
+                    write_slice(d, s);
+                });
+        } else {
+            write_slice(dst, frequencies_hz);
+        }
+        // SAFETY: every element was written just above (the chunks cover the slice).
+        let freqs = unsafe { freqs.assume_init() };
+        self.eval_shared(freqs)
+    }
+
+    /// Evaluates the plan over `frequencies_hz` into a [`FrequencyResponse`] that shares
+    /// them (no copy).
+    pub fn eval_shared(&self, frequencies_hz: Arc<[f64]>) -> Result<FrequencyResponse> {
         let mut out: Vec<Vec<C64>> = vec![Vec::new(); self.names.len()];
-        let method = self.eval_into(frequencies_hz, &mut out)?;
+        let method = self.eval_into(&frequencies_hz, &mut out)?;
         let channels = self
             .names
             .iter()
@@ -614,16 +673,36 @@ impl FrfPlan {
                 values,
             })
             .collect();
-        let mut freqs = Vec::with_capacity(frequencies_hz.len());
-        if self.parallel && frequencies_hz.len() > CHUNK {
-            freqs.par_extend(frequencies_hz.par_iter().copied());
-        } else {
-            freqs.extend_from_slice(frequencies_hz);
-        }
         Ok(FrequencyResponse {
-            frequencies_hz: freqs,
+            frequencies_hz,
             channels,
             method,
         })
     }
+}
+
+/// `InvalidArgument` for the first non-finite frequency, if any.
+fn non_finite(frequencies_hz: &[f64]) -> Option<Error> {
+    // A branch-free pass that vectorises: `f·0` is ±0 for a finite f, NaN otherwise.
+    let mut acc = [0.0_f64; 8];
+    let blocks = frequencies_hz.chunks_exact(8);
+    let tail = blocks.remainder();
+    for b in blocks {
+        for l in 0..8 {
+            acc[l] += b[l] * 0.0;
+        }
+    }
+    for (a, &f) in acc.iter_mut().zip(tail) {
+        *a += f * 0.0;
+    }
+    if acc.iter().all(|&a| a == 0.0) {
+        return None;
+    }
+    frequencies_hz
+        .iter()
+        .find(|f| !f.is_finite())
+        .map(|f| Error::InvalidArgument {
+            what: format!("frequency {f} Hz"),
+            expected: "finite frequencies".into(),
+        })
 }

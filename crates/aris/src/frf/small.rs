@@ -58,7 +58,7 @@
 //! 16 lanes ~1.5× 8 lanes, FMA another ~1.2×; together ~1.8× the unfused 8-lane kernel).
 
 use super::direct::Row;
-use super::C64;
+use super::{write_slice, Uninit, C64};
 
 /// Frequencies evaluated together (two AVX-512 registers of 8 doubles per scalar).
 pub(crate) const LANES: usize = 16;
@@ -125,8 +125,9 @@ impl SmallPlan {
     /// `omega.len()` long), [`LANES`] at a time, inside one instruction-set dispatch (so the
     /// kernel is inlined into the loop over blocks with its size known); the indices of the
     /// points the guard refused are appended to `refused` (their `out` values are meaningless
-    /// and must be recomputed by the direct path).
-    pub fn eval_chunk(&self, omega: &[f64], out: &mut [&mut [C64]], refused: &mut Vec<usize>) {
+    /// and must be recomputed by the direct path). Every element `out[ch][..omega.len()]` is
+    /// written (the output may be uninitialised).
+    pub fn eval_chunk(&self, omega: &[f64], out: &mut [Uninit<'_>], refused: &mut Vec<usize>) {
         debug_assert!(out.len() == self.channels.len());
         debug_assert!(out.iter().all(|o| o.len() >= omega.len()));
         let op = Chunk {
@@ -147,7 +148,7 @@ impl SmallPlan {
 struct Chunk<'a, 'b, 'c> {
     p: &'a SmallPlan,
     omega: &'a [f64],
-    out: &'b mut [&'c mut [C64]],
+    out: &'b mut [Uninit<'c>],
     refused: &'b mut Vec<usize>,
 }
 
@@ -181,7 +182,7 @@ impl pulp::WithSimd for Chunk<'_, '_, '_> {
 fn chunk<const N: usize>(
     p: &SmallPlan,
     omega: &[f64],
-    out: &mut [&mut [C64]],
+    out: &mut [Uninit<'_>],
     refused: &mut Vec<usize>,
 ) {
     let nch = p.channels.len();
@@ -204,11 +205,17 @@ fn chunk<const N: usize>(
         let bad = kernel::<N>(p, &w, h);
         if wb.len() == LANES {
             for (o, hc) in out.iter_mut().zip(h.iter()) {
-                o[p0..p0 + LANES].copy_from_slice(hc);
+                // A fixed-size store (no copy call).
+                let o = o[p0..]
+                    .first_chunk_mut::<LANES>()
+                    .expect("a full block fits the output");
+                for (d, &v) in o.iter_mut().zip(hc) {
+                    d.write(v);
+                }
             }
         } else {
             for (o, hc) in out.iter_mut().zip(h.iter()) {
-                o[p0..p0 + wb.len()].copy_from_slice(&hc[..wb.len()]);
+                write_slice(&mut o[p0..p0 + wb.len()], &hc[..wb.len()]);
             }
         }
         if bad != 0 {
@@ -235,12 +242,15 @@ fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [[C64; LANES]]) -> u32 {
     for l in 0..LANES {
         w2[l] = w[l] * w[l];
     }
-    // s[i][j] (i ≥ j): Z, then the factor's s_ij = L_ij d_j; l_*: L_ij; inv_*: 1/d_j.
+    // s[i][j] (i ≥ j): Z, then the factor's s_ij = L_ij d_j; s[j][i] (i > j): L_ij, once
+    // computed (one array, no separate L: less stack and no zero fill); inv_*: 1/d_j. Every
+    // entry is written here (the upper triangle with Z's symmetric entries, overwritten by L
+    // before it is read), so the arrays are not zero-filled first.
     let mut sr = [[zero; N]; N];
     let mut si = [[zero; N]; N];
     for j in 0..N {
-        for i in j..N {
-            let t = tri(N, i, j);
+        for i in 0..N {
+            let t = tri(N, i.max(j), i.min(j));
             let (k, m, c) = (p.k[t], p.m[t], p.c[t]);
             for l in 0..LANES {
                 sr[i][j][l] = (-w2[l]).mul_add(m, k);
@@ -254,8 +264,6 @@ fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [[C64; LANES]]) -> u32 {
             z2[i][l] = sr[i][i][l] * sr[i][i][l] + si[i][i][l] * si[i][i][l];
         }
     }
-    let mut lr = [[zero; N]; N];
-    let mut li = [[zero; N]; N];
     let mut ir = [zero; N];
     let mut ii = [zero; N];
     let mut bad = zero;
@@ -264,7 +272,7 @@ fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [[C64; LANES]]) -> u32 {
             for k in 0..j {
                 for l in 0..LANES {
                     let (ar, ai) = (sr[i][k][l], si[i][k][l]);
-                    let (br, bi) = (lr[j][k][l], li[j][k][l]);
+                    let (br, bi) = (sr[k][j][l], si[k][j][l]);
                     sr[i][j][l] = ai.mul_add(bi, (-ar).mul_add(br, sr[i][j][l]));
                     si[i][j][l] = (-ai).mul_add(br, (-ar).mul_add(bi, si[i][j][l]));
                 }
@@ -287,8 +295,8 @@ fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [[C64; LANES]]) -> u32 {
                 let s2 = ar * ar + ai * ai;
                 let ok = s2 * s2 <= TAU2 * d2[l] * z2[i][l];
                 bad[l] += if ok { 0.0 } else { 1.0 };
-                lr[i][j][l] = ar * ir[j][l] - ai * ii[j][l];
-                li[i][j][l] = ar * ii[j][l] + ai * ir[j][l];
+                sr[j][i][l] = ar * ir[j][l] - ai * ii[j][l];
+                si[j][i][l] = ar * ii[j][l] + ai * ir[j][l];
             }
         }
     }
@@ -302,7 +310,7 @@ fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [[C64; LANES]]) -> u32 {
             }
             for k in 0..i {
                 for l in 0..LANES {
-                    let (ar, ai) = (lr[i][k][l], li[i][k][l]);
+                    let (ar, ai) = (sr[k][i][l], si[k][i][l]);
                     ur[i][l] = ai.mul_add(ui[k][l], (-ar).mul_add(ur[k][l], ur[i][l]));
                     ui[i][l] = (-ai).mul_add(ur[k][l], (-ar).mul_add(ui[k][l], ui[i][l]));
                 }
@@ -332,7 +340,7 @@ fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [[C64; LANES]]) -> u32 {
                 }
                 for k in 0..i {
                     for l in 0..LANES {
-                        let (ar, ai) = (lr[i][k][l], li[i][k][l]);
+                        let (ar, ai) = (sr[k][i][l], si[k][i][l]);
                         gr[i][l] = ai.mul_add(gi[k][l], (-ar).mul_add(gr[k][l], gr[i][l]));
                         gi[i][l] = (-ai).mul_add(gr[k][l], (-ar).mul_add(gi[k][l], gi[i][l]));
                     }
