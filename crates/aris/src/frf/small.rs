@@ -57,6 +57,8 @@
 //! registers per operation hide their latency (in one process, one thread, per CPU-second:
 //! 16 lanes ~1.5× 8 lanes, FMA another ~1.2×; together ~1.8× the unfused 8-lane kernel).
 
+use std::mem::MaybeUninit;
+
 use super::direct::Row;
 use super::{write_slice, Uninit, C64};
 
@@ -245,19 +247,27 @@ fn kernel<const N: usize>(p: &SmallPlan, w: &V, h: &mut [[C64; LANES]]) -> u32 {
     // s[i][j] (i ≥ j): Z, then the factor's s_ij = L_ij d_j; s[j][i] (i > j): L_ij, once
     // computed (one array, no separate L: less stack and no zero fill); inv_*: 1/d_j. Every
     // entry is written here (the upper triangle with Z's symmetric entries, overwritten by L
-    // before it is read), so the arrays are not zero-filled first.
-    let mut sr = [[zero; N]; N];
-    let mut si = [[zero; N]; N];
+    // before it is read), so the arrays are not zero-filled first (a zero fill of N² lanes
+    // was a `memset` call per block: 7 % of a 3-coordinate sweep).
+    let mut sr_s = [[MaybeUninit::<V>::uninit(); N]; N];
+    let mut si_s = [[MaybeUninit::<V>::uninit(); N]; N];
     for j in 0..N {
         for i in 0..N {
             let t = tri(N, i.max(j), i.min(j));
             let (k, m, c) = (p.k[t], p.m[t], p.c[t]);
+            let (mut zr, mut zi) = (zero, zero);
             for l in 0..LANES {
-                sr[i][j][l] = (-w2[l]).mul_add(m, k);
-                si[i][j][l] = w[l] * c;
+                zr[l] = (-w2[l]).mul_add(m, k);
+                zi[l] = w[l] * c;
             }
+            sr_s[i][j].write(zr);
+            si_s[i][j].write(zi);
         }
     }
+    // SAFETY: every entry (i, j) of both arrays was written just above; `MaybeUninit<V>` has
+    // the layout of `V`, so the arrays are `[[V; N]; N]`.
+    let sr = unsafe { &mut *(&mut sr_s as *mut [[MaybeUninit<V>; N]; N]).cast::<[[V; N]; N]>() };
+    let si = unsafe { &mut *(&mut si_s as *mut [[MaybeUninit<V>; N]; N]).cast::<[[V; N]; N]>() };
     let mut z2 = [zero; N];
     for i in 0..N {
         for l in 0..LANES {
