@@ -471,8 +471,15 @@ impl FrfPlan {
         match self.agrees_scaled(m, &omegas, Some(&scale)) {
             Ok(()) => Ok(self.used.clone()),
             Err(why) => {
-                let mut slots: Vec<Uninit<'_>> = out.iter_mut().map(|v| as_uninit(v)).collect();
-                self.run(&Kind::Direct, frequencies_hz, &mut slots)?;
+                let direct = {
+                    let mut slots: Vec<Uninit<'_>> = out.iter_mut().map(|v| as_uninit(v)).collect();
+                    self.run(&Kind::Direct, frequencies_hz, &mut slots)
+                };
+                if let Err(e) = direct {
+                    // As for the first evaluation: an error leaves the vectors empty.
+                    out.iter_mut().for_each(Vec::clear);
+                    return Err(e);
+                }
                 Ok(MethodUsed {
                     path: Path::Direct,
                     reason: format!("modal refused for this sweep: {why}"),
