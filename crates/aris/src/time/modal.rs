@@ -30,7 +30,6 @@
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use nalgebra::DMatrix;
-use rayon::prelude::*;
 
 use crate::frf::C64;
 
@@ -467,8 +466,6 @@ pub(super) fn evaluate(
         1024
     };
     let nb = samples.div_ceil(bl);
-    let nfull = samples / bl;
-    let rem = samples - nfull * bl;
     // Tᵀ: bl × 2j column-major: column 2q = Re e^{s_q iΔt}, 2q+1 = Im.
     let mut tt = vec![0.0; bl * 2 * j];
     for (q, &s) in e.s.iter().enumerate() {
@@ -530,69 +527,212 @@ pub(super) fn evaluate(
         f64::INFINITY
     };
     let tt = MatRef::from_column_major_slice(&tt_all, bl, 2 * j);
-    // Fresh zeros (the allocator maps untouched pages), faulted in by the thread that writes
-    // each row. (`MADV_HUGEPAGE` on them was tried: 10× slower on this virtual machine, whose
-    // huge pages come from free memory handed back to the host and are faulted there again.)
+    // Per row, the exponents it uses: a row whose coefficients past the first `used[r]`
+    // single exponents are exactly zero (the input row: only the excitation's own) skips
+    // those table columns; dropping exact zeros from a sum changes no rounding.
+    let used: Vec<usize> = (0..rows)
+        .map(|r| {
+            let blocks_zero = (0..nb)
+                .all(|jb| (0..kb).all(|m| pb[(jb * rows + r) * kb + m] == C64::new(0.0, 0.0)));
+            if !blocks_zero {
+                return j;
+            }
+            (0..j_single)
+                .rev()
+                .find(|&q| e.h[(r, q)] != C64::new(0.0, 0.0))
+                .map_or(0, |q| q + 1)
+        })
+        .collect();
+    let ctx = EvalCtx {
+        tt,
+        t_max,
+        bl,
+        j_single,
+        kb,
+        rows,
+        h: &e.h,
+        p: &p,
+        pb: &pb,
+        used: &used,
+    };
+    // Fresh zeros (the allocator maps untouched pages). (`MADV_HUGEPAGE` on them was tried:
+    // 10× slower on this virtual machine, whose huge pages come from free memory handed back
+    // to the host and are faulted there again.)
     let mut out: Vec<Vec<f64>> = (0..rows).map(|_| vec![0.0; samples]).collect();
+    let mut items = Vec::new();
+    for (r, y) in out.iter_mut().enumerate() {
+        let mut rest: &mut [f64] = y;
+        let mut c0 = 0;
+        while !rest.is_empty() {
+            let len = (CHUNK * bl).min(rest.len());
+            let (part, tail) = std::mem::take(&mut rest).split_at_mut(len);
+            items.push(Item { r, c0, y: part });
+            rest = tail;
+            c0 += CHUNK;
+        }
+    }
+    let firsts = pipelined(items, |item, g| ctx.fill(item, g));
     let mut bad = vec![None; rows];
-    out.par_iter_mut()
-        .zip(bad.par_iter_mut())
-        .enumerate()
-        .for_each(|(r, (y, bad))| {
-            // G: 2j × nb, column jb = [Re(H p), −Im(H p)] per exponent.
-            let mut g = vec![0.0; 2 * j * nb];
-            for jb in 0..nb {
-                for q in 0..j_single {
-                    let z = e.h[(r, q)] * p[jb * j_single + q];
-                    g[jb * 2 * j + 2 * q] = z.re;
-                    g[jb * 2 * j + 2 * q + 1] = -z.im;
-                }
-                for m in 0..kb {
-                    let z = pb[(jb * rows + r) * kb + m];
-                    g[jb * 2 * j + 2 * (j_single + m)] = z.re;
-                    g[jb * 2 * j + 2 * (j_single + m) + 1] = -z.im;
-                }
-            }
-            // Blocks whose samples are finite by construction need no pass over them.
-            let bounded: Vec<bool> = g
-                .chunks_exact(2 * j)
-                .map(|col| finite_bound(t_max, col))
-                .collect();
-            let g = MatRef::from_column_major_slice(&g, 2 * j, nb);
-            let mut c0 = 0;
-            while c0 < nfull {
-                let c1 = (c0 + CHUNK).min(nfull);
-                let part = &mut y[c0 * bl..c1 * bl];
-                let dst = MatMut::from_column_major_slice_mut(part, bl, c1 - c0);
-                matmul(
-                    dst,
-                    Accum::Replace,
-                    tt,
-                    g.subcols(c0, c1 - c0),
-                    1.0,
-                    Par::Seq,
-                );
-                if !bounded[c0..c1].iter().all(|&b| b) {
-                    super::dense::note_non_finite(&y[c0 * bl..c1 * bl], c0 * bl, bad);
-                }
-                c0 = c1;
-            }
-            if rem > 0 {
-                let dst = MatMut::from_column_major_slice_mut(&mut y[nfull * bl..], rem, 1);
-                matmul(
-                    dst,
-                    Accum::Replace,
-                    tt.subrows(0, rem),
-                    g.subcols(nfull, 1),
-                    1.0,
-                    Par::Seq,
-                );
-                if !bounded[nfull] {
-                    super::dense::note_non_finite(&y[nfull * bl..], nfull * bl, bad);
-                }
-            }
-        });
+    for (r, first) in firsts {
+        if let Some(k) = first {
+            bad[r] = Some(bad[r].map_or(k, |b: usize| b.min(k)));
+        }
+    }
     (out, bad)
+}
+
+/// A piece of one output row: blocks `c0..` of row `r`, the samples `y` (every block full
+/// but possibly the row's last).
+pub(super) struct Item<'a> {
+    r: usize,
+    c0: usize,
+    y: &'a mut [f64],
+}
+
+/// Everything [`evaluate`] needs to fill an [`Item`].
+struct EvalCtx<'a> {
+    /// Tᵀ: bl × 2j.
+    tt: MatRef<'a, f64>,
+    t_max: f64,
+    bl: usize,
+    j_single: usize,
+    kb: usize,
+    rows: usize,
+    h: &'a DMatrix<C64>,
+    /// e^{s_q · jb·bl·Δt}, nb × j_single.
+    p: &'a [C64],
+    /// Block coefficients, (nb × rows) × kb.
+    pb: &'a [C64],
+    used: &'a [usize],
+}
+
+impl EvalCtx<'_> {
+    /// Writes the item's samples (`Tᵀ G`, one matrix product for its full blocks, one for a
+    /// partial last block) and returns its first non-finite sample (index in the row).
+    fn fill(&self, item: Item<'_>, g: &mut Vec<f64>) -> Option<usize> {
+        let Item { r, c0, y } = item;
+        let (bl, j_single) = (self.bl, self.j_single);
+        let ju = self.used[r];
+        let w = 2 * ju;
+        let nblk = y.len().div_ceil(bl);
+        let full = y.len() / bl;
+        let part = y.len() - full * bl;
+        // G: w × nblk, column jb = [Re(H p), −Im(H p)] per exponent used.
+        g.clear();
+        g.resize(w * nblk, 0.0);
+        for b in 0..nblk {
+            let jb = c0 + b;
+            let col = &mut g[b * w..(b + 1) * w];
+            for q in 0..ju.min(j_single) {
+                let z = self.h[(r, q)] * self.p[jb * j_single + q];
+                col[2 * q] = z.re;
+                col[2 * q + 1] = -z.im;
+            }
+            for m in 0..ju.saturating_sub(j_single) {
+                let z = self.pb[(jb * self.rows + r) * self.kb + m];
+                col[2 * (j_single + m)] = z.re;
+                col[2 * (j_single + m) + 1] = -z.im;
+            }
+        }
+        // Blocks whose samples are finite by construction need no pass over them.
+        let bounded = g
+            .chunks_exact(w.max(1))
+            .all(|col| finite_bound(self.t_max, col));
+        let gm = MatRef::from_column_major_slice(g, w, nblk);
+        let tt = self.tt.subcols(0, w);
+        if full > 0 {
+            let dst = MatMut::from_column_major_slice_mut(&mut y[..full * bl], bl, full);
+            matmul(dst, Accum::Replace, tt, gm.subcols(0, full), 1.0, Par::Seq);
+        }
+        if part > 0 {
+            let dst = MatMut::from_column_major_slice_mut(&mut y[full * bl..], part, 1);
+            matmul(
+                dst,
+                Accum::Replace,
+                tt.subrows(0, part),
+                gm.subcols(full, 1),
+                1.0,
+                Par::Seq,
+            );
+        }
+        let mut first = None;
+        if !bounded {
+            super::dense::note_non_finite(y, c0 * bl, &mut first);
+        }
+        first
+    }
+}
+
+/// Fills `items` with `fill` on every thread of the pool, pages first touched by one thread.
+///
+/// On this kind of machine (a virtual machine whose free memory is handed back to the host) a
+/// first write to a fresh page costs a fault in the guest and one in the host, and the faults
+/// of two threads contend: measured, two threads faulting 208 MB took longer than one. So one
+/// thread touches every page of the items in order (one write of 0.0 per 4 KiB, which leaves
+/// the zeros as they are) and hands each item on as soon as it is mapped, while the others
+/// fill the items already handed on; when it is done it fills too. Each sample is computed
+/// by the same code whichever thread takes its item: the result does not depend on the
+/// thread count. Returns `(row, first non-finite sample)` per item, in no particular order.
+pub(super) fn pipelined<'a, F>(items: Vec<Item<'a>>, fill: F) -> Vec<(usize, Option<usize>)>
+where
+    F: Fn(Item<'a>, &mut Vec<f64>) -> Option<usize> + Sync,
+{
+    use std::sync::{mpsc, Mutex};
+    let (tx, rx) = mpsc::channel::<Item<'a>>();
+    let rx = Mutex::new(rx);
+    let results = Mutex::new(Vec::with_capacity(items.len()));
+    let worker = || {
+        let mut g = Vec::new();
+        let mut local = Vec::new();
+        loop {
+            // The lock is held while waiting for the next item; a poisoned lock (a panic in
+            // another worker, which the scope re-raises) still hands out items.
+            let next = rx.lock().unwrap_or_else(|e| e.into_inner()).recv();
+            match next {
+                Ok(item) => {
+                    let r = item.r;
+                    local.push((r, fill(item, &mut g)));
+                }
+                Err(_) => break,
+            }
+        }
+        results
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .extend(local);
+    };
+    let threads = rayon::current_num_threads().max(1);
+    rayon::scope(|s| {
+        for _ in 1..threads {
+            s.spawn(|_| worker());
+        }
+        for item in items {
+            touch_pages(item.y);
+            if tx.send(item).is_err() {
+                break;
+            }
+        }
+        drop(tx);
+        worker();
+    });
+    results.into_inner().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Writes 0.0 to one element of every 4 KiB of `y`, faulting its pages in (a write, not a
+/// read: a read of a fresh page maps the shared zero page and the later write faults again).
+/// The caller overwrites every element afterwards; `black_box` keeps the stores, which a
+/// compiler may otherwise drop as storing zeros into zeroed memory.
+fn touch_pages(y: &mut [f64]) {
+    const STRIDE: usize = 4096 / std::mem::size_of::<f64>();
+    let n = y.len();
+    let mut i = 0;
+    while i < n {
+        *std::hint::black_box(&mut y[i]) = 0.0;
+        i += STRIDE;
+    }
+    if n > 0 {
+        *std::hint::black_box(&mut y[n - 1]) = 0.0;
+    }
 }
 
 /// Largest bound on a block's samples taken as "finite by construction" (far below
@@ -741,6 +881,76 @@ mod tests {
         assert!(!finite_bound(1.0, &[1.0, f64::NAN]));
         assert!(!finite_bound(1.0, &[f64::INFINITY, 1.0]));
         assert!(!finite_bound(1.0, &[f64::MAX, f64::MAX]));
+    }
+
+    /// The pipelined evaluation against the closed form `y_r(t) = Re Σ_q H_rq e^{s_q t}`
+    /// summed directly, over a run longer than one item (65 536 samples) and ending in a
+    /// partial block, with a row that uses only the first exponent (its other coefficients
+    /// exactly zero, as the input row's are) and a zero row; to 1e-12 of the row's scale (the
+    /// table's exponentials are formed exactly per block, so rounding does not grow with t).
+    /// The result is bitwise the same in a one-thread pool.
+    #[test]
+    fn pipelined_rows_equal_the_closed_form_and_do_not_depend_on_threads() {
+        let s = vec![
+            C64::new(0.0, 2.0 * std::f64::consts::PI * 20.0),
+            C64::new(-3.0, 180.0),
+            C64::new(-0.5, 41.0),
+            C64::new(-7.0, 0.0),
+        ];
+        let h = DMatrix::from_row_slice(
+            4,
+            4,
+            &[
+                C64::new(0.3, -1.0),
+                C64::new(-0.2, 0.4),
+                C64::new(1.5, 0.1),
+                C64::new(0.7, 0.0),
+                C64::new(0.0, -1.0),
+                C64::new(0.0, 0.0),
+                C64::new(0.0, 0.0),
+                C64::new(0.0, 0.0),
+                C64::new(0.0, 0.0),
+                C64::new(0.0, 0.0),
+                C64::new(0.0, 0.0),
+                C64::new(0.0, 0.0),
+                C64::new(2.0, 3.0),
+                C64::new(0.0, 0.0),
+                C64::new(-1.0, 0.5),
+                C64::new(0.0, 0.0),
+            ],
+        );
+        let e = Exponentials {
+            s: s.clone(),
+            h: h.clone(),
+            blocks: vec![],
+        };
+        let dt = 1e-4;
+        let samples = 2 * CHUNK * 1024 + 3 * 1024 + 517;
+        let (rows, bad) = evaluate(&e, dt, samples);
+        assert!(bad.iter().all(|b| b.is_none()));
+        for (r, row) in rows.iter().enumerate() {
+            assert_eq!(row.len(), samples);
+            let scale: f64 = (0..4).map(|q| h[(r, q)].norm()).sum::<f64>().max(1e-300);
+            for i in (0..samples).step_by(331).chain(samples - 3..samples) {
+                let t = i as f64 * dt;
+                let want: f64 = (0..4).map(|q| (h[(r, q)] * (s[q] * t).exp()).re).sum();
+                assert!(
+                    (row[i] - want).abs() <= 1e-12 * scale,
+                    "row {r} sample {i}: {} against {want}",
+                    row[i]
+                );
+            }
+        }
+        assert!(rows[2].iter().all(|&v| v == 0.0));
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let (one, bad1) = pool.install(|| evaluate(&e, dt, samples));
+        assert_eq!(bad1, bad);
+        for (a, b) in one.iter().zip(&rows) {
+            assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()));
+        }
     }
 
     /// A case the bound does not cover still gets the explicit pass: exponents that grow
