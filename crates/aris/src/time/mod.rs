@@ -353,6 +353,7 @@ pub fn simulate_with(
     let mut note = None;
     let mut kappa = None;
     let mut series = None;
+    let mut times = None;
     if method == TimeMethod::Modal || (method == TimeMethod::Auto && modal_worth_it(samples, na, n))
     {
         let from_rest = opts.start == Start::FromRest;
@@ -382,7 +383,8 @@ pub fn simulate_with(
             });
         match attempt {
             Ok(e) => {
-                let (mut rows, bad) = modal::evaluate(&e, opts.dt, samples);
+                let (mut rows, bad, t) = modal::evaluate_with_times(&e, opts.dt, samples);
+                times = Some(t);
                 if from_rest {
                     // At t = 0 the state is exactly 0 (the sums cancel there only to
                     // rounding): y(0) = d u(0), u(0) = Σ A_k sin φ_k, as the dense path has it.
@@ -468,7 +470,7 @@ pub fn simulate_with(
         outputs[*r] = s;
     }
     check_finite(&input, input_bad, "the excitation's samples", opts.dt)?;
-    let t = sample_times(samples, opts.dt);
+    let t = times.unwrap_or_else(|| sample_times(samples, opts.dt));
     let unavailable = (0..ny)
         .map(|o| {
             (!ss.proper[o]).then(|| Error::ImproperOutput {

@@ -450,14 +450,35 @@ pub(super) fn harmonic(
 }
 
 /// Samples `0..samples` (t = kΔt) of every row of `y_r(t) = Re Σ_j H_{rj} e^{s_j t}`, blocked:
-/// one matrix product per row and chunk of [`CHUNK`] blocks (then checked for finiteness while
-/// in cache), rows in parallel (each value is computed the same way whatever the thread
-/// count). Also returns per row the first non-finite sample.
+/// one matrix product per row and item of [`CHUNK`] blocks (then checked for finiteness while
+/// in cache, where the a-priori bound does not cover it), the items filled by [`pipelined`]
+/// (each value is computed the same way whatever the thread count). Also returns per row the
+/// first non-finite sample.
+#[cfg(test)]
 pub(super) fn evaluate(
     e: &Exponentials,
     dt: f64,
     samples: usize,
 ) -> (Vec<Vec<f64>>, Vec<Option<usize>>) {
+    let (out, bad, _) = evaluate_inner(e, dt, samples, false);
+    (out, bad)
+}
+
+/// As [`evaluate`], also returning the sample times `t_k = k·Δt` (the same products as
+/// `sample_times`), their pages faulted in by the same pipeline as the rows'.
+pub(super) fn evaluate_with_times(
+    e: &Exponentials,
+    dt: f64,
+    samples: usize,
+) -> (Vec<Vec<f64>>, Vec<Option<usize>>, Vec<f64>) {
+    let (out, bad, t) = evaluate_inner(e, dt, samples, true);
+    (out, bad, t.unwrap_or_default())
+}
+
+/// Rows, their first non-finite samples, the sample times if asked.
+type Evaluated = (Vec<Vec<f64>>, Vec<Option<usize>>, Option<Vec<f64>>);
+
+fn evaluate_inner(e: &Exponentials, dt: f64, samples: usize, times: bool) -> Evaluated {
     let j = e.s.len();
     let rows = e.h.nrows();
     let bl = if samples <= 2048 {
@@ -559,8 +580,10 @@ pub(super) fn evaluate(
     // 10× slower on this virtual machine, whose huge pages come from free memory handed back
     // to the host and are faulted there again.)
     let mut out: Vec<Vec<f64>> = (0..rows).map(|_| vec![0.0; samples]).collect();
+    // The sample times, if asked: item row `rows`.
+    let mut t = times.then(|| vec![0.0; samples]);
     let mut items = Vec::new();
-    for (r, y) in out.iter_mut().enumerate() {
+    for (r, y) in out.iter_mut().chain(t.iter_mut()).enumerate() {
         let mut rest: &mut [f64] = y;
         let mut c0 = 0;
         while !rest.is_empty() {
@@ -571,14 +594,23 @@ pub(super) fn evaluate(
             c0 += CHUNK;
         }
     }
-    let firsts = pipelined(items, |item, g| ctx.fill(item, g));
+    let firsts = pipelined(items, |item, g| {
+        if item.r == rows {
+            for (i, v) in item.y.iter_mut().enumerate() {
+                *v = (item.c0 * bl + i) as f64 * dt;
+            }
+            None
+        } else {
+            ctx.fill(item, g)
+        }
+    });
     let mut bad = vec![None; rows];
     for (r, first) in firsts {
         if let Some(k) = first {
             bad[r] = Some(bad[r].map_or(k, |b: usize| b.min(k)));
         }
     }
-    (out, bad)
+    (out, bad, t)
 }
 
 /// A piece of one output row: blocks `c0..` of row `r`, the samples `y` (every block full
