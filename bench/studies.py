@@ -56,9 +56,13 @@ def python_with_numpy():
         return
     except ImportError:
         pass
-    for py in (os.environ.get("ARIS_PYTHON"), os.path.join(ROOT, "target", "pyenv", "bin", "python")):
-        if py and os.path.exists(py) and os.path.realpath(py) != os.path.realpath(sys.executable):
-            os.execv(py, [py, os.path.abspath(__file__), *sys.argv[1:]])
+    # A venv's python is often a symlink to the system one (same realpath, other sys.prefix),
+    # so compare the paths as written and guard against re-executing twice.
+    if os.environ.get("ARIS_STUDIES_REEXEC") != "1":
+        for py in (os.environ.get("ARIS_PYTHON"), os.path.join(ROOT, "target", "pyenv", "bin", "python")):
+            if py and os.path.exists(py) and os.path.abspath(py) != os.path.abspath(sys.executable):
+                os.environ["ARIS_STUDIES_REEXEC"] = "1"
+                os.execv(py, [py, os.path.abspath(__file__), *sys.argv[1:]])
     sys.exit("bench/studies.py needs numpy: run scripts/pyenv.sh or set ARIS_PYTHON")
 
 
