@@ -1067,6 +1067,11 @@ impl Lanes {
             for j in k + 1..s {
                 let (fr, fi) = (re[k + j * s], im[k + j * s]);
                 umax = vmax(umax, abs2(fr, fi));
+                if fr.iter().chain(fi.iter()).all(|&v| v == 0.0) {
+                    // Nothing to subtract in any lane (the R rows are sparse in the group
+                    // columns: most of the first |R| steps' work).
+                    continue;
+                }
                 for i in k + 1..s {
                     let (a, b) = msub(
                         re[i + j * s],
