@@ -36,34 +36,9 @@ fn displacement_pairs(lm: &LinearModel) -> Vec<(usize, usize)> {
         .collect()
 }
 
-/// `count` uncoupled SDOFs (m, k, c), one input on all, one output summing them.
-fn sdofs(count: usize, m: f64, k: f64, c: f64) -> LinearModel {
-    let mut lm = LinearModel::new();
-    for i in 0..count {
-        let z = lm.coordinate(&format!("z{i}"));
-        for (kind, name) in [
-            (ElementKind::Inertia(m), "m"),
-            (ElementKind::Spring(k), "k"),
-            (ElementKind::Damper(c), "c"),
-        ] {
-            lm.add(Element::new(format!("{name}{i}"), kind, vec![(z, 1.0)]))
-                .unwrap();
-        }
-    }
-    lm.add_input(Input {
-        name: "f".into(),
-        on: (0..count).map(|i| (i, 1.0)).collect(),
-    })
-    .unwrap();
-    lm.add_output(Output::of(
-        "x",
-        "m/N",
-        Quantity::Displacement,
-        (0..count).map(|i| (i, 1.0)).collect(),
-    ))
-    .unwrap();
-    lm
-}
+#[path = "common/sdofs.rs"]
+mod sdofs;
+use sdofs::sdofs;
 
 /// A linear sweep of `points` over `lo … hi` Hz (several chunks and a tail block).
 fn grid(lo: f64, hi: f64, points: usize) -> Vec<f64> {

@@ -409,34 +409,9 @@ fn examples_every_path_equals_the_reference() {
 // Refusals and special points
 // ---------------------------------------------------------------------------------------------
 
-/// `count` uncoupled, identical SDOFs (m, k, c) with one input and one output on each.
-fn sdofs(count: usize, m: f64, k: f64, c: f64) -> LinearModel {
-    let mut lm = LinearModel::new();
-    for i in 0..count {
-        let z = lm.coordinate(&format!("z{i}"));
-        for (kind, name) in [
-            (ElementKind::Inertia(m), "m"),
-            (ElementKind::Spring(k), "k"),
-            (ElementKind::Damper(c), "c"),
-        ] {
-            lm.add(Element::new(format!("{name}{i}"), kind, vec![(z, 1.0)]))
-                .unwrap();
-        }
-    }
-    lm.add_input(Input {
-        name: "f".into(),
-        on: (0..count).map(|i| (i, 1.0)).collect(),
-    })
-    .unwrap();
-    lm.add_output(Output::of(
-        "x",
-        "m/N",
-        Quantity::Displacement,
-        (0..count).map(|i| (i, 1.0)).collect(),
-    ))
-    .unwrap();
-    lm
-}
+#[path = "common/sdofs.rs"]
+mod sdofs;
+use sdofs::sdofs;
 
 /// Critically damped SDOFs (c = 2√(km): a double root, one eigenvector, a Jordan block of
 /// the first-order form). Alone they are proportionally damped, and the proportional form

@@ -150,26 +150,9 @@ fn rel_scaled(a: &[f64], r: &[f64], scale: f64) -> f64 {
     }
 }
 
-/// SplitMix64: a fixed-seed generator, so every run checks the same models.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-    fn log_uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        (lo.ln() + self.unit() * (hi.ln() - lo.ln())).exp()
-    }
-}
+#[path = "common/splitmix.rs"]
+mod splitmix;
+use splitmix::Rng;
 
 /// A random grounded chain-like model: n coordinates, most with mass (some massless),
 /// springs along the chain, to ground and between random pairs, dampers unless `undamped`,
@@ -186,7 +169,7 @@ fn random_model(rng: &mut Rng, n: usize, undamped: bool, rigid: bool) -> LinearM
         lm.add(Element::new(format!("e{count}"), kind, on)).unwrap();
     };
     for i in 0..n {
-        if i == 0 || rng.unit() < 0.85 {
+        if i == 0 || rng.uniform() < 0.85 {
             add(
                 &mut lm,
                 ElementKind::Inertia(rng.log_uniform(0.1, 100.0)),
@@ -203,7 +186,7 @@ fn random_model(rng: &mut Rng, n: usize, undamped: bool, rigid: bool) -> LinearM
             ElementKind::Spring(rng.log_uniform(1e3, 1e6)),
             on.clone(),
         );
-        if !undamped && rng.unit() < 0.7 {
+        if !undamped && rng.uniform() < 0.7 {
             add(
                 &mut lm,
                 ElementKind::Damper(rng.log_uniform(0.1, 100.0)),
@@ -327,7 +310,7 @@ fn harmonic_paths_equal_reference_stepping_on_random_models() {
             .map(|k| Harmonic {
                 frequency_hz: rng.log_uniform(0.5, 60.0) * (k + 1) as f64,
                 amplitude: rng.log_uniform(0.1, 1e3),
-                phase_deg: 360.0 * rng.unit(),
+                phase_deg: 360.0 * rng.uniform(),
             })
             .collect();
         let exc = Excitation {
@@ -373,7 +356,7 @@ fn sampled_paths_equal_reference_stepping_on_random_models() {
         let mut u = Vec::with_capacity(len);
         let mut v = 0.0;
         for k in 0..len {
-            v += rng.unit() - 0.5;
+            v += rng.uniform() - 0.5;
             u.push(v + 10.0 * (0.37 * k as f64 * dt * TWO_PI * 20.0).sin());
         }
         let (reference, terms) = reference_foh(&lm, 0, &u, dt);
