@@ -18,16 +18,6 @@ use aris::Error;
 
 const TAU: f64 = std::f64::consts::TAU;
 
-/// The benchmark model with `n` coordinates (bench/models, non-proportional damping).
-fn bench_model(n: usize) -> LinearModel {
-    let path = format!(
-        "{}/../../bench/models/n{n}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let src = std::fs::read_to_string(&path).expect("bench model");
-    aris::config::Model::from_toml(&src).unwrap().linear
-}
-
 /// Every displacement output of `lm` from input 0.
 fn displacement_pairs(lm: &LinearModel) -> Vec<(usize, usize)> {
     (0..lm.outputs().len())
@@ -36,9 +26,9 @@ fn displacement_pairs(lm: &LinearModel) -> Vec<(usize, usize)> {
         .collect()
 }
 
-#[path = "common/sdofs.rs"]
-mod sdofs;
-use sdofs::sdofs;
+#[path = "common/models.rs"]
+mod models;
+use models::{bench_model, sdofs};
 
 /// A linear sweep of `points` over `lo … hi` Hz (several chunks and a tail block).
 fn grid(lo: f64, hi: f64, points: usize) -> Vec<f64> {
