@@ -547,6 +547,11 @@ impl FrfPlan {
         if let Some(e) = non_finite(freqs) {
             return Err(e);
         }
+        // Fresh output pages faulted in by one call per channel on the thread that is about to
+        // write them (contents unchanged; see `time::pages`).
+        for o in out.iter_mut() {
+            crate::time::pages::prefault(o);
+        }
         let nch = self.names.len();
         let mut scale2 = vec![0.0_f64; nch];
         let mut wk = self.direct.work();

@@ -20,6 +20,7 @@
 
 mod dense;
 pub mod modal;
+pub(crate) mod pages;
 
 use nalgebra::DMatrix;
 

@@ -451,7 +451,7 @@ pub(super) fn harmonic(
 
 /// Samples `0..samples` (t = kΔt) of every row of `y_r(t) = Re Σ_j H_{rj} e^{s_j t}`, blocked:
 /// one matrix product per row and item of [`CHUNK`] blocks (then checked for finiteness while
-/// in cache, where the a-priori bound does not cover it), the items filled by [`pipelined`]
+/// in cache, where the a-priori bound does not cover it), the items filled by [`parallel_fill`]
 /// (each value is computed the same way whatever the thread count). Also returns per row the
 /// first non-finite sample.
 #[cfg(test)]
@@ -594,7 +594,7 @@ fn evaluate_inner(e: &Exponentials, dt: f64, samples: usize, times: bool) -> Eva
             c0 += CHUNK;
         }
     }
-    let firsts = pipelined(items, |item, g| {
+    let firsts = parallel_fill(items, |item, g| {
         if item.r == rows {
             for (i, v) in item.y.iter_mut().enumerate() {
                 *v = (item.c0 * bl + i) as f64 * dt;
@@ -695,76 +695,33 @@ impl EvalCtx<'_> {
     }
 }
 
-/// Fills `items` with `fill` on every thread of the pool, pages first touched by one thread.
+/// Fills `items` with `fill` on every thread of the pool, each thread faulting in the pages of
+/// the items it takes.
 ///
-/// On this kind of machine (a virtual machine whose free memory is handed back to the host) a
-/// first write to a fresh page costs a fault in the guest and one in the host, and the faults
-/// of two threads contend: measured, two threads faulting 208 MB took longer than one. So one
-/// thread touches every page of the items in order (one write of 0.0 per 4 KiB, which leaves
-/// the zeros as they are) and hands each item on as soon as it is mapped, while the others
-/// fill the items already handed on; when it is done it fills too. Each sample is computed
-/// by the same code whichever thread takes its item: the result does not depend on the
-/// thread count. Returns `(row, first non-finite sample)` per item, in no particular order.
-pub(super) fn pipelined<'a, F>(items: Vec<Item<'a>>, fill: F) -> Vec<(usize, Option<usize>)>
+/// A first write to a fresh page costs a fault (on a virtual machine, one in the guest and one
+/// in the host). Measured on this kind of machine (2 cores, 208 MB written once): one thread
+/// faulting every page takes about as long as writing them all (84 ms), two threads each
+/// faulting their own half 46–52 ms. So the items are split over the pool (rayon's
+/// work-stealing split: each thread runs contiguous runs of items), and the thread that takes
+/// an item first maps its pages with [`prefault`] (one `madvise(MADV_POPULATE_WRITE)` where
+/// the kernel has it, else a write per page) and then fills it while it is fresh in the page
+/// tables. Each sample is computed by the same code whichever thread takes its item: the result
+/// is bitwise the same for any thread count. Returns `(row, first non-finite sample)` per item,
+/// in item order.
+pub(super) fn parallel_fill<'a, F>(items: Vec<Item<'a>>, fill: F) -> Vec<(usize, Option<usize>)>
 where
-    F: Fn(Item<'a>, &mut Vec<f64>) -> Option<usize> + Sync,
+    F: Fn(Item<'a>, &mut Vec<f64>) -> Option<usize> + Sync + Send,
 {
-    use std::sync::{mpsc, Mutex};
-    let (tx, rx) = mpsc::channel::<Item<'a>>();
-    let rx = Mutex::new(rx);
-    let results = Mutex::new(Vec::with_capacity(items.len()));
-    let worker = || {
-        let mut g = Vec::new();
-        let mut local = Vec::new();
-        loop {
-            // The lock is held while waiting for the next item; a poisoned lock (a panic in
-            // another worker, which the scope re-raises) still hands out items.
-            let next = rx.lock().unwrap_or_else(|e| e.into_inner()).recv();
-            match next {
-                Ok(item) => {
-                    let r = item.r;
-                    local.push((r, fill(item, &mut g)));
-                }
-                Err(_) => break,
-            }
-        }
-        results
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .extend(local);
-    };
-    let threads = rayon::current_num_threads().max(1);
-    rayon::scope(|s| {
-        for _ in 1..threads {
-            s.spawn(|_| worker());
-        }
-        for item in items {
-            touch_pages(item.y);
-            if tx.send(item).is_err() {
-                break;
-            }
-        }
-        drop(tx);
-        worker();
-    });
-    results.into_inner().unwrap_or_else(|e| e.into_inner())
-}
-
-/// Writes 0.0 to one element of every 4 KiB of `y`, faulting its pages in (a write, not a
-/// read: a read of a fresh page maps the shared zero page and the later write faults again).
-/// The caller overwrites every element afterwards; `black_box` keeps the stores, which a
-/// compiler may otherwise drop as storing zeros into zeroed memory.
-fn touch_pages(y: &mut [f64]) {
-    const STRIDE: usize = 4096 / std::mem::size_of::<f64>();
-    let n = y.len();
-    let mut i = 0;
-    while i < n {
-        *std::hint::black_box(&mut y[i]) = 0.0;
-        i += STRIDE;
-    }
-    if n > 0 {
-        *std::hint::black_box(&mut y[n - 1]) = 0.0;
-    }
+    use rayon::prelude::*;
+    items
+        .into_par_iter()
+        .with_max_len(1)
+        .map_init(Vec::new, |g, item| {
+            super::pages::prefault(item.y);
+            let r = item.r;
+            (r, fill(item, g))
+        })
+        .collect()
 }
 
 /// Largest bound on a block's samples taken as "finite by construction" (far below
@@ -915,14 +872,14 @@ mod tests {
         assert!(!finite_bound(1.0, &[f64::MAX, f64::MAX]));
     }
 
-    /// The pipelined evaluation against the closed form `y_r(t) = Re Σ_q H_rq e^{s_q t}`
+    /// The parallel evaluation against the closed form `y_r(t) = Re Σ_q H_rq e^{s_q t}`
     /// summed directly, over a run longer than one item (65 536 samples) and ending in a
     /// partial block, with a row that uses only the first exponent (its other coefficients
     /// exactly zero, as the input row's are) and a zero row; to 1e-12 of the row's scale (the
     /// table's exponentials are formed exactly per block, so rounding does not grow with t).
     /// The result is bitwise the same in a one-thread pool.
     #[test]
-    fn pipelined_rows_equal_the_closed_form_and_do_not_depend_on_threads() {
+    fn parallel_rows_equal_the_closed_form_and_do_not_depend_on_threads() {
         let s = vec![
             C64::new(0.0, 2.0 * std::f64::consts::PI * 20.0),
             C64::new(-3.0, 180.0),
