@@ -175,6 +175,100 @@ fn random_model(rng: &mut Rng, nc: usize, nm: usize) -> (LinearModel, Vec<f64>) 
     (lm, hz)
 }
 
+/// [`random_model`] with `niso` two-mass isolators added between the core and the modal
+/// structure (the benchmark's layout): spring (and, unless undamped, damper) `a` from a core
+/// combination to the first mass, `b` between the masses, `c` from the second mass to a core
+/// coordinate plus a dense modal combination; an output on one isolator mass. The masses are
+/// the second elimination's clusters.
+fn random_isolated_model(
+    rng: &mut Rng,
+    nc: usize,
+    nm: usize,
+    niso: usize,
+) -> (LinearModel, Vec<f64>) {
+    let (mut lm, hz) = random_model(rng, nc, nm);
+    let modal: Vec<usize> = (0..nm)
+        .map(|j| lm.index_of(&format!("q{j}")).unwrap())
+        .collect();
+    let undamped = rng.uniform() < 0.3;
+    let mut first = None;
+    for s in 0..niso {
+        let ia = lm.coordinate(&format!("i{s}_a"));
+        let ib = lm.coordinate(&format!("i{s}_b"));
+        first.get_or_insert(ib);
+        for (name, i) in [("a", ia), ("b", ib)] {
+            lm.add(el(
+                &format!("mi{s}{name}"),
+                ElementKind::Inertia(rng.range(0.1, 2.0)),
+                vec![(i, 1.0)],
+            ))
+            .unwrap();
+        }
+        let c0 = rng.int(0, nc - 1);
+        let mut on_a = vec![(c0, rng.range(0.5, 1.0)), (ia, -1.0)];
+        if nc > 1 && rng.uniform() < 0.5 {
+            on_a.push(((c0 + 1) % nc, rng.range(-0.5, 0.5)));
+        }
+        let on_b = vec![(ia, 1.0), (ib, -1.0)];
+        let mut on_c = vec![(ib, 1.0), (rng.int(0, nc - 1), -1.0)];
+        for &q in &modal {
+            if rng.uniform() < 0.8 {
+                on_c.push((q, 0.1 * rng.gauss()));
+            }
+        }
+        for (name, on) in [("a", on_a), ("b", on_b), ("c", on_c)] {
+            lm.add(el(
+                &format!("ki{s}{name}"),
+                ElementKind::Spring(rng.range(1e5, 3e6)),
+                on.clone(),
+            ))
+            .unwrap();
+            if !undamped {
+                lm.add(el(
+                    &format!("ci{s}{name}"),
+                    ElementKind::Damper(rng.range(10.0, 300.0)),
+                    on,
+                ))
+                .unwrap();
+            }
+        }
+    }
+    if let Some(ib) = first {
+        lm.add_output(Output::of(
+            "d_iso",
+            "m/N",
+            Quantity::Displacement,
+            vec![(ib, 1.0)],
+        ))
+        .unwrap();
+    }
+    (lm, hz)
+}
+
+/// The second elimination (isolator masses as clusters, `frf/component.rs`'s `Cluster`) on
+/// random models with rigid-body cores (half of them free-free) and undamped isolators (30 %),
+/// against the direct path to 1e-9 of each channel's size (the same argument as above: two
+/// exact eliminations of one system); the path must take at least one cluster.
+#[test]
+fn random_isolated_models_agree_with_direct() {
+    let mut rng = Rng(0x150_1a7e);
+    for case in 0..12 {
+        let nc = rng.int(2, 12);
+        let nm = if case % 4 == 0 { 0 } else { rng.int(5, 80) };
+        let niso = rng.int(1, 6);
+        let (lm, hz) = random_isolated_model(&mut rng, nc, nm, niso);
+        let (path, reason, worst) = compare(&lm, &hz, Method::ComponentModes);
+        assert_eq!(path, Path::ComponentModes, "case {case}: {reason}");
+        // Every isolator is a cluster unless its second mass shares a group with modal
+        // coordinates that are candidates too (few couplings: the component is too large).
+        assert!(!reason.contains("(0 of them in"), "case {case}: {reason}");
+        assert!(
+            worst <= TOL,
+            "case {case} ({nc} + {nm} + {niso} isolators): {worst:.2e} ({reason})"
+        );
+    }
+}
+
 fn all_pairs(lm: &LinearModel) -> Vec<(usize, usize)> {
     let mut p = Vec::new();
     for o in 0..lm.outputs().len() {
@@ -346,7 +440,8 @@ fn a_matrix_block_on_the_modal_coordinates_is_not_eliminated() {
 
 /// The benchmark gearboxes (bench/models, bench/gen_models.py): n = 24 has no modal
 /// coordinates (its isolator masses would be eliminated, but the system would not shrink);
-/// n = 200 takes the path under Auto: 188 eliminated, 12 + 30 per frequency.
+/// n = 200 takes the path under Auto: 188 eliminated (the 12 isolator masses second, in six
+/// clusters), 12 + 18 per frequency.
 #[test]
 fn benchmark_models() {
     let load = |n: usize| {
@@ -366,7 +461,7 @@ fn benchmark_models() {
     let (path, reason, worst) = compare(&lm, &hz, Method::Auto);
     assert_eq!(path, Path::ComponentModes, "{reason}");
     assert!(
-        reason.contains("188 coordinates eliminated exactly, 12 + 30"),
+        reason.contains("188 coordinates eliminated exactly (12 of them in 6 clusters), 12 + 18"),
         "{reason}"
     );
     assert!(worst <= TOL, "{worst:.2e}");

@@ -101,6 +101,76 @@ struct Group {
     on_r: Vec<(usize, f64)>,
 }
 
+/// The second elimination's part of the plan.
+#[derive(Debug, Clone)]
+struct Second {
+    /// Combinations on R only left by the clusters (`B`'s columns: (index in R, coefficient)).
+    ucombos: Vec<Vec<(usize, f64)>>,
+    /// The isolator-like clusters eliminated second (see [`Cluster`]).
+    clusters: Vec<Cluster>,
+    /// Nonzero pattern of `W` (group, group), of `X` (group, u-combination) and of `T_uu`
+    /// (u, u); the diagonal of `W` comes first (`wpat[g] = (g, g)`).
+    wpat: Vec<(usize, usize)>,
+    xpat: Vec<(usize, usize)>,
+    tpat: Vec<(usize, usize)>,
+}
+
+/// Where a cluster group's external part `e_a` (its combination without the cluster's
+/// coordinates) went.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Ext {
+    /// Empty (the group acts only inside the cluster).
+    None,
+    /// A group of y (it touches Q).
+    Y(usize),
+    /// A combination on R only (a column of `B`).
+    U(usize),
+}
+
+/// A group touching a cluster: its k, m, c (of the unit combination), its coefficients on
+/// the cluster's coordinates (`α_a`, local index) and its external part.
+#[derive(Debug, Clone)]
+struct ClusterGroup {
+    k: f64,
+    m: f64,
+    c: f64,
+    alpha: Vec<(usize, f64)>,
+    ext: Ext,
+}
+
+/// A few coordinates with only their own mass, spring and damper, touched by few groups and
+/// by no input (an isolator's internal masses), eliminated exactly per frequency before the
+/// dense system: with `D_C` their own `k − ω²m + iωc`, `w_a` the groups' weights, `α` (k × g)
+/// the groups' coefficients on them and `z_a = e_aᵀ x` the groups' external deflections,
+/// `K_C = D_C + α W_C αᵀ`, `x_C = −K_C⁻¹ α W_C z` and the cluster's energy becomes
+/// `zᵀ T z`, `T = W_C − W_C αᵀ K_C⁻¹ α W_C` (its entries go into `W`, `X` and `T_uu`).
+#[derive(Debug, Clone)]
+struct Cluster {
+    /// Model coordinates and their single-coordinate k, m, c.
+    coords: Vec<usize>,
+    ck: Vec<f64>,
+    cm: Vec<f64>,
+    cc: Vec<f64>,
+    groups: Vec<ClusterGroup>,
+    /// Offsets of this cluster's `T` (g × g) and `F = K_C⁻¹ α W_C` (k × g) per point.
+    toff: usize,
+    foff: usize,
+    /// For each (a, b) with both external parts nonempty (not (U, Y)): where `T_ab` goes.
+    scatter: Vec<(usize, usize, Dest)>,
+}
+
+/// Destination of a cluster's `T_ab`: an index into the values of `wpat`, `xpat` or `tpat`.
+#[derive(Debug, Clone, Copy)]
+enum Dest {
+    W(usize),
+    X(usize),
+    T(usize),
+}
+
+/// Largest cluster eliminated second, and most groups touching one of its coordinates.
+const MAX_CLUSTER: usize = 4;
+const MAX_TOUCH: usize = 3;
+
 /// One nonzero entry of an output row: (coordinate, displacement, velocity, acceleration
 /// coefficients).
 type RowEntry = (usize, f64, f64, f64);
@@ -137,6 +207,8 @@ pub(crate) struct ComponentPlan {
     zm: Vec<f64>,
     zc: Vec<f64>,
     groups: Vec<Group>,
+    /// The second elimination (boxed: the plan lives in an enum beside smaller plans).
+    sec: Box<Second>,
     terms: Vec<Term>,
     /// Dense term weights, |Q| × (number of dense terms).
     p: DMatrix<f64>,
@@ -146,6 +218,8 @@ pub(crate) struct ComponentPlan {
     /// Per channel: input slot, nonzero entries of its row.
     channels: Vec<(usize, Vec<RowEntry>)>,
     n: usize,
+    /// `|R| + r` of the first elimination alone (what [`Self::pays`] asks).
+    size1: usize,
     parallel: bool,
     /// Solve [`LANES`] points at a time by [`Lanes`] (false: every point by the pivoted
     /// [`Lu`]; for tests).
@@ -181,6 +255,195 @@ fn add_kmc(kind: ElementKind, v: f64, k: &mut f64, m: &mut f64, c: &mut f64) {
         ElementKind::Damper(_) => *c += v,
         _ => {}
     }
+}
+
+/// What [`cluster`] returns: Q, its k, m, c, the groups, the u-combinations, the clusters
+/// and the patterns of `W`, `X`, `T_uu`.
+type Clustered = (
+    Vec<usize>,
+    Vec<f64>,
+    Vec<f64>,
+    Vec<f64>,
+    Vec<Group>,
+    Vec<Vec<(usize, f64)>>,
+    Vec<Cluster>,
+    Vec<(usize, usize)>,
+    Vec<(usize, usize)>,
+    Vec<(usize, usize)>,
+);
+
+/// The second elimination's structure: a Q coordinate touched by at most [`MAX_TOUCH`]
+/// groups, by no input and by no group on more than [`MAX_CLUSTER`] such coordinates is a
+/// candidate; candidates sharing a group form a cluster, kept when it has at most
+/// [`MAX_CLUSTER`] coordinates. Every group touching a cluster becomes
+/// the cluster's; its part outside the cluster becomes a new group (when it touches the
+/// remaining Q), a u-combination (R only) or nothing. The rest of Q and the other groups
+/// are re-indexed.
+fn cluster(
+    q: Vec<usize>,
+    qk: Vec<f64>,
+    qm: Vec<f64>,
+    qc: Vec<f64>,
+    groups: Vec<Group>,
+    inputs: &[Vec<f64>],
+) -> Clustered {
+    let nq = q.len();
+    let mut touch = vec![0usize; nq];
+    for g in &groups {
+        for &(j, _) in &g.on_q {
+            touch[j] += 1;
+        }
+    }
+    let mut cand: Vec<bool> = (0..nq)
+        .map(|j| (1..=MAX_TOUCH).contains(&touch[j]) && inputs.iter().all(|b| b[q[j]] == 0.0))
+        .collect();
+    // A group on more candidates than a cluster may hold would join them all: they stay in Q.
+    let dense: Vec<bool> = groups
+        .iter()
+        .map(|g| g.on_q.iter().filter(|t| cand[t.0]).count() > MAX_CLUSTER)
+        .collect();
+    for (g, _) in groups.iter().zip(&dense).filter(|t| *t.1) {
+        for &(j, _) in &g.on_q {
+            cand[j] = false;
+        }
+    }
+    let mut parent: Vec<usize> = (0..nq).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    for g in &groups {
+        let mut first = None;
+        for &(j, _) in &g.on_q {
+            if !cand[j] {
+                continue;
+            }
+            match first {
+                None => first = Some(j),
+                Some(f) => {
+                    let (a, b) = (root(&mut parent, f), root(&mut parent, j));
+                    parent[a] = b;
+                }
+            }
+        }
+    }
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); nq];
+    for j in 0..nq {
+        if cand[j] {
+            let r = root(&mut parent, j);
+            members[r].push(j);
+        }
+    }
+    // in_cl[j] = Some((cluster, local index))
+    let mut in_cl: Vec<Option<(usize, usize)>> = vec![None; nq];
+    let mut clusters: Vec<Cluster> = Vec::new();
+    for m in members
+        .iter()
+        .filter(|m| !m.is_empty() && m.len() <= MAX_CLUSTER)
+    {
+        let c = clusters.len();
+        for (l, &j) in m.iter().enumerate() {
+            in_cl[j] = Some((c, l));
+        }
+        clusters.push(Cluster {
+            coords: m.iter().map(|&j| q[j]).collect(),
+            ck: m.iter().map(|&j| qk[j]).collect(),
+            cm: m.iter().map(|&j| qm[j]).collect(),
+            cc: m.iter().map(|&j| qc[j]).collect(),
+            groups: Vec::new(),
+            toff: 0,
+            foff: 0,
+            scatter: Vec::new(),
+        });
+    }
+    // The remaining Q, re-indexed.
+    let mut newq = vec![usize::MAX; nq];
+    let (mut q1, mut k1, mut m1, mut c1) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for j in 0..nq {
+        if in_cl[j].is_none() {
+            newq[j] = q1.len();
+            q1.push(q[j]);
+            k1.push(qk[j]);
+            m1.push(qm[j]);
+            c1.push(qc[j]);
+        }
+    }
+    let mut out: Vec<Group> = Vec::new();
+    let mut ucombos: Vec<Vec<(usize, f64)>> = Vec::new();
+    for g in groups {
+        let on_q: Vec<(usize, f64)> = g
+            .on_q
+            .iter()
+            .filter(|t| in_cl[t.0].is_none())
+            .map(|&(j, a)| (newq[j], a))
+            .collect();
+        let Some(c) = g.on_q.iter().find_map(|t| in_cl[t.0].map(|v| v.0)) else {
+            out.push(Group { on_q, ..g });
+            continue;
+        };
+        let alpha = g
+            .on_q
+            .iter()
+            .filter_map(|&(j, a)| in_cl[j].map(|(_, l)| (l, a)))
+            .collect();
+        let ext = if !on_q.is_empty() {
+            out.push(Group {
+                k: 0.0,
+                m: 0.0,
+                c: 0.0,
+                on_q,
+                on_r: g.on_r,
+            });
+            Ext::Y(out.len() - 1)
+        } else if !g.on_r.is_empty() {
+            ucombos.push(g.on_r);
+            Ext::U(ucombos.len() - 1)
+        } else {
+            Ext::None
+        };
+        clusters[c].groups.push(ClusterGroup {
+            k: g.k,
+            m: g.m,
+            c: g.c,
+            alpha,
+            ext,
+        });
+    }
+    let mut wpat: Vec<(usize, usize)> = (0..out.len()).map(|g| (g, g)).collect();
+    let (mut xpat, mut tpat) = (Vec::new(), Vec::new());
+    let (mut toff, mut foff) = (0, 0);
+    for cl in &mut clusters {
+        let na = cl.groups.len();
+        cl.toff = toff;
+        cl.foff = foff;
+        toff += na * na;
+        foff += cl.coords.len() * na;
+        for a in 0..na {
+            for b in 0..na {
+                let dest = match (cl.groups[a].ext, cl.groups[b].ext) {
+                    (Ext::Y(g), Ext::Y(h)) if g == h => Dest::W(g),
+                    (Ext::Y(g), Ext::Y(h)) => {
+                        wpat.push((g, h));
+                        Dest::W(wpat.len() - 1)
+                    }
+                    (Ext::Y(g), Ext::U(u)) => {
+                        xpat.push((g, u));
+                        Dest::X(xpat.len() - 1)
+                    }
+                    (Ext::U(u), Ext::U(v)) => {
+                        tpat.push((u, v));
+                        Dest::T(tpat.len() - 1)
+                    }
+                    _ => continue,
+                };
+                cl.scatter.push((a, b, dest));
+            }
+        }
+    }
+    (q1, k1, m1, c1, out, ucombos, clusters, wpat, xpat, tpat)
 }
 
 impl ComponentPlan {
@@ -317,6 +580,11 @@ impl ComponentPlan {
             let gr = &mut groups[g];
             add_kmc(e.kind, v * norm2, &mut gr.k, &mut gr.m, &mut gr.c);
         }
+        // Second elimination: clusters of Q coordinates touched by few groups.
+        let size1 = rc.len() + groups.len();
+        let (q, qk, qm, qc, groups, ucombos, clusters, wpat, xpat, tpat) =
+            cluster(q, qk, qm, qc, groups, &direct.inputs);
+        let nq = q.len();
         // Inputs and channels on the model's coordinates (no constraints: reduced = model).
         let bq = direct
             .inputs
@@ -399,12 +667,20 @@ impl ComponentPlan {
             zm,
             zc,
             groups,
+            sec: Box::new(Second {
+                ucombos,
+                clusters,
+                wpat,
+                xpat,
+                tpat,
+            }),
             terms,
             p,
             bq,
             br,
             channels,
             n,
+            size1,
             parallel,
             lanes: true,
         })
@@ -415,17 +691,23 @@ impl ComponentPlan {
         self.rc.len() + self.groups.len()
     }
 
-    /// Whether the path pays against the direct one: the dense system is at most half the
-    /// model's size (its LU at most 1/8 of the direct path's).
+    /// Whether the path pays against the direct one: the dense system of the first
+    /// elimination alone is at most half the model's size (its LU at most 1/8 of the direct
+    /// path's). The second elimination (the clusters) only makes a path that pays cheaper: it
+    /// does not change which models `Auto` sends here (a model whose coordinates are mostly
+    /// clusters, as the n = 24 gearbox, is cheaper by the small or modal path).
     pub fn pays(&self) -> bool {
-        2 * self.size() <= self.n
+        2 * self.size1 <= self.n
     }
 
     /// A description for the reason string.
     pub fn describe(&self) -> String {
+        let nc: usize = self.sec.clusters.iter().map(|c| c.coords.len()).sum();
         format!(
-            "{} coordinates eliminated exactly, {} + {} combinations solved per frequency",
-            self.q.len(),
+            "{} coordinates eliminated exactly ({nc} of them in {} clusters), {} + {} \
+             combinations solved per frequency",
+            self.q.len() + nc,
+            self.sec.clusters.len(),
             self.rc.len(),
             self.groups.len()
         )
@@ -667,6 +949,61 @@ impl ComponentPlan {
                 eim[(p, j)] = -d.im / d2;
             }
         }
+        // W, X, T_uu values and the clusters' T and F per point (a cluster whose K_C the
+        // guard refuses refuses the point).
+        let (nw, nx, nt) = (
+            self.sec.wpat.len(),
+            self.sec.xpat.len(),
+            self.sec.tpat.len(),
+        );
+        let tlen = self
+            .sec
+            .clusters
+            .last()
+            .map_or(0, |c| c.toff + c.groups.len().pow(2));
+        let flen = self
+            .sec
+            .clusters
+            .last()
+            .map_or(0, |c| c.foff + c.coords.len() * c.groups.len());
+        let zero = C64::new(0.0, 0.0);
+        let mut pw = PointW {
+            w: vec![zero; np * nw],
+            x: vec![zero; np * nx],
+            t: vec![zero; np * nt],
+            ct: vec![zero; np * tlen],
+            cf: vec![zero; np * flen],
+            nw,
+            nx,
+            nt,
+            flen,
+        };
+        for (p, &w) in omega.iter().enumerate() {
+            if !ok[p] {
+                continue;
+            }
+            let w2 = w * w;
+            for (g, grp) in self.groups.iter().enumerate() {
+                pw.w[p * nw + g] = C64::new(grp.k - w2 * grp.m, w * grp.c);
+            }
+            for cl in &self.sec.clusters {
+                let na = cl.groups.len();
+                let t = &mut pw.ct[p * tlen + cl.toff..p * tlen + cl.toff + na * na];
+                let f = &mut pw.cf[p * flen + cl.foff..p * flen + cl.foff + cl.coords.len() * na];
+                if !cl.eval(w, t, f) {
+                    ok[p] = false;
+                    break;
+                }
+                for &(a, b, d) in &cl.scatter {
+                    let v = t[a + b * na];
+                    match d {
+                        Dest::W(i) => pw.w[p * nw + i] += v,
+                        Dest::X(i) => pw.x[p * nx + i] += v,
+                        Dest::T(i) => pw.t[p * nt + i] += v,
+                    }
+                }
+            }
+        }
         let (tre, tim) = if self.p.ncols() > 0 {
             (&ere * &self.p, &eim * &self.p)
         } else {
@@ -677,26 +1014,26 @@ impl ComponentPlan {
             eim: &eim,
             tre: &tre,
             tim: &tim,
+            pw: &pw,
         };
         let nr = self.rc.len();
         let ng = self.groups.len();
         let ns = self.bq.len();
         let s = nr + ng;
-        let zero = C64::new(0.0, 0.0);
         let mut sc = Scratch {
-            wg: vec![zero; ng],
+            sm: vec![zero; s * s],
+            uv: vec![zero; self.sec.ucombos.len()],
+            vg: vec![zero; ng],
             gm: vec![zero; ng * ng],
             rhs: vec![vec![zero; ng]; ns],
             x: vec![zero; s],
             xfull: vec![zero; self.n],
-            u: vec![zero; ng],
             acc: vec![zero; nq],
         };
         let mut redo = vec![false; np];
         let laned = s > 0 && self.lanes;
         if laned {
             let mut lanes = Lanes::new(s);
-            let mut lw = vec![zero; LANES * ng];
             let mut lr = vec![zero; LANES * ns * ng];
             let (mut xr, mut xi) = (vec![[0.0; LANES]; s], vec![[0.0; LANES]; s]);
             for p0 in (0..np).step_by(LANES) {
@@ -709,7 +1046,6 @@ impl ComponentPlan {
                     }
                     any = true;
                     self.system(p, omega[p], &ev, &mut sc, |i, j, v| lanes.set(l, i, j, v));
-                    lw[l * ng..(l + 1) * ng].copy_from_slice(&sc.wg);
                     for sl in 0..ns {
                         lr[(l * ns + sl) * ng..(l * ns + sl + 1) * ng].copy_from_slice(&sc.rhs[sl]);
                     }
@@ -751,7 +1087,6 @@ impl ComponentPlan {
                         for i in 0..s {
                             sc.x[i] = C64::new(xr[i][l], xi[i][l]);
                         }
-                        sc.wg.copy_from_slice(&lw[l * ng..(l + 1) * ng]);
                         if !self.finish(p, np, omega[p], sl, &ev, &mut sc, h, xs.as_deref_mut()) {
                             ok[p] = false;
                         }
@@ -819,35 +1154,66 @@ impl ComponentPlan {
                 TermOf::Rhs(sl, g) => sc.rhs[sl][g] = v,
             }
         }
-        for (v, g) in sc.wg.iter_mut().zip(&self.groups) {
-            *v = C64::new(g.k - w2 * g.m, w * g.c);
-        }
+        let nx = ev.pw.nx;
+        let nt = ev.pw.nt;
+        let wv = &ev.pw.w[p * ev.pw.nw..(p + 1) * ev.pw.nw];
+        let xv = &ev.pw.x[p * nx..(p + 1) * nx];
+        let tv = &ev.pw.t[p * nt..(p + 1) * nt];
+        let s = nr + ng;
+        let sm = &mut sc.sm;
+        sm.iter_mut().for_each(|v| *v = zero);
+        // R × R: Z'_RR + A_R X Bᵀ + B T_uu Bᵀ.
         for j in 0..nr {
             for i in 0..nr {
-                set(
-                    i,
-                    j,
-                    C64::new(
-                        self.zk[i + j * nr] - w2 * self.zm[i + j * nr],
-                        w * self.zc[i + j * nr],
-                    ),
+                sm[i + j * s] = C64::new(
+                    self.zk[i + j * nr] - w2 * self.zm[i + j * nr],
+                    w * self.zc[i + j * nr],
                 );
             }
         }
-        for (g, grp) in self.groups.iter().enumerate() {
-            for i in 0..nr {
-                set(i, nr + g, zero);
-                set(nr + g, i, zero);
-            }
-            for &(i, c) in &grp.on_r {
-                set(i, nr + g, sc.wg[g] * c);
-                set(nr + g, i, C64::new(-c, 0.0));
+        for (&(h, u), &x) in self.sec.xpat.iter().zip(xv) {
+            for &(i, ci) in &self.groups[h].on_r {
+                for &(j, cj) in &self.sec.ucombos[u] {
+                    sm[i + j * s] += x * (ci * cj);
+                }
             }
         }
-        for hh in 0..ng {
-            for g in 0..ng {
-                let one = if g == hh { 1.0 } else { 0.0 };
-                set(nr + g, nr + hh, sc.gm[g + hh * ng] * sc.wg[hh] + one);
+        for (&(u, v), &t) in self.sec.tpat.iter().zip(tv) {
+            for &(i, ci) in &self.sec.ucombos[u] {
+                for &(j, cj) in &self.sec.ucombos[v] {
+                    sm[i + j * s] += t * (ci * cj);
+                }
+            }
+        }
+        // R × y: A_R W + B Xᵀ; y × R: G X Bᵀ − A_Rᵀ; y × y: I + G W.
+        for (&(g, h), &wgh) in self.sec.wpat.iter().zip(wv) {
+            for &(i, c) in &self.groups[g].on_r {
+                sm[i + (nr + h) * s] += wgh * c;
+            }
+            if wgh != zero {
+                let col = &mut sm[(nr + h) * s + nr..(nr + h) * s + nr + ng];
+                for (gg, v) in col.iter_mut().enumerate() {
+                    *v += sc.gm[gg + g * ng] * wgh;
+                }
+            }
+        }
+        for (&(h, u), &x) in self.sec.xpat.iter().zip(xv) {
+            for &(i, c) in &self.sec.ucombos[u] {
+                sm[i + (nr + h) * s] += x * c;
+                for gg in 0..ng {
+                    sm[nr + gg + i * s] += sc.gm[gg + h * ng] * (x * c);
+                }
+            }
+        }
+        for (g, grp) in self.groups.iter().enumerate() {
+            for &(i, c) in &grp.on_r {
+                sm[nr + g + i * s] -= c;
+            }
+            sm[nr + g + (nr + g) * s] += 1.0;
+        }
+        for j in 0..s {
+            for i in 0..s {
+                set(i, j, sm[i + j * s]);
             }
         }
     }
@@ -871,14 +1237,43 @@ impl ComponentPlan {
         let zero = C64::new(0.0, 0.0);
         let nr = self.rc.len();
         let w2 = w * w;
-        for (g, u) in sc.u.iter_mut().enumerate() {
-            *u = sc.wg[g] * sc.x[nr + g];
+        let pw = ev.pw;
+        let wv = &pw.w[p * pw.nw..(p + 1) * pw.nw];
+        let xv = &pw.x[p * pw.nx..(p + 1) * pw.nx];
+        // u = Bᵀ x_R, V = W y + X u.
+        for (u, c) in sc.uv.iter_mut().zip(&self.sec.ucombos) {
+            *u = c.iter().fold(zero, |acc, &(i, a)| acc + sc.x[i] * a);
+        }
+        sc.vg.iter_mut().for_each(|v| *v = zero);
+        for (&(g, h), &wgh) in self.sec.wpat.iter().zip(wv) {
+            sc.vg[g] += wgh * sc.x[nr + h];
+        }
+        for (&(h, u), &x) in self.sec.xpat.iter().zip(xv) {
+            sc.vg[h] += x * sc.uv[u];
         }
         sc.acc.iter_mut().for_each(|v| *v = zero);
         for (g, grp) in self.groups.iter().enumerate() {
-            let ug = sc.u[g];
+            let vg = sc.vg[g];
             for &(j, c) in &grp.on_q {
-                sc.acc[j] += ug * c;
+                sc.acc[j] += vg * c;
+            }
+        }
+        // The clusters: x_C = −F z.
+        for cl in &self.sec.clusters {
+            let na = cl.groups.len();
+            let k = cl.coords.len();
+            let f = &pw.cf[p * pw.flen + cl.foff..p * pw.flen + cl.foff + k * na];
+            for (l, &ci) in cl.coords.iter().enumerate() {
+                let mut v = zero;
+                for (b, gb) in cl.groups.iter().enumerate() {
+                    let z = match gb.ext {
+                        Ext::None => continue,
+                        Ext::Y(h) => sc.x[nr + h],
+                        Ext::U(u) => sc.uv[u],
+                    };
+                    v -= f[l + b * k] * z;
+                }
+                sc.xfull[ci] = v;
             }
         }
         for (j, &qj) in self.q.iter().enumerate() {
@@ -918,16 +1313,132 @@ struct Evals<'a> {
     eim: &'a DMatrix<f64>,
     tre: &'a DMatrix<f64>,
     tim: &'a DMatrix<f64>,
+    pw: &'a PointW,
+}
+
+/// Per point of a block: the values of `W`, `X`, `T_uu` (on their patterns) and each
+/// cluster's `T` and `F` (`[p * len + index]`).
+struct PointW {
+    w: Vec<C64>,
+    x: Vec<C64>,
+    t: Vec<C64>,
+    ct: Vec<C64>,
+    cf: Vec<C64>,
+    nw: usize,
+    nx: usize,
+    nt: usize,
+    flen: usize,
+}
+
+impl Cluster {
+    /// At `w` (rad/s): `T = W_C − W_C αᵀ F` into `t` (g × g) and `F = K_C⁻¹ α W_C` into `f`
+    /// (k × g), by the LU of `K_C` with partial pivoting; `false` when a pivot is below
+    /// [`MIN_D`] of the largest row scale `|k_i| + ω²m_i + ω|c_i| + Σ_a |w_a| α_ai²` (the
+    /// cluster's own resonance with its surroundings held, hit within 1e-8) or a value is not
+    /// finite.
+    fn eval(&self, w: f64, t: &mut [C64], f: &mut [C64]) -> bool {
+        let zero = C64::new(0.0, 0.0);
+        let k = self.coords.len();
+        let na = self.groups.len();
+        let w2 = w * w;
+        let mut km = [zero; MAX_CLUSTER * MAX_CLUSTER];
+        let mut scale = 0.0_f64;
+        let mut rs = [0.0_f64; MAX_CLUSTER];
+        for i in 0..k {
+            km[i + i * k] = C64::new(self.ck[i] - w2 * self.cm[i], w * self.cc[i]);
+            rs[i] = self.ck[i].abs() + w2 * self.cm[i] + (w * self.cc[i]).abs();
+        }
+        let wa = |g: &ClusterGroup| C64::new(g.k - w2 * g.m, w * g.c);
+        for g in &self.groups {
+            let wg = wa(g);
+            for &(i, ai) in &g.alpha {
+                rs[i] += wg.norm() * ai * ai;
+                for &(j, aj) in &g.alpha {
+                    km[i + j * k] += wg * (ai * aj);
+                }
+            }
+        }
+        for &r in &rs[..k] {
+            scale = scale.max(r);
+        }
+        // F ← α W, then F ← K⁻¹ F (pivoted LU of K in km).
+        f.iter_mut().for_each(|v| *v = zero);
+        for (b, g) in self.groups.iter().enumerate() {
+            let wg = wa(g);
+            for &(i, ai) in &g.alpha {
+                f[i + b * k] += wg * ai;
+            }
+        }
+        for c in 0..k {
+            let mut piv = c;
+            for i in c + 1..k {
+                if km[i + c * k].norm_sqr() > km[piv + c * k].norm_sqr() {
+                    piv = i;
+                }
+            }
+            if piv != c {
+                for j in 0..k {
+                    km.swap(c + j * k, piv + j * k);
+                }
+                for b in 0..na {
+                    f.swap(c + b * k, piv + b * k);
+                }
+            }
+            let d = km[c + c * k];
+            if !(d.norm() >= MIN_D * scale && d.norm() > 0.0 && d.norm().is_finite()) {
+                return false;
+            }
+            let inv = d.inv();
+            for i in c + 1..k {
+                let l = km[i + c * k] * inv;
+                for j in c + 1..k {
+                    let v = km[c + j * k];
+                    km[i + j * k] -= l * v;
+                }
+                for b in 0..na {
+                    let v = f[c + b * k];
+                    f[i + b * k] -= l * v;
+                }
+            }
+        }
+        for b in 0..na {
+            for c in (0..k).rev() {
+                let mut v = f[c + b * k];
+                for j in c + 1..k {
+                    v -= km[c + j * k] * f[j + b * k];
+                }
+                f[c + b * k] = v / km[c + c * k];
+            }
+        }
+        // T = W − W αᵀ F.
+        for (a, ga) in self.groups.iter().enumerate() {
+            let wg = wa(ga);
+            for b in 0..na {
+                let af = ga
+                    .alpha
+                    .iter()
+                    .fold(zero, |acc, &(i, ai)| acc + f[i + b * k] * ai);
+                let diag = if a == b { wg } else { zero };
+                t[a + b * na] = diag - wg * af;
+            }
+        }
+        t.iter()
+            .chain(f.iter())
+            .all(|v| v.re.is_finite() && v.im.is_finite())
+    }
 }
 
 /// Per-point buffers of a block.
 struct Scratch {
-    wg: Vec<C64>,
+    /// The dense system being assembled (s × s).
+    sm: Vec<C64>,
+    /// u = Bᵀ x_R and V = W y + X u.
+    uv: Vec<C64>,
+    vg: Vec<C64>,
     gm: Vec<C64>,
     rhs: Vec<Vec<C64>>,
     x: Vec<C64>,
     xfull: Vec<C64>,
-    u: Vec<C64>,
     acc: Vec<C64>,
 }
 
