@@ -23,8 +23,28 @@
 //! y rows:   (I + G W) y − A_Rᵀ x_R = A_Qᵀ D_Q⁻¹ b_Q,      G(ω) = A_Qᵀ D_Q⁻¹ A_Q   (r × r)
 //! ```
 //!
-//! a dense system of `|R| + r` unknowns per frequency (42 for the 200- and 1000-coordinate
-//! benchmark gearboxes: 12 rigid-body coordinates, 30 isolator combinations). It is solved
+//! a dense system of `|R| + r` unknowns per frequency.
+//!
+//! **Second elimination** (`Cluster`): a few `Q` coordinates touched by at most three groups,
+//! by no input and by no group dense in such coordinates (an isolator's two internal masses,
+//! joined by its middle spring) form a cluster `C`, eliminated before the dense system. With
+//! the cluster's groups `a` (weights `w_a`, coefficients `α` on `C`, external parts `e_a` =
+//! the combination without `C`, deflections `z_a = e_aᵀ x`) its energy
+//! `Σ_a w_a (α_aᵀ x_C + z_a)² + x_Cᵀ D_C x_C` is stationary at
+//! `x_C = −K_C⁻¹ α W_C z`, `K_C = D_C + α W_C αᵀ`, and becomes `zᵀ T z`,
+//! `T = W_C − W_C αᵀ K_C⁻¹ α W_C` (exact; `K_C` by a pivoted LU of at most 4 × 4, guarded as
+//! `d_j`). An external part touching the rest of `Q` is a group of `y`; one on `R` only is a
+//! column of `B` (`u = Bᵀ x_R`); an empty one drops. So `W` is no longer diagonal, and with
+//! `X = T_yu`, `T_uu` the system above becomes
+//!
+//! ```text
+//! [ Z'_RR + A_R X Bᵀ + B T_uu Bᵀ    A_R W + B Xᵀ ] [x_R]   [ b_R           ]
+//! [ G X Bᵀ − A_Rᵀ                   I + G W      ] [ y ] = [ A_Qᵀ D_Q⁻¹ b_Q ]
+//! ```
+//!
+//! and `x_Q = D_Q⁻¹ (b_Q − A_Q (W y + X u))`. The n = 200 benchmark gearbox: 188 coordinates
+//! eliminated (176 modal, then the 12 isolator masses in 6 clusters), 12 rigid-body
+//! coordinates + 18 groups per frequency (30 unknowns; 42 without the clusters). It is solved
 //! for 8 frequencies at once (`Lanes`: every entry an `[f64; 8]` of real and of imaginary
 //! parts, so each step of the elimination is one vector operation across the frequencies),
 //! row- and column-equilibrated, by an LU **without pivoting** under a growth guard; a
