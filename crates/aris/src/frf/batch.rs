@@ -28,10 +28,14 @@
 //!                          = [(A D − B E ω²) + iω (B D + A E)] / (D² + E² ω²)
 //! ```
 //!
-//! one real division per pair and frequency (inverting the pairs' denominators together by
-//! prefix products, one division per frequency, was measured slower: 30 % of the time
-//! against 14 %); a real pole (an overdamped mode) is kept as a
-//! single term `r/(iω − λ)`. The frequencies run [`LANES`] at a time in structure-of-arrays
+//! the pairs' denominators `D² + E²ω²` inverted together per frequency by Montgomery's trick
+//! (one division of their product, then each reciprocal by products, within 7.8e-16
+//! relative of a division; `reciprocals` in the source), the number of pairs a constant of
+//! the compiled kernel so the lanes stay in registers (an earlier prefix-product version over
+//! a run-time count was measured slower than the divisions), and taken only when bounds of
+//! every denominator and prefix product over the design's frequencies keep them inside
+//! [2⁻⁶⁰⁰, 2⁶⁰⁰] (decided once per design; else one division per pair and frequency); a
+//! real pole (an overdamped mode) is kept as a single term `r/(iω − λ)`. The frequencies run [`LANES`] at a time in structure-of-arrays
 //! lanes inside pulp's runtime instruction-set dispatch (the whole loop over blocks is
 //! `#[inline(always)]` under the dispatch's target features), with `mul_add` (always fused,
 //! so the same bits on every instruction set; each point's value does not depend on its
@@ -52,7 +56,8 @@
 //! Trust, per design: the poles' sum and product must be the invariants of A
 //! (`Σλ_k = −tr(M⁻¹C)`, `Πλ_k = det K / det M`: a lost or duplicated pole after the polish),
 //! and the pole–residue form must agree with a direct solve of `Z(iω) z = b` (fixed-size
-//! complex LU with complete pivoting) at the first, middle and last requested frequency to
+//! complex LU with partial pivoting and a growth guard, the complete-pivot LU where that
+//! refuses) at the first, middle and last requested frequency to
 //! [`CHECK_TOLERANCE`] of the largest |H| there. A design that fails (a massless coordinate,
 //! a defective or rigid-body pole, lost digits) is an `Err` the caller answers with the
 //! general engine, never a number.
@@ -387,6 +392,63 @@ impl<const N: usize> Lu<N> {
     }
 }
 
+/// Growth allowed to [`solve_partial`]'s U over A (max |u_ij| / max |a_ij|): with partial
+/// pivoting on the exact modulus every multiplier has |l| ≤ 1, so the growth is at most
+/// 2^(N−1) ≤ 8 (Wilkinson's bound) for N ≤ [`MAX_N`]; twice the bound leaves room for
+/// rounding. Past it (never met on a finite matrix; a NaN or an infinity trips it) the
+/// caller takes the complete-pivot [`Lu`].
+const GROWTH_LIMIT: f64 = 2.0 * (1u64 << (MAX_N - 1)) as f64;
+
+/// x with A x = b by a complex LU with partial pivoting (the row of the largest |a_ik| at
+/// step k, chosen without branches), factored and solved in one pass for the one right-hand
+/// side, on the stack; `None` when a pivot is zero or not finite, the growth of U over A
+/// exceeds [`GROWTH_LIMIT`] or x is not finite (the caller's cue for the complete-pivot
+/// [`Lu`]). Backward stable as [`Lu`] is (|ΔA| ≤ γ_3N ρ |A| with the growth ρ ≤ 8 checked),
+/// at a third of its pivot search and without column swaps.
+fn solve_partial<const N: usize>(mut a: [[C64; N]; N], b: [C64; N]) -> Option<[C64; N]> {
+    let mut y = b;
+    let mut inv = [C64::new(0.0, 0.0); N];
+    let amax = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.norm_sqr()));
+    let mut umax = 0.0f64;
+    for k in 0..N {
+        let (mut p, mut best) = (k, a[k][k].norm_sqr());
+        for (i, row) in a.iter().enumerate().skip(k + 1) {
+            let m = row[k].norm_sqr();
+            let gt = m > best;
+            p = if gt { i } else { p };
+            best = if gt { m } else { best };
+        }
+        a.swap(k, p);
+        y.swap(k, p);
+        // `!(x > 0)` also refuses a NaN pivot.
+        if !(best > 0.0 && best.is_finite()) {
+            return None;
+        }
+        inv[k] = recip(a[k][k]);
+        let pivot_row = a[k];
+        umax = pivot_row[k..].iter().fold(umax, |m, v| m.max(v.norm_sqr()));
+        for i in k + 1..N {
+            let l = a[i][k] * inv[k];
+            for j in k + 1..N {
+                a[i][j] -= l * pivot_row[j];
+            }
+            y[i] -= l * y[k];
+        }
+    }
+    // Squared moduli: the growth limit squared. `!(≤)` refuses a NaN.
+    if !(umax <= GROWTH_LIMIT * GROWTH_LIMIT * amax) {
+        return None;
+    }
+    for i in (0..N).rev() {
+        for j in i + 1..N {
+            let t = a[i][j] * y[j];
+            y[i] -= t;
+        }
+        y[i] *= inv[i];
+    }
+    y.iter().all(|&v| finite(v)).then_some(y)
+}
+
 /// det A of a real N × N matrix by Gaussian elimination with partial pivoting (0 if a
 /// column has no pivot).
 fn det_real<const N: usize>(mut a: [[f64; N]; N]) -> f64 {
@@ -535,12 +597,18 @@ fn newton<const N: usize>(
     }
     for _ in 0..NEWTON_STEPS {
         let (z, zp) = pencil(m, c, k, lam);
-        let lu = Lu::new(z);
-        // Inverse iteration x = Z(λ)⁻¹ Z'(λ) φ once a φ exists, the null vector first and
-        // where Z(λ) is singular to working precision.
+        // Inverse iteration x = Z(λ)⁻¹ Z'(λ) φ once a φ exists (partial pivoting, then the
+        // complete-pivot LU where that refuses), the null vector first and where Z(λ) is
+        // singular to working precision.
         let next = match phi {
-            Some(p) => lu.solve(mat_vec(&zp, &p)).or_else(|| lu.null_vector()),
-            None => lu.null_vector(),
+            Some(p) => {
+                let rhs = mat_vec(&zp, &p);
+                solve_partial(z, rhs).or_else(|| {
+                    let lu = Lu::new(z);
+                    lu.solve(rhs).or_else(|| lu.null_vector())
+                })
+            }
+            None => Lu::new(z).null_vector(),
         }
         .ok_or_else(|| untrusted(format!("Z({lam}) has no single null vector")))?;
         let next = normalised(next);
@@ -898,9 +966,11 @@ impl PoleResidue {
                 let z = std::array::from_fn(|i| {
                     std::array::from_fn(|l| C64::new(k[i][l] - wj * wj * m[i][l], wj * c[i][l]))
                 });
-                let x = Lu::<N>::new(z).solve(bc).ok_or(Error::SingularSystem {
-                    frequency_hz: wj / std::f64::consts::TAU,
-                })?;
+                let x = solve_partial::<N>(z, bc)
+                    .or_else(|| Lu::<N>::new(z).solve(bc))
+                    .ok_or(Error::SingularSystem {
+                        frequency_hz: wj / std::f64::consts::TAU,
+                    })?;
                 let iw = C64::new(0.0, wj);
                 let h: C64 = (0..N)
                     .map(|i| x[i] * (s.rows[0][i] + iw * s.rows[1][i] + iw * iw * s.rows[2][i]))
@@ -918,6 +988,53 @@ impl PoleResidue {
             }
         }
         Ok(out)
+    }
+
+    /// Whether the pairs' divisions may be batched ([`reciprocals`]) at every one of `omega`:
+    /// every pair denominator `q_k(ω) = (|λ_k|² − ω²)² + E_k²ω²` and every prefix product
+    /// `q_0⋯q_k` is bounded, for all ω with ω² ≤ max ω² of `omega`, by
+    /// `q_k ≥ min_{u ≥ 0} (s − u)² + E²u` (`s²` when `E² ≥ 2s`, else `E²(s − E²/4)`) and
+    /// `q_k ≤ (s + u_max)² + E²u_max`, and those bounds (with a margin of 2¹⁰ for their own
+    /// rounding) lie inside [`BATCH_LO`, `BATCH_HI`]. Decided once per design, so the blocks
+    /// carry no test. `false` (plain divisions: the same values to rounding) for an undamped
+    /// pair (its minimum is 0), an extreme scale, or a non-finite bound.
+    #[inline(always)]
+    fn batchable(&self, omega: &[f64]) -> bool {
+        const MARGIN: f64 = 1024.0;
+        // max ω², lane by lane (vectorised), then over the lanes.
+        // (Whole chunks in registers, the tail apart: a partial chunk's masked store in the
+        // loop stalled it.)
+        let mut lanes = [0.0f64; LANES];
+        let chunks = omega.chunks_exact(LANES);
+        let tail = chunks.remainder();
+        for c in chunks {
+            for j in 0..LANES {
+                let u = c[j] * c[j];
+                lanes[j] = if u > lanes[j] { u } else { lanes[j] };
+            }
+        }
+        let u_max = tail
+            .iter()
+            .map(|w| w * w)
+            .chain(lanes)
+            .fold(0.0f64, |m, u| if u > m { u } else { m });
+        let (mut lo, mut hi) = (1.0f64, 1.0f64);
+        for k in 0..self.pairs {
+            let (s, e2) = (self.s[k], self.e2[k]);
+            let q_lo = if e2 >= 2.0 * s {
+                s * s
+            } else {
+                e2 * (s - 0.25 * e2)
+            };
+            let q_hi = (s + u_max) * (s + u_max) + e2 * u_max;
+            lo *= q_lo;
+            hi *= q_hi;
+            let inside = |v: f64| v >= MARGIN * BATCH_LO && v <= BATCH_HI / MARGIN;
+            if !(inside(q_lo) && inside(q_hi) && inside(lo) && inside(hi)) {
+                return false;
+            }
+        }
+        true
     }
 
     /// How many conjugate pole pairs and how many real poles the form has.
@@ -957,27 +1074,49 @@ impl pulp::WithSimd for Eval<'_> {
     type Output = bool;
 
     // `#[inline(always)]` down to the kernel: the whole loop over blocks is compiled inside
-    // pulp's target-feature function (a closure would be compiled for the baseline).
+    // pulp's target-feature function (a closure would be compiled for the baseline), once
+    // per number of pairs (a constant: the pairs' lanes stay in registers).
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> bool {
         let Eval { pr, omega, h } = self;
-        let mut re = [0.0; LANES];
-        let mut im = [0.0; LANES];
-        // 0 for a finite value, NaN otherwise ([`zero_if_finite`]), summed per lane.
-        let mut bad = [0.0; LANES];
-        for (wc, hc) in omega.chunks(LANES).zip(h.chunks_mut(LANES)) {
-            let mut w = [wc[wc.len() - 1]; LANES];
-            w[..wc.len()].copy_from_slice(wc);
-            block(pr, &w, &mut re, &mut im);
-            for j in 0..LANES {
-                bad[j] += zero_if_finite(re[j]) + zero_if_finite(im[j]);
-            }
-            for (j, hj) in hc.iter_mut().enumerate() {
-                *hj = C64::new(re[j], im[j]);
-            }
+        match (pr.pairs, pr.batchable(omega)) {
+            (0, _) => blocks::<0, false>(pr, omega, h),
+            (1, _) => blocks::<1, false>(pr, omega, h),
+            (2, true) => blocks::<2, true>(pr, omega, h),
+            (2, false) => blocks::<2, false>(pr, omega, h),
+            (3, true) => blocks::<3, true>(pr, omega, h),
+            (3, false) => blocks::<3, false>(pr, omega, h),
+            (_, true) => blocks::<MAX_N, true>(pr, omega, h),
+            (_, false) => blocks::<MAX_N, false>(pr, omega, h),
         }
-        bad.iter().all(|&b| b == 0.0)
     }
+}
+
+/// H(iω) at every `omega` into `h`, [`LANES`] at a time, for a form of `P` pairs; whether
+/// every value is finite.
+#[inline(always)]
+fn blocks<const P: usize, const BATCH: bool>(
+    pr: &PoleResidue,
+    omega: &[f64],
+    h: &mut [C64],
+) -> bool {
+    debug_assert_eq!(pr.pairs, P);
+    let mut re = [0.0; LANES];
+    let mut im = [0.0; LANES];
+    // 0 for a finite value, NaN otherwise ([`zero_if_finite`]), summed per lane.
+    let mut bad = [0.0; LANES];
+    for (wc, hc) in omega.chunks(LANES).zip(h.chunks_mut(LANES)) {
+        let mut w = [wc[wc.len() - 1]; LANES];
+        w[..wc.len()].copy_from_slice(wc);
+        block::<P, BATCH>(pr, &w, &mut re, &mut im);
+        for j in 0..LANES {
+            bad[j] += zero_if_finite(re[j]) + zero_if_finite(im[j]);
+        }
+        for (j, hj) in hc.iter_mut().enumerate() {
+            *hj = C64::new(re[j], im[j]);
+        }
+    }
+    bad.iter().all(|&b| b == 0.0)
 }
 
 /// 0 for a finite x, NaN for an infinite or NaN one (x − x).
@@ -987,22 +1126,87 @@ fn zero_if_finite(x: f64) -> f64 {
     x - x
 }
 
-/// H(iω) at [`LANES`] frequencies: per conjugate pair one real division per lane.
+/// The window [2⁻⁶⁰⁰, 2⁶⁰⁰] inside which the pairs' divisions are batched
+/// ([`reciprocals`]): with every denominator and every prefix product of them in it, every
+/// intermediate of the batched form (products of numbers in it, reciprocals of them) is a
+/// normal number, so its only errors are roundings.
+const BATCH_LO: f64 = f64::from_bits((1023 - 600) << 52);
+const BATCH_HI: f64 = f64::from_bits((1023 + 600) << 52);
+
+/// `1/q[k][j]` for `P` denominators per lane by Montgomery's trick: one division of the
+/// product of the P denominators, then each reciprocal by products,
+/// `1/q_k = (1/(q_0⋯q_{P−1}))·(q_{k+1}⋯q_{P−1})·(q_0⋯q_{k−1})`: 1 division and 3(P − 1)
+/// products per lane instead of P divisions. With every q and every prefix product in
+/// [`BATCH_LO`, `BATCH_HI`] (the caller's guard, [`PoleResidue::batchable`]) each result is
+/// within 2P − 1 roundings, (2P − 1)·2⁻⁵³ ≤ 7.8e-16 relative for P ≤ 4, of 1/q (a plain
+/// division is within one).
 #[inline(always)]
-fn block(p: &PoleResidue, w: &[f64; LANES], re: &mut [f64; LANES], im: &mut [f64; LANES]) {
+fn reciprocals<const P: usize>(q: &[[f64; LANES]; P], inv: &mut [[f64; LANES]; P]) {
+    if P == 0 {
+        return;
+    }
+    // pre[k] = q_0 ⋯ q_k.
+    let mut pre = [[0.0; LANES]; P];
+    pre[0] = q[0];
+    for k in 1..P {
+        for j in 0..LANES {
+            pre[k][j] = pre[k - 1][j] * q[k][j];
+        }
+    }
+    // t = 1/(q_0 ⋯ q_k) going down k.
+    let mut t = [0.0; LANES];
+    for j in 0..LANES {
+        t[j] = 1.0 / pre[P - 1][j];
+    }
+    for k in (1..P).rev() {
+        for j in 0..LANES {
+            inv[k][j] = t[j] * pre[k - 1][j];
+            t[j] *= q[k][j];
+        }
+    }
+    inv[0] = t;
+}
+
+/// H(iω) at [`LANES`] frequencies of a form of `P` pairs: the pairs' divisions batched per
+/// lane ([`reciprocals`]) when `BATCH`, else one division per pair and lane.
+#[inline(always)]
+fn block<const P: usize, const BATCH: bool>(
+    p: &PoleResidue,
+    w: &[f64; LANES],
+    re: &mut [f64; LANES],
+    im: &mut [f64; LANES],
+) {
     let mut w2 = [0.0; LANES];
     for j in 0..LANES {
         w2[j] = w[j] * w[j];
     }
+    let mut d = [[0.0; LANES]; P];
+    let mut q = [[0.0; LANES]; P];
+    for k in 0..P {
+        let (s, e2) = (p.s[k], p.e2[k]);
+        for j in 0..LANES {
+            d[k][j] = s - w2[j];
+            q[k][j] = d[k][j].mul_add(d[k][j], e2 * w2[j]);
+        }
+    }
+    let mut inv = [[0.0; LANES]; P];
+    if BATCH {
+        reciprocals::<P>(&q, &mut inv);
+    } else {
+        for k in 0..P {
+            for j in 0..LANES {
+                inv[k][j] = 1.0 / q[k][j];
+            }
+        }
+    }
     let mut acc = [0.0; LANES];
     *re = [p.d; LANES];
-    for k in 0..p.pairs {
-        let (s, e2, a, be, ae, b) = (p.s[k], p.e2[k], p.a[k], p.be[k], p.ae[k], p.b[k]);
+    for k in 0..P {
+        let (a, be, ae, b) = (p.a[k], p.be[k], p.ae[k], p.b[k]);
         for j in 0..LANES {
-            let d = s - w2[j];
-            let inv = 1.0 / d.mul_add(d, e2 * w2[j]);
-            re[j] = a.mul_add(d, -(be * w2[j])).mul_add(inv, re[j]);
-            acc[j] = b.mul_add(d, ae).mul_add(inv, acc[j]);
+            let d = d[k][j];
+            re[j] = a.mul_add(d, -(be * w2[j])).mul_add(inv[k][j], re[j]);
+            acc[j] = b.mul_add(d, ae).mul_add(inv[k][j], acc[j]);
         }
     }
     for j in 0..LANES {
@@ -1017,6 +1221,209 @@ fn block(p: &PoleResidue, w: &[f64; LANES], re: &mut [f64; LANES], im: &mut [f64
             let inv = 1.0 / qr.mul_add(qr, qi * qi);
             re[j] = rr.mul_add(qr, ri * qi).mul_add(inv, re[j]);
             im[j] = ri.mul_add(qr, -(rr * qi)).mul_add(inv, im[j]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// SplitMix64 in [0, 1) (the tests' generator; any fixed stream would do).
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn c(&mut self) -> C64 {
+            C64::new(2.0 * self.next() - 1.0, 2.0 * self.next() - 1.0)
+        }
+    }
+
+    fn max_abs(x: &[C64]) -> f64 {
+        x.iter().fold(0.0f64, |m, v| m.max(v.norm()))
+    }
+
+    /// Random complex symmetric N × N (as Z(iω) = K − ω²M + iωC is) and random right-hand
+    /// sides: the partial-pivot solve equals the complete-pivot LU's to 1e-12 of |x| (both
+    /// backward stable; the matrices' condition numbers stay below ~1e3 here, so the two
+    /// agree to ~κ·ε ≈ 1e-13), and its residual is at rounding, ‖Ax − b‖ ≤ 1e-13 ‖A‖‖x‖.
+    fn partial_equals_complete<const N: usize>(rng: &mut Rng) {
+        for _ in 0..200 {
+            let mut a = [[C64::new(0.0, 0.0); N]; N];
+            for i in 0..N {
+                for j in i..N {
+                    let v = rng.c();
+                    a[i][j] = v;
+                    a[j][i] = v;
+                }
+                a[i][i] += C64::new(1.5, 0.0);
+            }
+            let b: [C64; N] = std::array::from_fn(|_| rng.c());
+            let Some(x) = Lu::<N>::new(a).solve(b) else {
+                continue;
+            };
+            let y = solve_partial(a, b).expect("a nonsingular matrix");
+            let diff: Vec<C64> = (0..N).map(|i| x[i] - y[i]).collect();
+            assert!(max_abs(&diff) <= 1e-12 * max_abs(&x), "{x:?} vs {y:?}");
+            let r = mat_vec(&a, &y);
+            let res: Vec<C64> = (0..N).map(|i| r[i] - b[i]).collect();
+            let na = max_abs(&a.iter().flatten().copied().collect::<Vec<_>>());
+            assert!(max_abs(&res) <= 1e-13 * na * max_abs(&y) * N as f64);
+        }
+    }
+
+    #[test]
+    fn the_partial_pivot_solve_equals_the_complete_pivot_lu() {
+        let mut rng = Rng(7);
+        partial_equals_complete::<1>(&mut rng);
+        partial_equals_complete::<2>(&mut rng);
+        partial_equals_complete::<3>(&mut rng);
+        partial_equals_complete::<4>(&mut rng);
+    }
+
+    /// A hand 3 × 3 case whose first pivot must be swapped (a_00 = 0): x = (1, −2i, 3) and
+    /// b = A x formed exactly (small integers), so x comes back to rounding (1e-15).
+    #[test]
+    fn the_partial_pivot_solve_of_a_hand_3x3_case() {
+        let c = |re: f64, im: f64| C64::new(re, im);
+        let a = [
+            [c(0.0, 0.0), c(2.0, 1.0), c(1.0, 0.0)],
+            [c(2.0, 1.0), c(4.0, 0.0), c(0.0, -1.0)],
+            [c(1.0, 0.0), c(0.0, -1.0), c(3.0, 2.0)],
+        ];
+        let x = [c(1.0, 0.0), c(0.0, -2.0), c(3.0, 0.0)];
+        let b = mat_vec(&a, &x);
+        // b = (5 − 4i, 2 − 10i, 8 + 6i) by hand.
+        assert_eq!(b, [c(5.0, -4.0), c(2.0, -10.0), c(8.0, 6.0)]);
+        let y = solve_partial(a, b).unwrap();
+        for i in 0..3 {
+            assert!((y[i] - x[i]).norm() <= 1e-15 * 3.0, "{y:?}");
+        }
+    }
+
+    /// Singular, NaN and infinite matrices are refused (the caller's cue for the complete
+    /// pivot LU, which refuses them too), never a non-finite x.
+    #[test]
+    fn the_partial_pivot_solve_refuses_what_it_cannot_solve() {
+        let c = |re: f64| C64::new(re, 0.0);
+        let b = [c(1.0), c(1.0)];
+        assert!(solve_partial([[c(1.0), c(2.0)], [c(2.0), c(4.0)]], b).is_none());
+        assert!(solve_partial([[c(0.0); 2]; 2], b).is_none());
+        assert!(solve_partial([[c(f64::NAN), c(1.0)], [c(1.0), c(1.0)]], b).is_none());
+        assert!(solve_partial([[c(f64::INFINITY), c(1.0)], [c(1.0), c(1.0)]], b).is_none());
+        assert!(Lu::<2>::new([[c(1.0), c(2.0)], [c(2.0), c(4.0)]])
+            .solve(b)
+            .is_none());
+    }
+
+    /// The batched reciprocals equal plain divisions to 1e-15 relative (their bound is
+    /// (2P − 1)·2⁻⁵³ ≤ 7.8e-16 from 1/q, a plain division's 1.1e-16 more) at P = 1 … 4 over
+    /// denominators spread across 1e-40 … 1e40.
+    fn batched_equals_plain<const P: usize>(rng: &mut Rng) {
+        for _ in 0..500 {
+            let mut q = [[0.0; LANES]; P];
+            for row in q.iter_mut() {
+                for v in row.iter_mut() {
+                    *v = 10f64.powf(80.0 * rng.next() - 40.0);
+                }
+            }
+            let mut inv = [[0.0; LANES]; P];
+            reciprocals::<P>(&q, &mut inv);
+            for k in 0..P {
+                for j in 0..LANES {
+                    let plain = 1.0 / q[k][j];
+                    assert!(((inv[k][j] - plain) / plain).abs() <= 1e-15);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_batched_divisions_equal_plain_ones() {
+        let mut rng = Rng(11);
+        batched_equals_plain::<1>(&mut rng);
+        batched_equals_plain::<2>(&mut rng);
+        batched_equals_plain::<3>(&mut rng);
+        batched_equals_plain::<4>(&mut rng);
+    }
+
+    /// A form of three pairs with given |λ|² and E² (A, B, d arbitrary).
+    fn form(s: [f64; 3], e2: [f64; 3]) -> PoleResidue {
+        let mut p = PoleResidue {
+            d: 0.25,
+            pairs: 3,
+            s: [0.0; MAX_N],
+            e2: [0.0; MAX_N],
+            a: [0.0; MAX_N],
+            be: [0.0; MAX_N],
+            ae: [0.0; MAX_N],
+            b: [0.0; MAX_N],
+            upper: [C64::new(0.0, 0.0); MAX_N],
+            vectors: [[C64::new(0.0, 0.0); MAX_N]; MAX_N],
+            singles: 0,
+            l_re: [0.0; 2 * MAX_N],
+            l_im: [0.0; 2 * MAX_N],
+            r_re: [0.0; 2 * MAX_N],
+            r_im: [0.0; 2 * MAX_N],
+        };
+        for k in 0..3 {
+            let (aa, bb, e) = (1.0 + k as f64, 0.5 - k as f64, e2[k].sqrt());
+            p.s[k] = s[k];
+            p.e2[k] = e2[k];
+            p.a[k] = aa;
+            p.be[k] = bb * e;
+            p.ae[k] = aa * e;
+            p.b[k] = bb;
+        }
+        p
+    }
+
+    /// The batched kernel against the plain one on a rig-like form (poles at 3, 10 and
+    /// 40 Hz, ζ = 2 %, 5 %, 1 %) over 0 … 100 Hz: to 1e-14 of the largest |H| (each term's
+    /// reciprocal within 1e-15 relative, three terms); and the guard: an undamped pair (its
+    /// denominator's minimum is 0) or an extreme scale (|λ|² = 1e200: q ~ 1e400 would
+    /// overflow the product) is not batched, and then the kernel is the plain one, bit for bit.
+    #[test]
+    fn the_batched_kernel_equals_the_plain_one_and_its_guard_refuses_extremes() {
+        let pole = |f: f64, z: f64| {
+            let w = std::f64::consts::TAU * f;
+            (w * w, 4.0 * z * z * w * w)
+        };
+        let (p1, p2, p3) = (pole(3.0, 0.02), pole(10.0, 0.05), pole(40.0, 0.01));
+        let pr = form([p1.0, p2.0, p3.0], [p1.1, p2.1, p3.1]);
+        let omega: Vec<f64> = (0..=501)
+            .map(|i| std::f64::consts::TAU * 100.0 * i as f64 / 501.0)
+            .collect();
+        assert!(pr.batchable(&omega));
+        let mut fast = vec![C64::new(0.0, 0.0); omega.len()];
+        let mut plain = fast.clone();
+        assert!(blocks::<3, true>(&pr, &omega, &mut fast));
+        assert!(blocks::<3, false>(&pr, &omega, &mut plain));
+        let diff: Vec<C64> = fast.iter().zip(&plain).map(|(a, b)| a - b).collect();
+        assert!(max_abs(&diff) <= 1e-14 * max_abs(&plain));
+        assert!(fast != plain, "the batched path ran (its roundings differ)");
+        // The dispatch takes the batched path here.
+        let mut h = Vec::new();
+        pr.eval_into(&omega, &mut h).unwrap();
+        assert_eq!(h, fast);
+
+        for pr in [
+            form([p1.0, p2.0, p3.0], [p1.1, 0.0, p3.1]),
+            form([p1.0, 1e200, p3.0], [p1.1, 1e190, p3.1]),
+        ] {
+            assert!(!pr.batchable(&omega));
+            let mut plain = vec![C64::new(0.0, 0.0); omega.len()];
+            let finite = blocks::<3, false>(&pr, &omega, &mut plain);
+            let mut h = Vec::new();
+            assert_eq!(pr.eval_into(&omega, &mut h).is_ok(), finite);
+            if finite {
+                assert_eq!(h, plain);
+            }
         }
     }
 }
