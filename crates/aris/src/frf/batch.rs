@@ -45,8 +45,9 @@
 //! [`PoleResidue::near`] (the path of [`crate::study::band_responses`]) starts each design's
 //! poles from the nominal design's upper poles and null vectors instead of the eigensolver:
 //! per pole one step by the root of the design's Rayleigh functional `φᵀZ(μ)φ = 0` at the
-//! nominal φ (no factorization), then inverse iteration `φ ← Z(λ)⁻¹Z'(λ)φ` (the same LU)
-//! with the functional's root nearest λ, cubic, at most [`NEWTON_STEPS`] steps (2–3 at ±5 %
+//! nominal φ (no factorization), then inverse iteration `φ ← Z(λ)⁻¹Z'(λ)φ` (a
+//! partial-pivot solve, the complete-pivot LU where it refuses) with the functional's root
+//! nearest λ, cubic, at most [`NEWTON_STEPS`] steps (2–3 at ±5 %
 //! tolerances); a pole is accepted when its component-wise backward error
 //! `max_i |Z(λ)φ|_i / (|λ|²|M||φ| + |λ||C||φ| + |K||φ|)_i` is at most [`BACKWARD_TOLERANCE`]
 //! and it lies in the upper half-plane, the design when its N poles are distinct (N distinct
@@ -435,8 +436,9 @@ fn solve_partial<const N: usize>(mut a: [[C64; N]; N], b: [C64; N]) -> Option<[C
             y[i] -= l * y[k];
         }
     }
-    // Squared moduli: the growth limit squared. `!(≤)` refuses a NaN.
-    if !(umax <= GROWTH_LIMIT * GROWTH_LIMIT * amax) {
+    // Squared moduli: the growth limit squared (a NaN entry is refused by the pivots' and
+    // x's finiteness tests).
+    if umax.is_nan() || umax > GROWTH_LIMIT * GROWTH_LIMIT * amax {
         return None;
     }
     for i in (0..N).rev() {
@@ -1029,7 +1031,7 @@ impl PoleResidue {
             let q_hi = (s + u_max) * (s + u_max) + e2 * u_max;
             lo *= q_lo;
             hi *= q_hi;
-            let inside = |v: f64| v >= MARGIN * BATCH_LO && v <= BATCH_HI / MARGIN;
+            let inside = |v: f64| (MARGIN * BATCH_LO..=BATCH_HI / MARGIN).contains(&v);
             if !(inside(q_lo) && inside(q_hi) && inside(lo) && inside(hi)) {
                 return false;
             }
