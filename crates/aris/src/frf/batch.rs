@@ -1114,8 +1114,16 @@ fn blocks<const P: usize, const BATCH: bool>(
         for j in 0..LANES {
             bad[j] += zero_if_finite(re[j]) + zero_if_finite(im[j]);
         }
-        for (j, hj) in hc.iter_mut().enumerate() {
-            *hj = C64::new(re[j], im[j]);
+        // A whole block as a fixed-size array (the interleaving vectorised, no bounds
+        // checks), the tail value by value.
+        if let Ok(hc) = <&mut [C64; LANES]>::try_from(&mut *hc) {
+            for j in 0..LANES {
+                hc[j] = C64::new(re[j], im[j]);
+            }
+        } else {
+            for (j, hj) in hc.iter_mut().enumerate() {
+                *hj = C64::new(re[j], im[j]);
+            }
         }
     }
     bad.iter().all(|&b| b == 0.0)
