@@ -719,24 +719,47 @@ impl StateSpace {
 ///
 /// Bounded: at most 100 sweeps, the factor of each step computed in closed form (no inner
 /// loop), and a matrix with a non-finite entry is returned unscaled (callers reject it).
+///
+/// The balanced matrix is never formed: its entries are `|a_ji|·d_i/d_j`, and since every
+/// `d` is a power of two these products are exact, so the off-diagonal column and row sums
+/// are computed from `|A|` and `|Aᵀ|` (both contiguous, one pass each per coordinate)
+/// term by term equal to those of the scaled copy the textbook loop updates — the same
+/// sums in the same order, the same `d` (whenever no scaled entry leaves the normal range;
+/// [`balance_reference`] in the tests is that loop). O(n²) per sweep with contiguous reads
+/// (the row sums of a column-major copy were strided: one cache miss per entry at n = 2000).
 pub(crate) fn balance(a: &DMatrix<f64>) -> Vec<f64> {
     let n = a.nrows();
     let mut d = vec![1.0; n];
     if a.iter().any(|x| !x.is_finite()) {
         return d;
     }
-    let mut m = a.clone();
+    // |A| by columns (column i: |a_ji|, j = 0..n) and |A|ᵀ by columns (column i: |a_ij|).
+    let abs: Vec<f64> = a.iter().map(|x| x.abs()).collect();
+    let mut abs_t = vec![0.0; n * n];
+    for j in 0..n {
+        for i in 0..n {
+            abs_t[i * n + j] = abs[j * n + i];
+        }
+    }
+    let mut dinv = vec![1.0; n];
+    // Σ_{j≠i} v_j·w_j in the order j = 0..n, each term exact (w_j a power of two).
+    let off_diag_sum = |v: &[f64], w: &[f64], i: usize| {
+        let mut s = 0.0;
+        for (x, y) in v[..i].iter().zip(&w[..i]) {
+            s += x * y;
+        }
+        for (x, y) in v[i + 1..].iter().zip(&w[i + 1..]) {
+            s += x * y;
+        }
+        s
+    };
     for _ in 0..100 {
         let mut converged = true;
         for i in 0..n {
-            let mut c = 0.0;
-            let mut r = 0.0;
-            for j in 0..n {
-                if j != i {
-                    c += m[(j, i)].abs();
-                    r += m[(i, j)].abs();
-                }
-            }
+            // Column i of D⁻¹AD: |a_ji|·d_i/d_j; row i: |a_ij|·d_j/d_i. Scaling a sum by a
+            // power of two is exact, so d_i is taken out of the sum.
+            let c = d[i] * off_diag_sum(&abs[i * n..(i + 1) * n], &dinv, i);
+            let r = dinv[i] * off_diag_sum(&abs_t[i * n..(i + 1) * n], &d, i);
             if c == 0.0 || r == 0.0 || !(c + r).is_finite() {
                 continue;
             }
@@ -752,10 +775,7 @@ pub(crate) fn balance(a: &DMatrix<f64>) -> Vec<f64> {
                 }
                 converged = false;
                 d[i] = nd;
-                for j in 0..n {
-                    m[(i, j)] /= f;
-                    m[(j, i)] *= f;
-                }
+                dinv[i] = 1.0 / nd;
             }
         }
         if converged {
@@ -763,4 +783,115 @@ pub(crate) fn balance(a: &DMatrix<f64>) -> Vec<f64> {
         }
     }
     d
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The textbook loop [`balance`] replaced: updates a scaled copy of A in place and sums
+    /// its rows (strided) and columns. The reference `balance` must reproduce bit for bit.
+    fn balance_reference(a: &DMatrix<f64>) -> Vec<f64> {
+        let n = a.nrows();
+        let mut d = vec![1.0; n];
+        if a.iter().any(|x| !x.is_finite()) {
+            return d;
+        }
+        let mut m = a.clone();
+        for _ in 0..100 {
+            let mut converged = true;
+            for i in 0..n {
+                let mut c = 0.0;
+                let mut r = 0.0;
+                for j in 0..n {
+                    if j != i {
+                        c += m[(j, i)].abs();
+                        r += m[(i, j)].abs();
+                    }
+                }
+                if c == 0.0 || r == 0.0 || !(c + r).is_finite() {
+                    continue;
+                }
+                let k = (0.5 * (r / c).log2()).round().clamp(-60.0, 60.0);
+                let f = k.exp2();
+                if (c * f + r / f) < 0.95 * (c + r) {
+                    let nd = d[i] * f;
+                    if !(nd.is_normal() && (1e-150..1e150).contains(&nd)) {
+                        continue;
+                    }
+                    converged = false;
+                    d[i] = nd;
+                    for j in 0..n {
+                        m[(i, j)] /= f;
+                        m[(j, i)] *= f;
+                    }
+                }
+            }
+            if converged {
+                break;
+            }
+        }
+        d
+    }
+
+    /// SplitMix64 in [0, 1).
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// [`balance`] against [`balance_reference`]: identical scales (bit for bit) on dense
+    /// matrices whose entries span 1e±12, on sparse ones (zero rows and columns, which are
+    /// skipped), and on first-order matrices `[0 I; −M⁻¹K −M⁻¹C]` of stiff chains — the
+    /// shape the modes balance.
+    #[test]
+    fn balance_equals_the_textbook_loop() {
+        let mut st = 7u64;
+        for case in 0..40 {
+            let n = 1 + (case * 7) % 37;
+            let sparse = case % 3 == 1;
+            let mut a = DMatrix::from_fn(n, n, |_, _| {
+                let mag = 10f64.powf(24.0 * uniform(&mut st) - 12.0);
+                let sign = if uniform(&mut st) < 0.5 { -1.0 } else { 1.0 };
+                if sparse && uniform(&mut st) < 0.7 {
+                    0.0
+                } else {
+                    sign * mag
+                }
+            });
+            if case % 3 == 2 {
+                // Companion of a chain: masses 1e-3..1e3 kg, stiffnesses 1e2..1e10 N/m.
+                let nm = n.div_ceil(2).max(1);
+                let m: Vec<f64> = (0..nm)
+                    .map(|_| 10f64.powf(6.0 * uniform(&mut st) - 3.0))
+                    .collect();
+                let k: Vec<f64> = (0..nm)
+                    .map(|_| 10f64.powf(8.0 * uniform(&mut st) + 2.0))
+                    .collect();
+                a = DMatrix::zeros(2 * nm, 2 * nm);
+                for i in 0..nm {
+                    a[(i, nm + i)] = 1.0;
+                    let kl = k[i];
+                    let kr = if i + 1 < nm { k[i + 1] } else { 0.0 };
+                    a[(nm + i, i)] = -(kl + kr) / m[i];
+                    if i > 0 {
+                        a[(nm + i, i - 1)] = kl / m[i];
+                    }
+                    if i + 1 < nm {
+                        a[(nm + i, i + 1)] = kr / m[i];
+                    }
+                    a[(nm + i, nm + i)] = -1e-3 * (kl + kr) / m[i];
+                }
+            }
+            let (got, want) = (balance(&a), balance_reference(&a));
+            assert_eq!(got, want, "case {case} (n = {})", a.nrows());
+        }
+        // A non-finite entry: unscaled, as before.
+        let mut a = DMatrix::from_element(3, 3, 1.0);
+        a[(1, 2)] = f64::NAN;
+        assert_eq!(balance(&a), vec![1.0; 3]);
+    }
 }
