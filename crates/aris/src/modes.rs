@@ -12,7 +12,8 @@
 //! rigid-body motion: they are not listed as modes; instead the rigid-body modes are reported
 //! as the null space of the stiffness matrix on the constraint-reduced coordinates (a free
 //! body's translation has no frequency, only a shape). Eigenvectors come from faer's
-//! non-symmetric eigensolver (`Mat::eigen`), applied to the balanced, condensed A, so the
+//! non-symmetric eigensolver (`linalg::evd::evd_real`, as `Mat::eigen`), applied to the balanced,
+//! condensed A, so the
 //! banded-pencil QZ pitfall recorded in `shared/ECOSYSTEM.md` does not arise.
 
 use nalgebra::{DMatrix, DVector};
@@ -132,7 +133,7 @@ pub fn modes_with(model: &LinearModel, options: &ModesOptions) -> Result<Modes> 
             };
             Ok((rigid, damped_rigid))
         },
-        || eigenproblem(ss, options, n),
+        || eigenproblem(ss, options),
     );
     let (rigid, damped_rigid) = aside?;
     let (lams, shapes, method) = solved?;
@@ -197,11 +198,7 @@ pub fn modes_with(model: &LinearModel, options: &ModesOptions) -> Result<Modes> 
 }
 
 /// The roots (and, if asked, their eigenvectors) by the path `options` choose.
-fn eigenproblem(
-    ss: &StateSpace,
-    options: &ModesOptions,
-    n: usize,
-) -> Result<(Vec<C64>, Shapes, ModesPath)> {
+fn eigenproblem(ss: &StateSpace, options: &ModesOptions) -> Result<(Vec<C64>, Shapes, ModesPath)> {
     let symmetric = match (options.method, &ss.second_order) {
         (ModesMethod::General, _) => None,
         // Auto on a model whose damping is grossly non-proportional: straight to the general
@@ -227,24 +224,125 @@ fn eigenproblem(
             (lams, shapes, ModesPath::Symmetric)
         }
         None => {
-            let a = crate::psd::to_faer(&ss.a);
-            if options.vectors {
-                let evd = a.eigen().map_err(|e| Error::Eigen {
-                    what: format!("damped modes of a {n}-state system: {e:?}"),
-                })?;
-                let s = evd.S();
-                let lams: Vec<C64> = (0..n).map(|i| C64::new(s[i].re, s[i].im)).collect();
-                (lams, Shapes::General(evd), ModesPath::General)
-            } else {
-                let lams = a.eigenvalues().map_err(|e| Error::Eigen {
-                    what: format!("damped modes of a {n}-state system: {e:?}"),
-                })?;
-                let lams = lams.iter().map(|z| C64::new(z.re, z.im)).collect();
-                (lams, Shapes::None, ModesPath::General)
-            }
+            let (lams, u) = general_eigen(&ss.a, options.vectors)?;
+            let shapes = match u {
+                Some(u) => Shapes::General(u),
+                None => Shapes::None,
+            };
+            (lams, shapes, ModesPath::General)
         }
     };
     Ok((lams, shapes, method))
+}
+
+/// The roots of the balanced first-order matrix A by faer's real eigensolver
+/// (`linalg::evd::evd_real`: Hessenberg reduction, multishift QR with aggressive early
+/// deflation, back-substitution on the quasi-triangular Schur form — the same call, with
+/// the same default parameters, that `Mat::eigen` makes), and if asked its right
+/// eigenvectors in faer's real packed form ([`RealVectors`]).
+///
+/// `Mat::eigen` would then copy every vector into a complex `nx × nx` matrix (both members
+/// of each conjugate pair, 4·nx² numbers; 64 MB at nx = 2000) of which the modes read only
+/// the upper half-plane's columns: the packed form is kept instead and read directly.
+/// The eigenvalues are those `Mat::eigen` returns, bit for bit (the same function, and the
+/// pairs unpacked by its rule: `s_re[j] ± i s_im[j]` for the pair starting at `j`).
+fn general_eigen(a: &DMatrix<f64>, vectors: bool) -> Result<(Vec<C64>, Option<RealVectors>)> {
+    use faer::linalg::evd::{evd_real, evd_scratch, ComputeEigenvectors};
+    let n = a.nrows();
+    let err = |e: faer::linalg::evd::EvdError| Error::Eigen {
+        what: format!("damped modes of a {n}-state system: {e:?}"),
+    };
+    let af = crate::psd::to_faer(a);
+    let par = faer::get_global_parallelism();
+    let want = if vectors {
+        ComputeEigenvectors::Yes
+    } else {
+        ComputeEigenvectors::No
+    };
+    let mut s_re = faer::diag::Diag::<f64>::zeros(n);
+    let mut s_im = faer::diag::Diag::<f64>::zeros(n);
+    let mut u = vectors.then(|| faer::Mat::<f64>::zeros(n, n));
+    let mut buf = faer::dyn_stack::MemBuffer::new(evd_scratch::<f64>(
+        n,
+        ComputeEigenvectors::No,
+        want,
+        par,
+        Default::default(),
+    ));
+    evd_real(
+        af.as_ref(),
+        s_re.as_mut(),
+        s_im.as_mut(),
+        None,
+        u.as_mut().map(|u| u.as_mut()),
+        par,
+        faer::dyn_stack::MemStack::new(&mut buf),
+        Default::default(),
+    )
+    .map_err(err)?;
+    // Unpack as faer's `real_to_cplx`: a zero imaginary part is a real root; otherwise the
+    // pair (j, j + 1) is s_re[j] ± i s_im[j], eigenvectors U[:, j] ± i U[:, j + 1].
+    let (s_re, s_im) = (s_re.column_vector(), s_im.column_vector());
+    let mut lams = Vec::with_capacity(n);
+    let mut cols = Vec::with_capacity(n);
+    let mut j = 0;
+    while j < n {
+        if s_im[j] == 0.0 {
+            lams.push(C64::new(s_re[j], 0.0));
+            cols.push(Packed::Real(j));
+            j += 1;
+        } else if j + 1 == n {
+            // A complex root without its conjugate: not a real matrix's spectrum.
+            return Err(Error::Eigen {
+                what: format!(
+                    "damped modes of a {n}-state system: the eigensolver returned an unpaired \
+                     complex root ({}{:+}i)",
+                    s_re[j], s_im[j]
+                ),
+            });
+        } else {
+            lams.push(C64::new(s_re[j], s_im[j]));
+            lams.push(C64::new(s_re[j], -s_im[j]));
+            cols.push(Packed::Pair(j, 1.0));
+            cols.push(Packed::Pair(j, -1.0));
+            j += 2;
+        }
+    }
+    Ok((lams, u.map(|u| RealVectors { u, cols })))
+}
+
+/// Where root j's eigenvector lies in faer's packed real eigenvector matrix.
+#[derive(Debug, Clone, Copy)]
+enum Packed {
+    /// A real root: the real column.
+    Real(usize),
+    /// A member of a conjugate pair: `U[:, c] + sign·i·U[:, c + 1]`.
+    Pair(usize, f64),
+}
+
+/// Right eigenvectors of A in faer's real packed form, and per root where its vector lies.
+struct RealVectors {
+    u: faer::Mat<f64>,
+    cols: Vec<Packed>,
+}
+
+impl RealVectors {
+    /// Real and imaginary parts of root `j`'s eigenvector at row `i`.
+    fn at(&self, i: usize, j: usize) -> (f64, f64) {
+        match self.cols[j] {
+            Packed::Real(c) => (self.u[(i, c)], 0.0),
+            Packed::Pair(c, sign) => (self.u[(i, c)], sign * self.u[(i, c + 1)]),
+        }
+    }
+
+    /// Columns `(re, im)` of root `j`'s eigenvector (im `None` for a real root).
+    fn columns(&self, j: usize) -> (&[f64], Option<(&[f64], f64)>) {
+        let col = |c: usize| self.u.col(c).try_as_col_major().expect("owned").as_slice();
+        match self.cols[j] {
+            Packed::Real(c) => (col(c), None),
+            Packed::Pair(c, sign) => (col(c), Some((col(c + 1), sign))),
+        }
+    }
 }
 
 /// Largest relative asymmetry of `C M⁻¹ K` taken as "maybe proportional" (see
@@ -312,8 +410,8 @@ fn not_proportional() -> Error {
 enum Shapes {
     /// None asked for.
     None,
-    /// The general path's eigenvectors of A (state coordinates, balanced).
-    General(faer::linalg::solvers::Eigen<f64>),
+    /// The general path's eigenvectors of A (state coordinates, balanced), packed.
+    General(RealVectors),
     /// The symmetric path: per root, its real shape on the massive directions w
     /// (nm × 2nm, column j for root j; both roots of a mode share it).
     Symmetric(DMatrix<f64>),
@@ -325,15 +423,53 @@ impl Shapes {
         let nz = ss.z_of_x.nrows();
         match self {
             Shapes::None => None,
-            Shapes::General(evd) => {
-                let u = evd.U();
-                let nx = u.nrows();
-                let re = DMatrix::from_fn(nx, cols.len(), |i, j| u[(i, cols[j])].re);
-                let im = DMatrix::from_fn(nx, cols.len(), |i, j| u[(i, cols[j])].im);
-                let (zr, zi) = (z_times(&ss.z_of_x, &re), z_times(&ss.z_of_x, &im));
+            Shapes::General(v) => {
+                let nx = v.u.nrows();
+                let z = &ss.z_of_x;
+                let nnz = z.iter().filter(|x| **x != 0.0).count();
+                if nnz * 8 > z.len() {
+                    // Dense Z: a blocked product on the selected columns, as `z_times`.
+                    let re = DMatrix::from_fn(nx, cols.len(), |i, j| v.at(i, cols[j]).0);
+                    let im = DMatrix::from_fn(nx, cols.len(), |i, j| v.at(i, cols[j]).1);
+                    let (zr, zi) = (z_times(z, &re), z_times(z, &im));
+                    return Some(
+                        (0..cols.len())
+                            .map(|j| (0..nz).map(|i| C64::new(zr[(i, j)], zi[(i, j)])).collect())
+                            .collect(),
+                    );
+                }
+                // Sparse Z (a scaled selection: no massless coordinates or rigid links): its
+                // nonzeros in column order, and per root one pass over them reading the
+                // packed columns directly — the sums of `z_times`'s sparse loop, term by term
+                // in the same order, without forming the selected columns.
+                let mut nzs: Vec<(usize, usize, f64)> = Vec::with_capacity(nnz);
+                for k in 0..z.ncols() {
+                    for i in 0..z.nrows() {
+                        let x = z[(i, k)];
+                        if x != 0.0 {
+                            nzs.push((i, k, x));
+                        }
+                    }
+                }
                 Some(
-                    (0..cols.len())
-                        .map(|j| (0..nz).map(|i| C64::new(zr[(i, j)], zi[(i, j)])).collect())
+                    cols.iter()
+                        .map(|&c| {
+                            let mut out = vec![C64::new(0.0, 0.0); nz];
+                            match v.columns(c) {
+                                (re, None) => {
+                                    for &(i, k, x) in &nzs {
+                                        out[i].re += x * re[k];
+                                    }
+                                }
+                                (re, Some((im, sign))) => {
+                                    for &(i, k, x) in &nzs {
+                                        out[i].re += x * re[k];
+                                        out[i].im += x * (sign * im[k]);
+                                    }
+                                }
+                            }
+                            out
+                        })
                         .collect(),
                 )
             }
@@ -597,6 +733,75 @@ mod tests {
             c,
             k,
             z_of_w: DMatrix::identity(2, 2),
+        }
+    }
+
+    /// `general_eigen` against the previous path, faer's `Mat::eigen` on the same matrix:
+    /// the same eigenvalues bit for bit and every root's eigenvector equal to the column
+    /// `Mat::eigen` returns (the same function underneath: exact equality expected, not a
+    /// tolerance), and the eigen-residual `‖A v − λ v‖ ≤ 1e3·nx·ε·‖A‖_F‖v‖` (a generous
+    /// multiple of a backward-stable eigensolver's error). Companion matrices of damped
+    /// chains (complex pairs), one with an overdamped coordinate (real roots).
+    #[test]
+    fn packed_eigenvectors_equal_mat_eigen() {
+        for (nm, cscale) in [(1, 1.0), (5, 0.3), (12, 1.0), (9, 400.0)] {
+            let mut a = DMatrix::zeros(2 * nm, 2 * nm);
+            for i in 0..nm {
+                let (m, k) = (1.0 + 0.37 * i as f64, 1e4 * (1.0 + 0.11 * (i * i) as f64));
+                a[(i, nm + i)] = 1.0;
+                a[(nm + i, i)] = -2.0 * k / m;
+                if i > 0 {
+                    a[(nm + i, i - 1)] = k / m;
+                }
+                if i + 1 < nm {
+                    a[(nm + i, i + 1)] = k / m;
+                }
+                let c = if i == nm / 2 { cscale * 40.0 } else { 0.5 };
+                a[(nm + i, nm + i)] = -c / m;
+            }
+            let (lams, v) = general_eigen(&a, true).unwrap();
+            let v = v.unwrap();
+            let reference = crate::psd::to_faer(&a).eigen().unwrap();
+            let (s, u) = (reference.S(), reference.U());
+            let nx = 2 * nm;
+            assert_eq!(lams.len(), nx);
+            let norm_a = a.norm();
+            for j in 0..nx {
+                assert_eq!((lams[j].re, lams[j].im), (s[j].re, s[j].im), "root {j}");
+                let mut vnorm = 0.0;
+                for i in 0..nx {
+                    let (re, im) = v.at(i, j);
+                    assert_eq!(
+                        (re, im),
+                        (u[(i, j)].re, u[(i, j)].im),
+                        "vector {j}, row {i}"
+                    );
+                    vnorm += re * re + im * im;
+                }
+                let mut res = 0.0;
+                for i in 0..nx {
+                    let mut acc = C64::new(0.0, 0.0);
+                    for k in 0..nx {
+                        let (re, im) = v.at(k, j);
+                        acc += a[(i, k)] * C64::new(re, im);
+                    }
+                    let (re, im) = v.at(i, j);
+                    res += (acc - lams[j] * C64::new(re, im)).norm_sqr();
+                }
+                let tol = 1e3 * nx as f64 * f64::EPSILON * norm_a * vnorm.sqrt();
+                assert!(res.sqrt() <= tol, "residual {:.2e} > {tol:.2e}", res.sqrt());
+            }
+            // Eigenvalues only: the same roots.
+            let (only, none) = general_eigen(&a, false).unwrap();
+            assert!(none.is_none());
+            let mut x: Vec<_> = only.iter().map(|z| (z.re, z.im)).collect();
+            let mut y: Vec<_> = lams.iter().map(|z| (z.re, z.im)).collect();
+            x.sort_by(|p, q| p.partial_cmp(q).unwrap());
+            y.sort_by(|p, q| p.partial_cmp(q).unwrap());
+            for (p, q) in x.iter().zip(&y) {
+                let scale = (q.0 * q.0 + q.1 * q.1).sqrt().max(1.0);
+                assert!((p.0 - q.0).abs() + (p.1 - q.1).abs() <= 1e-10 * scale);
+            }
         }
     }
 
