@@ -273,7 +273,7 @@ impl StateSpace {
         }
         let max_diag = |m: &DMatrix<f64>| (0..m.nrows()).map(|i| m[(i, i)]).fold(0.0, f64::max);
         // Massive directions: pivot coordinates of M; massless: M's null space N0.
-        let ms = psd_split(&r.m_pattern);
+        let ms = split_mass_pattern(&r.m_pattern);
         if ms.pivots.is_empty() {
             return Err(Error::NoInertia);
         }
@@ -714,6 +714,66 @@ impl StateSpace {
     }
 }
 
+/// [`psd_split`] of the mass pattern, in O(n²) when it is diagonal (lumped masses: the
+/// usual case), else `psd_split` itself (O(n³), 5 % of a 1000-coordinate modes run).
+///
+/// On a diagonal pattern `psd_split`'s pivoted Cholesky does no arithmetic that matters:
+/// every Schur update subtracts `0·0`, so the pivots are its diagonal pivoting on the scaled
+/// diagonal `P_ii·s_i·s_i` (s_i = 1/√P_ii, ≈ 1, far above its stopping threshold) over the
+/// live coordinates (`P_ii > ABS_REL·max(1, max P_jj)`), largest first, first index on
+/// ties, with its row swaps; the null space is the dead coordinates' unit vectors in index
+/// order. This function replays exactly that (same comparisons, same swaps), so the split
+/// is identical (test: `mass_pattern_split_equals_psd_split`).
+fn split_mass_pattern(p: &DMatrix<f64>) -> crate::psd::PsdSplit {
+    let n = p.nrows();
+    let diagonal = (0..n).all(|j| (0..n).all(|i| i == j || p[(i, j)] == 0.0));
+    if !diagonal {
+        return psd_split(p);
+    }
+    let dmax = (0..n).map(|i| p[(i, i)]).fold(0.0_f64, f64::max);
+    let floor = crate::psd::ABS_REL * 1.0_f64.max(dmax);
+    let live: Vec<usize> = (0..n)
+        .filter(|&i| p[(i, i)].is_finite() && p[(i, i)] > floor)
+        .collect();
+    let mut diag: Vec<f64> = live
+        .iter()
+        .map(|&i| {
+            let s = 1.0 / p[(i, i)].sqrt();
+            p[(i, i)] * s * s
+        })
+        .collect();
+    let m = live.len();
+    let mut perm: Vec<usize> = (0..m).collect();
+    let mut rank = 0;
+    while rank < m {
+        let (mut best, mut bv) = (rank, f64::NEG_INFINITY);
+        for (k, &v) in diag.iter().enumerate().skip(rank) {
+            if v > bv {
+                (best, bv) = (k, v);
+            }
+        }
+        if bv.is_nan() || bv <= crate::psd::REL {
+            // Not reached for a finite positive diagonal (each scaled entry is 1 to a few
+            // ulps); the general routine decides such a pattern.
+            return psd_split(p);
+        }
+        diag.swap(rank, best);
+        perm.swap(rank, best);
+        rank += 1;
+    }
+    let pivots: Vec<usize> = perm.iter().map(|&k| live[k]).collect();
+    let mut is_live = vec![false; n];
+    for &i in &live {
+        is_live[i] = true;
+    }
+    let dead: Vec<usize> = (0..n).filter(|&i| !is_live[i]).collect();
+    let mut null = DMatrix::zeros(n, dead.len());
+    for (j, &i) in dead.iter().enumerate() {
+        null[(i, j)] = 1.0;
+    }
+    crate::psd::PsdSplit { pivots, null }
+}
+
 /// Diagonal balancing by powers of two (Parlett & Reinsch 1969, as in LAPACK's dgebal without
 /// permutation): returns `d` such that `D⁻¹ A D` has comparable row and column norms.
 ///
@@ -832,6 +892,39 @@ mod tests {
             }
         }
         d
+    }
+
+    /// [`split_mass_pattern`] against [`psd_split`]: the same pivots (in order) and null
+    /// space, bit for bit, on diagonal patterns with zero (massless), tiny (1e-20: dead
+    /// against the scale 1), repeated and spread entries, and on a non-diagonal one (which
+    /// it hands to `psd_split`).
+    #[test]
+    fn mass_pattern_split_equals_psd_split() {
+        let mut st = 11u64;
+        for case in 0..30 {
+            let n = 1 + (case * 5) % 23;
+            let mut p = DMatrix::from_fn(n, n, |i, j| {
+                if i != j {
+                    return 0.0;
+                }
+                match (uniform(&mut st) * 5.0) as usize {
+                    0 => 0.0,
+                    1 => 1e-20,
+                    2 => 1.0,
+                    3 => 3.0,
+                    _ => 10f64.powf(6.0 * uniform(&mut st) - 3.0),
+                }
+            });
+            if case % 10 == 9 && n > 1 {
+                p[(0, 1)] = 0.5;
+                p[(1, 0)] = 0.5;
+                p[(0, 0)] = 1.0;
+                p[(1, 1)] = 1.0;
+            }
+            let (got, want) = (split_mass_pattern(&p), psd_split(&p));
+            assert_eq!(got.pivots, want.pivots, "case {case}");
+            assert_eq!(got.null, want.null, "case {case}");
+        }
     }
 
     /// SplitMix64 in [0, 1).
