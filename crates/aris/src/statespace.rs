@@ -714,8 +714,9 @@ impl StateSpace {
     }
 }
 
-/// [`psd_split`] of the mass pattern, in O(n²) when it is diagonal (lumped masses: the
-/// usual case), else `psd_split` itself (O(n³), 5 % of a 1000-coordinate modes run).
+/// [`psd_split`] of the mass pattern, in O(n²) when it is diagonal (lumped masses on single
+/// coordinates), else `psd_split` itself (O(n³): 5 % of a 1000-coordinate modes run; the
+/// benchmark models, with masses on combinations, take that branch).
 ///
 /// On a diagonal pattern `psd_split`'s pivoted Cholesky does no arithmetic that matters:
 /// every Schur update subtracts `0·0`, so the pivots are its diagonal pivoting on the scaled
@@ -785,8 +786,9 @@ fn split_mass_pattern(p: &DMatrix<f64>) -> crate::psd::PsdSplit {
 /// are computed from `|A|` and `|Aᵀ|` (both contiguous, one pass each per coordinate)
 /// term by term equal to those of the scaled copy the textbook loop updates — the same
 /// sums in the same order, the same `d` (whenever no scaled entry leaves the normal range;
-/// [`balance_reference`] in the tests is that loop). O(n²) per sweep with contiguous reads
-/// (the row sums of a column-major copy were strided: one cache miss per entry at n = 2000).
+/// `balance_reference` in the tests is that loop). O(n²) per sweep with contiguous reads
+/// and no writes (its self time at n = 1000 fell by about a third; at n = 200, where the
+/// matrix fits in cache, the sequential sums are the cost either way).
 pub(crate) fn balance(a: &DMatrix<f64>) -> Vec<f64> {
     let n = a.nrows();
     let mut d = vec![1.0; n];
