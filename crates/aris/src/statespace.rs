@@ -273,7 +273,7 @@ impl StateSpace {
         }
         let max_diag = |m: &DMatrix<f64>| (0..m.nrows()).map(|i| m[(i, i)]).fold(0.0, f64::max);
         // Massive directions: pivot coordinates of M; massless: M's null space N0.
-        let ms = psd_split(&r.m_pattern);
+        let ms = split_mass_pattern(&r.m_pattern);
         if ms.pivots.is_empty() {
             return Err(Error::NoInertia);
         }
@@ -714,29 +714,167 @@ impl StateSpace {
     }
 }
 
+/// [`psd_split`] of the mass pattern, with its Schur update skipped on the columns where
+/// the pivot column is zero: `t −= cx·0` changes no entry (at most the sign of a zero, which
+/// no later comparison or nonzero result sees), so the pivots, their order and the null
+/// space are `psd_split`'s, while a sparse pattern (lumped masses, masses on a few
+/// coordinates each: the benchmark models) costs O(n²)-ish instead of the dense O(n³)
+/// (5 % of a 1000-coordinate modes run). A non-finite entry goes to `psd_split` itself.
+/// Otherwise the same code as `psd::psd_split_scaled` at scale 1 (test:
+/// `mass_pattern_split_equals_psd_split`).
+fn split_mass_pattern(p: &DMatrix<f64>) -> crate::psd::PsdSplit {
+    use crate::psd::{PsdSplit, ABS_REL, REL};
+    if p.iter().any(|x| !x.is_finite()) {
+        return psd_split(p);
+    }
+    let n = p.nrows();
+    let dmax = (0..n).map(|i| p[(i, i)]).fold(0.0_f64, f64::max);
+    // `psd_split`: the scale 1 of a unit-weight pattern.
+    let scale = 1.0_f64.max(dmax);
+    let floor = ABS_REL * scale;
+    let live: Vec<usize> = (0..n)
+        .filter(|&i| p[(i, i)].is_finite() && p[(i, i)] > floor)
+        .collect();
+    // Scaled copy on the live coordinates: P̂ = S P S, S = diag(1/√P_ii).
+    let s: Vec<f64> = live.iter().map(|&i| 1.0 / p[(i, i)].sqrt()).collect();
+    let m = live.len();
+    let mut a = DMatrix::from_fn(m, m, |i, j| p[(live[i], live[j])] * s[i] * s[j]);
+    // Diagonally pivoted Cholesky, in place; rows and columns are swapped physically (the
+    // same pivots and arithmetic as an index permutation, but the Schur update runs over
+    // contiguous columns). `perm[k]`: the live index now at position k.
+    let mut perm: Vec<usize> = (0..m).collect();
+    let mut rank = 0;
+    while rank < m {
+        let (mut best, mut bv) = (rank, f64::NEG_INFINITY);
+        for k in rank..m {
+            let v = a[(k, k)];
+            if v > bv {
+                (best, bv) = (k, v);
+            }
+        }
+        if bv.is_nan() || bv <= REL {
+            break;
+        }
+        if best != rank {
+            a.swap_rows(rank, best);
+            a.swap_columns(rank, best);
+            perm.swap(rank, best);
+        }
+        let d = bv.sqrt();
+        // Column of L: l_k = a[k, rank] / d for the remaining k; Schur update.
+        let col: Vec<f64> = (rank + 1..m).map(|k| a[(k, rank)] / d).collect();
+        a[(rank, rank)] = d;
+        for (x, k) in (rank + 1..m).enumerate() {
+            a[(k, rank)] = col[x];
+        }
+        for (y, l) in (rank + 1..m).enumerate() {
+            let cy = col[y];
+            if cy == 0.0 {
+                // `t −= cx·0`: no change to any nonzero entry (the only difference from
+                // `psd_split`, which makes a sparse pattern's split O(n²·nnz/n)).
+                continue;
+            }
+            let mut dst = a.column_mut(l);
+            let dst = &mut dst.as_mut_slice()[rank + 1..m];
+            for (t, &cx) in dst.iter_mut().zip(&col) {
+                *t -= cx * cy;
+            }
+        }
+        rank += 1;
+    }
+    let pivots: Vec<usize> = perm[..rank].iter().map(|&k| live[k]).collect();
+    // Null vectors: for each non-pivot live coordinate j, x_piv = −L₁⁻ᵀ l₂(j), x_j = 1, then
+    // unscaled by S; for each dead coordinate, its unit vector.
+    let mut cols: Vec<Vec<f64>> = Vec::new();
+    for pj in rank..m {
+        let kj = perm[pj];
+        // l₂(j): the row of L for j over the pivot columns.
+        let l2: Vec<f64> = (0..rank).map(|c| a[(pj, c)]).collect();
+        // Solve L₁ᵀ y = l₂ (L₁ lower triangular: L₁[r][c] = a[r, c] for r ≥ c).
+        let mut y = vec![0.0; rank];
+        for r in (0..rank).rev() {
+            let mut acc = l2[r];
+            for q in r + 1..rank {
+                acc -= a[(q, r)] * y[q];
+            }
+            y[r] = acc / a[(r, r)];
+        }
+        let mut v = vec![0.0; n];
+        for r in 0..rank {
+            let k = perm[r];
+            v[live[k]] = -y[r] * s[k];
+        }
+        v[live[kj]] = s[kj];
+        cols.push(v);
+    }
+    let mut is_live = vec![false; n];
+    for &i in &live {
+        is_live[i] = true;
+    }
+    for i in 0..n {
+        if !is_live[i] {
+            let mut v = vec![0.0; n];
+            v[i] = 1.0;
+            cols.push(v);
+        }
+    }
+    let mut null = DMatrix::zeros(n, cols.len());
+    for (j, c) in cols.iter().enumerate() {
+        let norm = c.iter().map(|x| x * x).sum::<f64>().sqrt();
+        for i in 0..n {
+            null[(i, j)] = c[i] / norm;
+        }
+    }
+    PsdSplit { pivots, null }
+}
+
 /// Diagonal balancing by powers of two (Parlett & Reinsch 1969, as in LAPACK's dgebal without
 /// permutation): returns `d` such that `D⁻¹ A D` has comparable row and column norms.
 ///
 /// Bounded: at most 100 sweeps, the factor of each step computed in closed form (no inner
 /// loop), and a matrix with a non-finite entry is returned unscaled (callers reject it).
+///
+/// The balanced matrix is never formed: its entries are `|a_ji|·d_i/d_j`, and since every
+/// `d` is a power of two these products are exact, so the off-diagonal column and row sums
+/// are computed from `|A|` and `|Aᵀ|` (both contiguous, one pass each per coordinate)
+/// term by term equal to those of the scaled copy the textbook loop updates — the same
+/// sums in the same order, the same `d` (whenever no scaled entry leaves the normal range;
+/// `balance_reference` in the tests is that loop). O(n²) per sweep with contiguous reads
+/// and no writes (its self time at n = 1000 fell by about a third; at n = 200, where the
+/// matrix fits in cache, the sequential sums are the cost either way).
 pub(crate) fn balance(a: &DMatrix<f64>) -> Vec<f64> {
     let n = a.nrows();
     let mut d = vec![1.0; n];
     if a.iter().any(|x| !x.is_finite()) {
         return d;
     }
-    let mut m = a.clone();
+    // |A| by columns (column i: |a_ji|, j = 0..n) and |A|ᵀ by columns (column i: |a_ij|).
+    let abs: Vec<f64> = a.iter().map(|x| x.abs()).collect();
+    let mut abs_t = vec![0.0; n * n];
+    for j in 0..n {
+        for i in 0..n {
+            abs_t[i * n + j] = abs[j * n + i];
+        }
+    }
+    let mut dinv = vec![1.0; n];
+    // Σ_{j≠i} v_j·w_j in the order j = 0..n, each term exact (w_j a power of two).
+    let off_diag_sum = |v: &[f64], w: &[f64], i: usize| {
+        let mut s = 0.0;
+        for (x, y) in v[..i].iter().zip(&w[..i]) {
+            s += x * y;
+        }
+        for (x, y) in v[i + 1..].iter().zip(&w[i + 1..]) {
+            s += x * y;
+        }
+        s
+    };
     for _ in 0..100 {
         let mut converged = true;
         for i in 0..n {
-            let mut c = 0.0;
-            let mut r = 0.0;
-            for j in 0..n {
-                if j != i {
-                    c += m[(j, i)].abs();
-                    r += m[(i, j)].abs();
-                }
-            }
+            // Column i of D⁻¹AD: |a_ji|·d_i/d_j; row i: |a_ij|·d_j/d_i. Scaling a sum by a
+            // power of two is exact, so d_i is taken out of the sum.
+            let c = d[i] * off_diag_sum(&abs[i * n..(i + 1) * n], &dinv, i);
+            let r = dinv[i] * off_diag_sum(&abs_t[i * n..(i + 1) * n], &d, i);
             if c == 0.0 || r == 0.0 || !(c + r).is_finite() {
                 continue;
             }
@@ -752,10 +890,7 @@ pub(crate) fn balance(a: &DMatrix<f64>) -> Vec<f64> {
                 }
                 converged = false;
                 d[i] = nd;
-                for j in 0..n {
-                    m[(i, j)] /= f;
-                    m[(j, i)] *= f;
-                }
+                dinv[i] = 1.0 / nd;
             }
         }
         if converged {
@@ -763,4 +898,163 @@ pub(crate) fn balance(a: &DMatrix<f64>) -> Vec<f64> {
         }
     }
     d
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The textbook loop [`balance`] replaced: updates a scaled copy of A in place and sums
+    /// its rows (strided) and columns. The reference `balance` must reproduce bit for bit.
+    fn balance_reference(a: &DMatrix<f64>) -> Vec<f64> {
+        let n = a.nrows();
+        let mut d = vec![1.0; n];
+        if a.iter().any(|x| !x.is_finite()) {
+            return d;
+        }
+        let mut m = a.clone();
+        for _ in 0..100 {
+            let mut converged = true;
+            for i in 0..n {
+                let mut c = 0.0;
+                let mut r = 0.0;
+                for j in 0..n {
+                    if j != i {
+                        c += m[(j, i)].abs();
+                        r += m[(i, j)].abs();
+                    }
+                }
+                if c == 0.0 || r == 0.0 || !(c + r).is_finite() {
+                    continue;
+                }
+                let k = (0.5 * (r / c).log2()).round().clamp(-60.0, 60.0);
+                let f = k.exp2();
+                if (c * f + r / f) < 0.95 * (c + r) {
+                    let nd = d[i] * f;
+                    if !(nd.is_normal() && (1e-150..1e150).contains(&nd)) {
+                        continue;
+                    }
+                    converged = false;
+                    d[i] = nd;
+                    for j in 0..n {
+                        m[(i, j)] /= f;
+                        m[(j, i)] *= f;
+                    }
+                }
+            }
+            if converged {
+                break;
+            }
+        }
+        d
+    }
+
+    /// [`split_mass_pattern`] against [`psd_split`]: the same pivots (in order) and null
+    /// space (`==` on every entry) on diagonal patterns with zero (massless), tiny (1e-20:
+    /// dead against the scale 1), repeated and spread entries, and on block-sparse and
+    /// dense-coupled ones (sums of unit-weight rows on 1–3 coordinates).
+    #[test]
+    fn mass_pattern_split_equals_psd_split() {
+        let mut st = 11u64;
+        for case in 0..30 {
+            let n = 1 + (case * 5) % 23;
+            let mut p = DMatrix::from_fn(n, n, |i, j| {
+                if i != j {
+                    return 0.0;
+                }
+                match (uniform(&mut st) * 5.0) as usize {
+                    0 => 0.0,
+                    1 => 1e-20,
+                    2 => 1.0,
+                    3 => 3.0,
+                    _ => 10f64.powf(6.0 * uniform(&mut st) - 3.0),
+                }
+            });
+            if case % 10 == 9 && n > 1 {
+                p[(0, 1)] = 0.5;
+                p[(1, 0)] = 0.5;
+                p[(0, 0)] = 1.0;
+                p[(1, 1)] = 1.0;
+            }
+            if case % 3 == 0 {
+                // Block-sparse: unit rows (a mass on a combination of 1–3 coordinates)
+                // summed as `Reduced::m_pattern` is, some rank-deficient.
+                for _ in 0..n {
+                    let i = (uniform(&mut st) * n as f64) as usize % n;
+                    let j = (i + 1 + (uniform(&mut st) * 3.0) as usize) % n;
+                    let (wi, wj) = (1.0, uniform(&mut st) - 0.5);
+                    p[(i, i)] += wi * wi;
+                    p[(j, j)] += wj * wj;
+                    if i != j {
+                        p[(i, j)] += wi * wj;
+                        p[(j, i)] += wi * wj;
+                    }
+                }
+            }
+            let (got, want) = (split_mass_pattern(&p), psd_split(&p));
+            assert_eq!(got.pivots, want.pivots, "case {case}");
+            assert_eq!(got.null, want.null, "case {case}");
+        }
+    }
+
+    /// SplitMix64 in [0, 1).
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// [`balance`] against [`balance_reference`]: identical scales (bit for bit) on dense
+    /// matrices whose entries span 1e±12, on sparse ones (zero rows and columns, which are
+    /// skipped), and on first-order matrices `[0 I; −M⁻¹K −M⁻¹C]` of stiff chains — the
+    /// shape the modes balance.
+    #[test]
+    fn balance_equals_the_textbook_loop() {
+        let mut st = 7u64;
+        for case in 0..40 {
+            let n = 1 + (case * 7) % 37;
+            let sparse = case % 3 == 1;
+            let mut a = DMatrix::from_fn(n, n, |_, _| {
+                let mag = 10f64.powf(24.0 * uniform(&mut st) - 12.0);
+                let sign = if uniform(&mut st) < 0.5 { -1.0 } else { 1.0 };
+                if sparse && uniform(&mut st) < 0.7 {
+                    0.0
+                } else {
+                    sign * mag
+                }
+            });
+            if case % 3 == 2 {
+                // Companion of a chain: masses 1e-3..1e3 kg, stiffnesses 1e2..1e10 N/m.
+                let nm = n.div_ceil(2).max(1);
+                let m: Vec<f64> = (0..nm)
+                    .map(|_| 10f64.powf(6.0 * uniform(&mut st) - 3.0))
+                    .collect();
+                let k: Vec<f64> = (0..nm)
+                    .map(|_| 10f64.powf(8.0 * uniform(&mut st) + 2.0))
+                    .collect();
+                a = DMatrix::zeros(2 * nm, 2 * nm);
+                for i in 0..nm {
+                    a[(i, nm + i)] = 1.0;
+                    let kl = k[i];
+                    let kr = if i + 1 < nm { k[i + 1] } else { 0.0 };
+                    a[(nm + i, i)] = -(kl + kr) / m[i];
+                    if i > 0 {
+                        a[(nm + i, i - 1)] = kl / m[i];
+                    }
+                    if i + 1 < nm {
+                        a[(nm + i, i + 1)] = kr / m[i];
+                    }
+                    a[(nm + i, nm + i)] = -1e-3 * (kl + kr) / m[i];
+                }
+            }
+            let (got, want) = (balance(&a), balance_reference(&a));
+            assert_eq!(got, want, "case {case} (n = {})", a.nrows());
+        }
+        // A non-finite entry: unscaled, as before.
+        let mut a = DMatrix::from_element(3, 3, 1.0);
+        a[(1, 2)] = f64::NAN;
+        assert_eq!(balance(&a), vec![1.0; 3]);
+    }
 }
