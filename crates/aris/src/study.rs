@@ -362,10 +362,9 @@ struct RigTemplate<'a> {
     output: &'a str,
     input: &'a str,
     /// The file's design's upper poles (one per conjugate pair) and their null vectors, the
-    /// starts of each
-    /// design's Newton poles ([`PoleResidue::near`]: the samples of a Monte Carlo are
-    /// tolerance perturbations of it); empty when it has a real pole or the kernel refuses
-    /// it (then every design takes the eigensolver's path).
+    /// starts of each design's Newton poles ([`PoleResidue::near`]: the samples of a Monte
+    /// Carlo are tolerance perturbations of it); empty when it has a real pole or the kernel
+    /// refuses it (then every design takes the eigensolver's path).
     start: Vec<C64>,
     vectors: Vec<[C64; crate::frf::batch::MAX_N]>,
 }
