@@ -56,6 +56,19 @@ pub(crate) fn psd_split(p: &DMatrix<f64>) -> PsdSplit {
 /// As [`psd_split`], deciding structural zeros against `scale` (the largest diagonal of the
 /// matrix the decision is about, when `p` is a projection of it).
 pub(crate) fn psd_split_scaled(p: &DMatrix<f64>, scale: Option<f64>) -> PsdSplit {
+    split(p, scale, true)
+}
+
+/// [`psd_split_scaled`] with every Schur update carried out, the textbook loop: the reference
+/// the zero-column skip is tested against (same pivots, same null space).
+#[cfg(test)]
+pub(crate) fn psd_split_every_update(p: &DMatrix<f64>, scale: Option<f64>) -> PsdSplit {
+    split(p, scale, false)
+}
+
+/// The diagonally pivoted Cholesky split behind [`psd_split_scaled`]; `skip_zeros` skips the
+/// update of a column whose pivot-column entry is zero (see the loop).
+fn split(p: &DMatrix<f64>, scale: Option<f64>, skip_zeros: bool) -> PsdSplit {
     let n = p.nrows();
     let dmax = (0..n).map(|i| p[(i, i)]).fold(0.0_f64, f64::max);
     let scale = scale.unwrap_or(dmax).max(dmax);
@@ -95,8 +108,15 @@ pub(crate) fn psd_split_scaled(p: &DMatrix<f64>, scale: Option<f64>) -> PsdSplit
         for (x, k) in (rank + 1..m).enumerate() {
             a[(k, rank)] = col[x];
         }
+        // A zero entry of the column changes nothing (`t −= cx·0` leaves every finite `t` as it
+        // is, up to the sign of a zero), so its column's update is skipped: a sparse pattern's
+        // split costs O(n²·nnz/n), not O(n³). Only with a finite column (∞·0 is NaN).
+        let skip = skip_zeros && col.iter().all(|x| x.is_finite());
         for (y, l) in (rank + 1..m).enumerate() {
             let cy = col[y];
+            if cy == 0.0 && skip {
+                continue;
+            }
             let mut dst = a.column_mut(l);
             let dst = &mut dst.as_mut_slice()[rank + 1..m];
             for (t, &cx) in dst.iter_mut().zip(&col) {

@@ -273,7 +273,7 @@ impl StateSpace {
         }
         let max_diag = |m: &DMatrix<f64>| (0..m.nrows()).map(|i| m[(i, i)]).fold(0.0, f64::max);
         // Massive directions: pivot coordinates of M; massless: M's null space N0.
-        let ms = split_mass_pattern(&r.m_pattern);
+        let ms = psd_split(&r.m_pattern);
         if ms.pivots.is_empty() {
             return Err(Error::NoInertia);
         }
@@ -714,120 +714,6 @@ impl StateSpace {
     }
 }
 
-/// [`psd_split`] of the mass pattern, with its Schur update skipped on the columns where
-/// the pivot column is zero: `t −= cx·0` changes no entry (at most the sign of a zero, which
-/// no later comparison or nonzero result sees), so the pivots, their order and the null
-/// space are `psd_split`'s, while a sparse pattern (lumped masses, masses on a few
-/// coordinates each: the benchmark models) costs O(n²)-ish instead of the dense O(n³)
-/// (5 % of a 1000-coordinate modes run). A non-finite entry goes to `psd_split` itself.
-/// Otherwise the same code as `psd::psd_split_scaled` at scale 1 (test:
-/// `mass_pattern_split_equals_psd_split`).
-fn split_mass_pattern(p: &DMatrix<f64>) -> crate::psd::PsdSplit {
-    use crate::psd::{PsdSplit, ABS_REL, REL};
-    if p.iter().any(|x| !x.is_finite()) {
-        return psd_split(p);
-    }
-    let n = p.nrows();
-    let dmax = (0..n).map(|i| p[(i, i)]).fold(0.0_f64, f64::max);
-    // `psd_split`: the scale 1 of a unit-weight pattern.
-    let scale = 1.0_f64.max(dmax);
-    let floor = ABS_REL * scale;
-    let live: Vec<usize> = (0..n)
-        .filter(|&i| p[(i, i)].is_finite() && p[(i, i)] > floor)
-        .collect();
-    // Scaled copy on the live coordinates: P̂ = S P S, S = diag(1/√P_ii).
-    let s: Vec<f64> = live.iter().map(|&i| 1.0 / p[(i, i)].sqrt()).collect();
-    let m = live.len();
-    let mut a = DMatrix::from_fn(m, m, |i, j| p[(live[i], live[j])] * s[i] * s[j]);
-    // Diagonally pivoted Cholesky, in place; rows and columns are swapped physically (the
-    // same pivots and arithmetic as an index permutation, but the Schur update runs over
-    // contiguous columns). `perm[k]`: the live index now at position k.
-    let mut perm: Vec<usize> = (0..m).collect();
-    let mut rank = 0;
-    while rank < m {
-        let (mut best, mut bv) = (rank, f64::NEG_INFINITY);
-        for k in rank..m {
-            let v = a[(k, k)];
-            if v > bv {
-                (best, bv) = (k, v);
-            }
-        }
-        if bv.is_nan() || bv <= REL {
-            break;
-        }
-        if best != rank {
-            a.swap_rows(rank, best);
-            a.swap_columns(rank, best);
-            perm.swap(rank, best);
-        }
-        let d = bv.sqrt();
-        // Column of L: l_k = a[k, rank] / d for the remaining k; Schur update.
-        let col: Vec<f64> = (rank + 1..m).map(|k| a[(k, rank)] / d).collect();
-        a[(rank, rank)] = d;
-        for (x, k) in (rank + 1..m).enumerate() {
-            a[(k, rank)] = col[x];
-        }
-        for (y, l) in (rank + 1..m).enumerate() {
-            let cy = col[y];
-            if cy == 0.0 {
-                // `t −= cx·0`: no change to any nonzero entry (the only difference from
-                // `psd_split`, which makes a sparse pattern's split O(n²·nnz/n)).
-                continue;
-            }
-            let mut dst = a.column_mut(l);
-            let dst = &mut dst.as_mut_slice()[rank + 1..m];
-            for (t, &cx) in dst.iter_mut().zip(&col) {
-                *t -= cx * cy;
-            }
-        }
-        rank += 1;
-    }
-    let pivots: Vec<usize> = perm[..rank].iter().map(|&k| live[k]).collect();
-    // Null vectors: for each non-pivot live coordinate j, x_piv = −L₁⁻ᵀ l₂(j), x_j = 1, then
-    // unscaled by S; for each dead coordinate, its unit vector.
-    let mut cols: Vec<Vec<f64>> = Vec::new();
-    for pj in rank..m {
-        let kj = perm[pj];
-        // l₂(j): the row of L for j over the pivot columns.
-        let l2: Vec<f64> = (0..rank).map(|c| a[(pj, c)]).collect();
-        // Solve L₁ᵀ y = l₂ (L₁ lower triangular: L₁[r][c] = a[r, c] for r ≥ c).
-        let mut y = vec![0.0; rank];
-        for r in (0..rank).rev() {
-            let mut acc = l2[r];
-            for q in r + 1..rank {
-                acc -= a[(q, r)] * y[q];
-            }
-            y[r] = acc / a[(r, r)];
-        }
-        let mut v = vec![0.0; n];
-        for r in 0..rank {
-            let k = perm[r];
-            v[live[k]] = -y[r] * s[k];
-        }
-        v[live[kj]] = s[kj];
-        cols.push(v);
-    }
-    let mut is_live = vec![false; n];
-    for &i in &live {
-        is_live[i] = true;
-    }
-    for i in 0..n {
-        if !is_live[i] {
-            let mut v = vec![0.0; n];
-            v[i] = 1.0;
-            cols.push(v);
-        }
-    }
-    let mut null = DMatrix::zeros(n, cols.len());
-    for (j, c) in cols.iter().enumerate() {
-        let norm = c.iter().map(|x| x * x).sum::<f64>().sqrt();
-        for i in 0..n {
-            null[(i, j)] = c[i] / norm;
-        }
-    }
-    PsdSplit { pivots, null }
-}
-
 /// Diagonal balancing by powers of two (Parlett & Reinsch 1969, as in LAPACK's dgebal without
 /// permutation): returns `d` such that `D⁻¹ A D` has comparable row and column norms.
 ///
@@ -949,7 +835,8 @@ mod tests {
         d
     }
 
-    /// [`split_mass_pattern`] against [`psd_split`]: the same pivots (in order) and null
+    /// [`psd_split`] (which skips the Schur update of a column whose pivot-column entry is
+    /// zero) against the textbook loop `psd_split_every_update`: the same pivots (in order) and null
     /// space (`==` on every entry) on diagonal patterns with zero (massless), tiny (1e-20:
     /// dead against the scale 1), repeated and spread entries, and on block-sparse and
     /// dense-coupled ones (sums of unit-weight rows on 1–3 coordinates).
@@ -991,7 +878,10 @@ mod tests {
                     }
                 }
             }
-            let (got, want) = (split_mass_pattern(&p), psd_split(&p));
+            let (got, want) = (
+                psd_split(&p),
+                crate::psd::psd_split_every_update(&p, Some(1.0)),
+            );
             assert_eq!(got.pivots, want.pivots, "case {case}");
             assert_eq!(got.null, want.null, "case {case}");
         }
