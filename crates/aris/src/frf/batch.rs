@@ -743,6 +743,27 @@ fn normalised<const N: usize>(x: [C64; N]) -> [C64; N] {
 }
 
 impl PoleResidue {
+    /// A form with feed-through `d` and no poles yet (every array zero).
+    fn empty(d: f64) -> Self {
+        Self {
+            d,
+            pairs: 0,
+            s: [0.0; MAX_N],
+            e2: [0.0; MAX_N],
+            a: [0.0; MAX_N],
+            be: [0.0; MAX_N],
+            ae: [0.0; MAX_N],
+            b: [0.0; MAX_N],
+            upper: [C64::new(0.0, 0.0); MAX_N],
+            vectors: [[C64::new(0.0, 0.0); MAX_N]; MAX_N],
+            singles: 0,
+            l_re: [0.0; 2 * MAX_N],
+            l_im: [0.0; 2 * MAX_N],
+            r_re: [0.0; 2 * MAX_N],
+            r_im: [0.0; 2 * MAX_N],
+        }
+    }
+
     /// Poles and residues of the sink's channel (module docs), checked by the invariants and
     /// against the direct solve at the first, middle and last of `omega` (rad/s); an `Err`
     /// when the structure is not the template's, M is not positive definite, the eigensolver
@@ -882,23 +903,7 @@ impl PoleResidue {
         let minv_b = chol.solve(&nalgebra::SVector::<f64, N>::from_fn(|i, _| b[i]));
         let d = (0..N).map(|i| s.rows[2][i] * minv_b[i]).sum::<f64>();
         let bc: [C64; N] = std::array::from_fn(|i| C64::new(b[i], 0.0));
-        let mut out = Self {
-            d,
-            pairs: 0,
-            s: [0.0; MAX_N],
-            e2: [0.0; MAX_N],
-            a: [0.0; MAX_N],
-            be: [0.0; MAX_N],
-            ae: [0.0; MAX_N],
-            b: [0.0; MAX_N],
-            upper: [C64::new(0.0, 0.0); MAX_N],
-            vectors: [[C64::new(0.0, 0.0); MAX_N]; MAX_N],
-            singles: 0,
-            l_re: [0.0; 2 * MAX_N],
-            l_im: [0.0; 2 * MAX_N],
-            r_re: [0.0; 2 * MAX_N],
-            r_im: [0.0; 2 * MAX_N],
-        };
+        let mut out = Self::empty(d);
         let (mut sum, mut sum_abs, mut prod) = (0.0f64, 0.0f64, 1.0f64);
         for &(lam, phi, pair) in &poles[..count] {
             let (_, zp) = pencil(&m, &c, &k, lam);
@@ -1364,23 +1369,8 @@ mod tests {
 
     /// A form of three pairs with given |λ|² and E² (A, B, d arbitrary).
     fn form(s: [f64; 3], e2: [f64; 3]) -> PoleResidue {
-        let mut p = PoleResidue {
-            d: 0.25,
-            pairs: 3,
-            s: [0.0; MAX_N],
-            e2: [0.0; MAX_N],
-            a: [0.0; MAX_N],
-            be: [0.0; MAX_N],
-            ae: [0.0; MAX_N],
-            b: [0.0; MAX_N],
-            upper: [C64::new(0.0, 0.0); MAX_N],
-            vectors: [[C64::new(0.0, 0.0); MAX_N]; MAX_N],
-            singles: 0,
-            l_re: [0.0; 2 * MAX_N],
-            l_im: [0.0; 2 * MAX_N],
-            r_re: [0.0; 2 * MAX_N],
-            r_im: [0.0; 2 * MAX_N],
-        };
+        let mut p = PoleResidue::empty(0.25);
+        p.pairs = 3;
         for k in 0..3 {
             let (aa, bb, e) = (1.0 + k as f64, 0.5 - k as f64, e2[k].sqrt());
             p.s[k] = s[k];
