@@ -952,21 +952,35 @@ impl ComponentPlan {
         let np = omega.len();
         let nq = self.q.len();
         let mut ok = vec![true; np];
-        // 1/d_j per point, guarded.
-        let mut ere = DMatrix::<f64>::zeros(np, nq);
-        let mut eim = DMatrix::<f64>::zeros(np, nq);
-        for (p, &w) in omega.iter().enumerate() {
-            let w2 = w * w;
-            for j in 0..nq {
-                let d = C64::new(self.qk[j] - w2 * self.qm[j], w * self.qc[j]);
-                let scale = self.qk[j].abs() + w2 * self.qm[j] + (w * self.qc[j]).abs();
-                let d2 = d.norm_sqr();
-                if !(d2 >= (MIN_D * scale) * (MIN_D * scale) && d2 > 0.0 && d2.is_finite()) {
-                    ok[p] = false;
-                    break;
+        // 1/d_j per point, guarded; rows padded to whole lane groups (zero rows) so that a
+        // lane group's values of one column are one contiguous `[f64; LANES]`.
+        let npad = np.div_ceil(LANES) * LANES;
+        let mut ere = DMatrix::<f64>::zeros(npad, nq);
+        let mut eim = DMatrix::<f64>::zeros(npad, nq);
+        // Column by column (contiguous in the points, so the loop vectorises); a point any
+        // coordinate refuses gets a zero row (its values are never read).
+        let mut bad = vec![false; npad];
+        for j in 0..nq {
+            let (k, m, c) = (self.qk[j], self.qm[j], self.qc[j]);
+            let re = &mut ere.as_mut_slice()[j * npad..j * npad + np];
+            let im = &mut eim.as_mut_slice()[j * npad..j * npad + np];
+            for (((re, im), &w), bad) in re.iter_mut().zip(im.iter_mut()).zip(omega).zip(&mut bad) {
+                let w2 = w * w;
+                let (dr, di) = (k - w2 * m, w * c);
+                let scale = k.abs() + w2 * m + (w * c).abs();
+                let d2 = dr * dr + di * di;
+                *bad |= !(d2 >= (MIN_D * scale) * (MIN_D * scale) && d2 > 0.0 && d2.is_finite());
+                *re = dr / d2;
+                *im = -di / d2;
+            }
+        }
+        for (p, ok) in ok.iter_mut().enumerate() {
+            if bad[p] {
+                *ok = false;
+                for j in 0..nq {
+                    ere[(p, j)] = 0.0;
+                    eim[(p, j)] = 0.0;
                 }
-                ere[(p, j)] = d.re / d2;
-                eim[(p, j)] = -d.im / d2;
             }
         }
         // W, X, T_uu values and the clusters' T and F per point (a cluster whose K_C the
@@ -1027,9 +1041,10 @@ impl ComponentPlan {
         let (tre, tim) = if self.p.ncols() > 0 {
             (&ere * &self.p, &eim * &self.p)
         } else {
-            (DMatrix::zeros(np, 0), DMatrix::zeros(np, 0))
+            (DMatrix::zeros(npad, 0), DMatrix::zeros(npad, 0))
         };
         let ev = Evals {
+            omega,
             ere: &ere,
             eim: &eim,
             tre: &tre,
@@ -1054,61 +1069,57 @@ impl ComponentPlan {
         let laned = s > 0 && self.lanes;
         if laned {
             let mut lanes = Lanes::new(s);
-            let mut lr = vec![zero; LANES * ns * ng];
+            let mut ls = LaneScratch::new(self, ns);
             let (mut xr, mut xi) = (vec![[0.0; LANES]; s], vec![[0.0; LANES]; s]);
             for p0 in (0..np).step_by(LANES) {
-                let mut any = false;
-                for l in 0..LANES {
-                    let p = p0 + l;
-                    if p >= np || !ok[p] {
-                        lanes.identity(l);
-                        continue;
-                    }
-                    any = true;
-                    self.system(p, omega[p], &ev, &mut sc, |i, j, v| lanes.set(l, i, j, v));
-                    for sl in 0..ns {
-                        lr[(l * ns + sl) * ng..(l * ns + sl + 1) * ng].copy_from_slice(&sc.rhs[sl]);
-                    }
+                let mut live = [false; LANES];
+                for (l, v) in live.iter_mut().enumerate() {
+                    *v = p0 + l < np && ok[p0 + l];
                 }
-                if !any {
+                if !live.iter().any(|&v| v) {
                     continue;
                 }
+                self.system_lanes(p0, omega, &live, &ev, &mut ls, &mut lanes);
                 let good = lanes.factor();
                 for l in 0..LANES {
-                    let p = p0 + l;
-                    if p < np && ok[p] && !good[l] {
-                        redo[p] = true;
+                    if live[l] && !good[l] {
+                        redo[p0 + l] = true;
                         #[cfg(test)]
                         tests::LANE_REFUSED.with(|c| c.set(c.get() + 1));
                     }
                 }
+                let mut solved = [false; LANES];
+                for l in 0..LANES {
+                    solved[l] = live[l] && good[l];
+                }
                 for sl in 0..ns {
-                    for l in 0..LANES {
-                        let p = p0 + l;
-                        let live = p < np && ok[p] && good[l];
-                        for i in 0..s {
-                            let v = if !live {
-                                zero
-                            } else if i < nr {
-                                C64::new(self.br[sl][i], 0.0)
-                            } else {
-                                lr[(l * ns + sl) * ng + i - nr]
-                            };
-                            xr[i][l] = v.re;
-                            xi[i][l] = v.im;
+                    for i in 0..s {
+                        let (re, im) = if i < nr {
+                            ([self.br[sl][i]; LANES], [0.0; LANES])
+                        } else {
+                            let v = ls.rhs[sl * ng + i - nr];
+                            (v.re, v.im)
+                        };
+                        for l in 0..LANES {
+                            xr[i][l] = if solved[l] { re[l] } else { 0.0 };
+                            xi[i][l] = if solved[l] { im[l] } else { 0.0 };
                         }
                     }
                     lanes.solve(&mut xr, &mut xi);
+                    let fin = self.finish_lanes(
+                        p0,
+                        np,
+                        &solved,
+                        sl,
+                        &ev,
+                        &mut ls,
+                        (&xr, &xi),
+                        h,
+                        xs.as_deref_mut(),
+                    );
                     for l in 0..LANES {
-                        let p = p0 + l;
-                        if !(p < np && ok[p] && good[l]) {
-                            continue;
-                        }
-                        for i in 0..s {
-                            sc.x[i] = C64::new(xr[i][l], xi[i][l]);
-                        }
-                        if !self.finish(p, np, omega[p], sl, &ev, &mut sc, h, xs.as_deref_mut()) {
-                            ok[p] = false;
+                        if solved[l] && !fin[l] {
+                            ok[p0 + l] = false;
                         }
                     }
                 }
@@ -1325,10 +1336,287 @@ impl ComponentPlan {
         }
         true
     }
+
+    /// [`Self::system`] for the lane group of points `p0 .. p0 + LANES` at once, straight
+    /// into `lanes` (every entry of `S` a lane array; the same operations in the same order
+    /// as the scalar assembly, lane by lane): the terms into `ls.gm` and `ls.rhs`, the
+    /// points' `W`, `X`, `T_uu` and cluster `F` into `ls`. A lane not `live` (past the end,
+    /// or refused before the solve) holds the identity.
+    #[inline(always)]
+    fn system_lanes(
+        &self,
+        p0: usize,
+        omega: &[f64],
+        live: &[bool; LANES],
+        ev: &Evals<'_>,
+        ls: &mut LaneScratch,
+        lanes: &mut Lanes,
+    ) {
+        let nr = self.rc.len();
+        let ng = self.groups.len();
+        let s = nr + ng;
+        let np = omega.len();
+        let (mut w, mut w2) = ([0.0; LANES], [0.0; LANES]);
+        for l in 0..LANES {
+            w[l] = if p0 + l < np { omega[p0 + l] } else { 0.0 };
+            w2[l] = w[l] * w[l];
+        }
+        // The points' W, X, T_uu and cluster F values, lane by lane (zero in dead lanes).
+        let pw = ev.pw;
+        let gather = |src: &[C64], stride: usize, dst: &mut [Z8]| {
+            for (i, d) in dst.iter_mut().enumerate() {
+                let mut z = Z8::ZERO;
+                for l in 0..LANES {
+                    if live[l] {
+                        let v = src[(p0 + l) * stride + i];
+                        z.re[l] = v.re;
+                        z.im[l] = v.im;
+                    }
+                }
+                *d = z;
+            }
+        };
+        gather(&pw.w, pw.nw, &mut ls.w);
+        gather(&pw.x, pw.nx, &mut ls.x);
+        gather(&pw.t, pw.nt, &mut ls.t);
+        gather(&pw.cf, pw.flen, &mut ls.cf);
+        // The terms: G (symmetric) and the right-hand sides.
+        let npad = ev.ere.nrows();
+        let col = |m: &DMatrix<f64>, c: usize| -> V {
+            let v = &m.as_slice()[c * npad + p0..c * npad + p0 + LANES];
+            v.try_into().expect("a whole lane group (padded rows)")
+        };
+        ls.gm.iter_mut().for_each(|v| *v = Z8::ZERO);
+        ls.rhs.iter_mut().for_each(|v| *v = Z8::ZERO);
+        for t in &self.terms {
+            let v = match t.dense {
+                Some(c) => Z8 {
+                    re: col(ev.tre, c),
+                    im: col(ev.tim, c),
+                },
+                None => t.sparse.iter().fold(Z8::ZERO, |acc, &(j, wt)| {
+                    let (er, ei) = (col(ev.ere, j), col(ev.eim, j));
+                    let mut z = Z8::ZERO;
+                    for l in 0..LANES {
+                        z.re[l] = er[l] * wt;
+                        z.im[l] = ei[l] * wt;
+                    }
+                    acc.add(z)
+                }),
+            };
+            match t.of {
+                TermOf::Pair(g, hh) => {
+                    ls.gm[g + hh * ng] = v;
+                    ls.gm[hh + g * ng] = v;
+                }
+                TermOf::Rhs(sl, g) => ls.rhs[sl * ng + g] = v,
+            }
+        }
+        let (re, im) = (&mut lanes.re, &mut lanes.im);
+        // R × R: Z'_RR (assigned), then + A_R X Bᵀ + B T_uu Bᵀ; the rest starts at zero.
+        for j in 0..s {
+            for i in 0..s {
+                let k = i + j * s;
+                if i < nr && j < nr {
+                    let (zk, zm, zc) = (
+                        self.zk[i + j * nr],
+                        self.zm[i + j * nr],
+                        self.zc[i + j * nr],
+                    );
+                    let (mut x, mut y) = ([0.0; LANES], [0.0; LANES]);
+                    for l in 0..LANES {
+                        x[l] = zk - w2[l] * zm;
+                        y[l] = w[l] * zc;
+                    }
+                    (re[k], im[k]) = (x, y);
+                } else {
+                    (re[k], im[k]) = ([0.0; LANES], [0.0; LANES]);
+                }
+            }
+        }
+        {
+            let mut add = |k: usize, v: Z8| {
+                let (a, b) = (re[k], im[k]);
+                let (mut x, mut y) = ([0.0; LANES], [0.0; LANES]);
+                for l in 0..LANES {
+                    x[l] = a[l] + v.re[l];
+                    y[l] = b[l] + v.im[l];
+                }
+                re[k] = x;
+                im[k] = y;
+            };
+            for (&(h, u), &x) in self.sec.xpat.iter().zip(&ls.x) {
+                for &(i, ci) in &self.groups[h].on_r {
+                    for &(j, cj) in &self.sec.ucombos[u] {
+                        add(i + j * s, x.scale(ci * cj));
+                    }
+                }
+            }
+            for (&(u, v), &t) in self.sec.tpat.iter().zip(&ls.t) {
+                for &(i, ci) in &self.sec.ucombos[u] {
+                    for &(j, cj) in &self.sec.ucombos[v] {
+                        add(i + j * s, t.scale(ci * cj));
+                    }
+                }
+            }
+            // R × y: A_R W + B Xᵀ; y × R: G X Bᵀ − A_Rᵀ; y × y: I + G W.
+            for (&(g, h), &wgh) in self.sec.wpat.iter().zip(&ls.w) {
+                for &(i, c) in &self.groups[g].on_r {
+                    add(i + (nr + h) * s, wgh.scale(c));
+                }
+                if !wgh.is_zero() {
+                    for gg in 0..ng {
+                        add(nr + gg + (nr + h) * s, ls.gm[gg + g * ng].mul(wgh));
+                    }
+                }
+            }
+            for (&(h, u), &x) in self.sec.xpat.iter().zip(&ls.x) {
+                for &(i, c) in &self.sec.ucombos[u] {
+                    let xc = x.scale(c);
+                    add(i + (nr + h) * s, xc);
+                    for gg in 0..ng {
+                        add(nr + gg + i * s, ls.gm[gg + h * ng].mul(xc));
+                    }
+                }
+            }
+            for (g, grp) in self.groups.iter().enumerate() {
+                for &(i, c) in &grp.on_r {
+                    add(nr + g + i * s, Z8::real(-c));
+                }
+                add(nr + g + (nr + g) * s, Z8::real(1.0));
+            }
+        }
+        for (l, &v) in live.iter().enumerate() {
+            if !v {
+                lanes.identity(l);
+            }
+        }
+    }
+
+    /// [`Self::finish`] for a lane group: from the dense solutions `x = [x_R; y]` (lane
+    /// arrays) of input slot `sl`, the full `x` of each lane and the slot's channels into
+    /// `h[ch * np + p]` for the `solved` lanes (with `xs`, one point only: lane 0's full `x`
+    /// into `xs[sl]`). Per lane whether its `x` is finite.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn finish_lanes(
+        &self,
+        p0: usize,
+        np: usize,
+        solved: &[bool; LANES],
+        sl: usize,
+        ev: &Evals<'_>,
+        ls: &mut LaneScratch,
+        (xr, xi): (&[V], &[V]),
+        h: &mut [C64],
+        xs: Option<&mut [Vec<C64>]>,
+    ) -> [bool; LANES] {
+        let nr = self.rc.len();
+        let x = |i: usize| Z8 {
+            re: xr[i],
+            im: xi[i],
+        };
+        // u = Bᵀ x_R, V = W y + X u.
+        for (u, c) in ls.uv.iter_mut().zip(&self.sec.ucombos) {
+            *u = c
+                .iter()
+                .fold(Z8::ZERO, |acc, &(i, a)| acc.add(x(i).scale(a)));
+        }
+        ls.vg.iter_mut().for_each(|v| *v = Z8::ZERO);
+        for (&(g, h), &wgh) in self.sec.wpat.iter().zip(&ls.w) {
+            ls.vg[g] = ls.vg[g].add(wgh.mul(x(nr + h)));
+        }
+        for (&(h, u), &xv) in self.sec.xpat.iter().zip(&ls.x) {
+            ls.vg[h] = ls.vg[h].add(xv.mul(ls.uv[u]));
+        }
+        ls.acc.iter_mut().for_each(|v| *v = Z8::ZERO);
+        for (g, grp) in self.groups.iter().enumerate() {
+            let vg = ls.vg[g];
+            for &(j, c) in &grp.on_q {
+                ls.acc[j] = ls.acc[j].add(vg.scale(c));
+            }
+        }
+        // The clusters: x_C = −F z.
+        for cl in &self.sec.clusters {
+            let k = cl.coords.len();
+            for (l, &ci) in cl.coords.iter().enumerate() {
+                let mut v = Z8::ZERO;
+                for (b, gb) in cl.groups.iter().enumerate() {
+                    let z = match gb.ext {
+                        Ext::None => continue,
+                        Ext::Y(h) => x(nr + h),
+                        Ext::U(u) => ls.uv[u],
+                    };
+                    v = v.sub(ls.cf[cl.foff + l + b * k].mul(z));
+                }
+                ls.xfull[ci] = v;
+            }
+        }
+        let npad = ev.ere.nrows();
+        for (j, &qj) in self.q.iter().enumerate() {
+            let e = Z8 {
+                re: ev.ere.as_slice()[j * npad + p0..j * npad + p0 + LANES]
+                    .try_into()
+                    .expect("a whole lane group"),
+                im: ev.eim.as_slice()[j * npad + p0..j * npad + p0 + LANES]
+                    .try_into()
+                    .expect("a whole lane group"),
+            };
+            let (b, a) = (self.bq[sl][j], ls.acc[j]);
+            let mut d = Z8::ZERO;
+            for l in 0..LANES {
+                d.re[l] = b - a.re[l];
+                d.im[l] = 0.0 - a.im[l];
+            }
+            ls.xfull[qj] = e.mul(d);
+        }
+        for (i, &ri) in self.rc.iter().enumerate() {
+            ls.xfull[ri] = x(i);
+        }
+        let mut fin = [true; LANES];
+        for v in &ls.xfull {
+            for l in 0..LANES {
+                fin[l] &= v.re[l].is_finite() && v.im[l].is_finite();
+            }
+        }
+        if let Some(xs) = xs {
+            for (d, v) in xs[sl].iter_mut().zip(&ls.xfull) {
+                *d = C64::new(v.re[0], v.im[0]);
+            }
+        }
+        let mut w = [0.0; LANES];
+        for (l, v) in w.iter_mut().enumerate() {
+            if p0 + l < np {
+                *v = ev.omega[p0 + l];
+            }
+        }
+        for (ch, (cs, row)) in self.channels.iter().enumerate() {
+            if *cs != sl {
+                continue;
+            }
+            let mut hv = Z8::ZERO;
+            for &(k, d, v, aa) in row {
+                let mut c = Z8::ZERO;
+                for l in 0..LANES {
+                    c.re[l] = d - w[l] * w[l] * aa;
+                    c.im[l] = w[l] * v;
+                }
+                hv = hv.add(c.mul(ls.xfull[k]));
+            }
+            for l in 0..LANES {
+                if solved[l] && fin[l] {
+                    h[ch * np + p0 + l] = C64::new(hv.re[l], hv.im[l]);
+                }
+            }
+        }
+        fin
+    }
 }
 
-/// The reciprocals `1/d_j` per point and the dense terms of a block.
+/// The reciprocals `1/d_j` per point and the dense terms of a block (rows padded to whole
+/// lane groups), and the block's frequencies (rad/s).
 struct Evals<'a> {
+    omega: &'a [f64],
     ere: &'a DMatrix<f64>,
     eim: &'a DMatrix<f64>,
     tre: &'a DMatrix<f64>,
@@ -1495,12 +1783,6 @@ impl Lanes {
             rsc: vec![[0.0; LANES]; s],
             csc: vec![[0.0; LANES]; s],
         }
-    }
-
-    #[inline(always)]
-    fn set(&mut self, l: usize, i: usize, j: usize, v: C64) {
-        self.re[i + j * self.s][l] = v.re;
-        self.im[i + j * self.s][l] = v.im;
     }
 
     /// Lane `l` holds the identity (an unused lane).
@@ -1677,6 +1959,119 @@ impl Lanes {
             }
             xr[i] = x;
             xi[i] = y;
+        }
+    }
+}
+
+/// A complex value per lane: real and imaginary parts as lane arrays. Every operation is
+/// the scalar `C64` operation lane by lane (the same products and sums in the same order).
+#[derive(Debug, Clone, Copy)]
+struct Z8 {
+    re: V,
+    im: V,
+}
+
+impl Z8 {
+    const ZERO: Z8 = Z8 {
+        re: [0.0; LANES],
+        im: [0.0; LANES],
+    };
+
+    /// The real value `v` in every lane.
+    #[inline(always)]
+    fn real(v: f64) -> Z8 {
+        Z8 {
+            re: [v; LANES],
+            im: [0.0; LANES],
+        }
+    }
+
+    #[inline(always)]
+    fn add(self, o: Z8) -> Z8 {
+        let mut z = Z8::ZERO;
+        for l in 0..LANES {
+            z.re[l] = self.re[l] + o.re[l];
+            z.im[l] = self.im[l] + o.im[l];
+        }
+        z
+    }
+
+    #[inline(always)]
+    fn sub(self, o: Z8) -> Z8 {
+        let mut z = Z8::ZERO;
+        for l in 0..LANES {
+            z.re[l] = self.re[l] - o.re[l];
+            z.im[l] = self.im[l] - o.im[l];
+        }
+        z
+    }
+
+    /// The complex product, `(a + ib)(c + id) = (ac − bd) + i(ad + bc)` as `C64`'s.
+    #[inline(always)]
+    fn mul(self, o: Z8) -> Z8 {
+        let mut z = Z8::ZERO;
+        for l in 0..LANES {
+            z.re[l] = self.re[l] * o.re[l] - self.im[l] * o.im[l];
+            z.im[l] = self.re[l] * o.im[l] + self.im[l] * o.re[l];
+        }
+        z
+    }
+
+    /// Times a real number.
+    #[inline(always)]
+    fn scale(self, f: f64) -> Z8 {
+        let mut z = Z8::ZERO;
+        for l in 0..LANES {
+            z.re[l] = self.re[l] * f;
+            z.im[l] = self.im[l] * f;
+        }
+        z
+    }
+
+    /// Zero in every lane (either sign).
+    #[inline(always)]
+    fn is_zero(&self) -> bool {
+        self.re.iter().chain(self.im.iter()).all(|&v| v == 0.0)
+    }
+}
+
+/// The lane path's per-group buffers (see [`ComponentPlan::system_lanes`]).
+struct LaneScratch {
+    /// `G` (ng × ng) and the right-hand sides `A_Qᵀ D⁻¹ b` (`[slot * ng + g]`).
+    gm: Vec<Z8>,
+    rhs: Vec<Z8>,
+    /// The points' `W`, `X`, `T_uu` values on their patterns and the clusters' `F`.
+    w: Vec<Z8>,
+    x: Vec<Z8>,
+    t: Vec<Z8>,
+    cf: Vec<Z8>,
+    /// `u = Bᵀ x_R`, `V = W y + X u`, `A_Q V` and the full solution.
+    uv: Vec<Z8>,
+    vg: Vec<Z8>,
+    acc: Vec<Z8>,
+    xfull: Vec<Z8>,
+}
+
+impl LaneScratch {
+    fn new(plan: &ComponentPlan, ns: usize) -> Self {
+        let ng = plan.groups.len();
+        let flen = plan
+            .sec
+            .clusters
+            .last()
+            .map_or(0, |c| c.foff + c.coords.len() * c.groups.len());
+        let z = |n: usize| vec![Z8::ZERO; n];
+        LaneScratch {
+            gm: z(ng * ng),
+            rhs: z(ns * ng),
+            w: z(plan.sec.wpat.len()),
+            x: z(plan.sec.xpat.len()),
+            t: z(plan.sec.tpat.len()),
+            cf: z(flen),
+            uv: z(plan.sec.ucombos.len()),
+            vg: z(ng),
+            acc: z(plan.q.len()),
+            xfull: z(plan.n),
         }
     }
 }
