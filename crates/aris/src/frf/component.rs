@@ -92,7 +92,7 @@ use nalgebra::DMatrix;
 use rayon::prelude::*;
 
 use super::direct::DirectPlan;
-use super::C64;
+use super::{Uninit, C64};
 use crate::system::{Element, ElementKind, LinearModel};
 
 /// Frequencies per block of the `G` matrix product (and per parallel task).
@@ -866,32 +866,62 @@ impl ComponentPlan {
         (true, eta, out)
     }
 
-    /// A chunk of frequencies (rad/s): `out[ch][p]`, and the indices of refused points.
-    pub fn eval_chunk(&self, omega: &[f64], out: &mut [&mut [C64]], refused: &mut Vec<usize>) {
+    /// A chunk of frequencies (rad/s): `out[ch][p]` written for every point it accepts (the
+    /// others are left as they are and their indices pushed to `refused`, in order). Blocks
+    /// of [`BLOCK`] points run in parallel, each writing its own part of every channel
+    /// (first touch of fresh output pages on the thread that computes them). Returns the
+    /// first accepted point (index, channel) whose value is not finite, if any.
+    pub fn eval_chunk(
+        &self,
+        omega: &[f64],
+        out: &mut [Uninit<'_>],
+        refused: &mut Vec<usize>,
+    ) -> Option<(usize, usize)> {
         let nch = self.channels.len();
-        let one = |w: &[f64]| {
-            let mut hb = vec![C64::new(0.0, 0.0); nch * w.len()];
-            let ok = self.eval_block(w, &mut hb, None);
-            (hb, ok)
-        };
-        let blocks: Vec<(Vec<C64>, Vec<bool>)> = if self.parallel && omega.len() > BLOCK {
-            omega.par_chunks(BLOCK).map(one).collect()
-        } else {
-            omega.chunks(BLOCK).map(one).collect()
-        };
-        for (b, (hb, ok)) in blocks.iter().enumerate() {
-            let np = ok.len();
-            for (l, &good) in ok.iter().enumerate() {
-                let p = b * BLOCK + l;
-                if !good {
-                    refused.push(p);
-                    continue;
-                }
-                for ch in 0..nch {
-                    out[ch][p] = hb[ch * np + l];
-                }
+        let nb = omega.len().div_ceil(BLOCK);
+        let mut per: Vec<Vec<Uninit<'_>>> = (0..nb).map(|_| Vec::with_capacity(nch)).collect();
+        for o in out.iter_mut() {
+            for (b, part) in o[..omega.len()].chunks_mut(BLOCK).enumerate() {
+                per[b].push(part);
             }
         }
+        let one = |(mut o, w): (Vec<Uninit<'_>>, &[f64])| {
+            let np = w.len();
+            let mut hb = vec![C64::new(0.0, 0.0); nch * np];
+            let ok = self.eval_block(w, &mut hb, None);
+            let mut bad = None;
+            for (ch, o) in o.iter_mut().enumerate() {
+                for (p, (d, &v)) in o.iter_mut().zip(&hb[ch * np..(ch + 1) * np]).enumerate() {
+                    if ok[p] {
+                        d.write(v);
+                        if bad.is_none() && !(v.re.is_finite() && v.im.is_finite()) {
+                            bad = Some((p, ch));
+                        }
+                    }
+                }
+            }
+            (ok, bad)
+        };
+        let blocks: Vec<(Vec<bool>, Option<(usize, usize)>)> = if self.parallel && nb > 1 {
+            per.into_par_iter()
+                .zip(omega.par_chunks(BLOCK))
+                .map(one)
+                .collect()
+        } else {
+            per.into_iter().zip(omega.chunks(BLOCK)).map(one).collect()
+        };
+        let mut first = None;
+        for (b, (ok, bad)) in blocks.iter().enumerate() {
+            for (l, &good) in ok.iter().enumerate() {
+                if !good {
+                    refused.push(b * BLOCK + l);
+                }
+            }
+            if first.is_none() {
+                first = bad.map(|(p, ch)| (b * BLOCK + p, ch));
+            }
+        }
+        first
     }
 
     /// A block of at most [`BLOCK`] frequencies: `h[ch * np + p]`; per point whether it was
@@ -2400,10 +2430,16 @@ mod tests {
                 .collect();
             let nch = lane.channels.len();
             let run = |c: &ComponentPlan| {
-                let mut out = vec![vec![C64::new(0.0, 0.0); np]; nch];
+                let zero = std::mem::MaybeUninit::new(C64::new(0.0, 0.0));
+                let mut out = vec![vec![zero; np]; nch];
                 let mut refused = Vec::new();
-                let mut slices: Vec<&mut [C64]> = out.iter_mut().map(|v| &mut v[..]).collect();
-                c.eval_chunk(&omega, &mut slices, &mut refused);
+                let mut slices: Vec<Uninit<'_>> = out.iter_mut().map(|v| &mut v[..]).collect();
+                assert_eq!(c.eval_chunk(&omega, &mut slices, &mut refused), None);
+                // SAFETY: every element was initialised above (and only overwritten since).
+                let out: Vec<Vec<C64>> = out
+                    .into_iter()
+                    .map(|v| v.into_iter().map(|x| unsafe { x.assume_init() }).collect())
+                    .collect();
                 (out, refused)
             };
             LANE_REFUSED.with(|c| c.set(0));

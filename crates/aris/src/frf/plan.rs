@@ -1,7 +1,6 @@
 //! The frequency-response plan: set up once (reduce, choose the path, precompute), evaluate
 //! many frequencies cheaply, in parallel chunks.
 
-use std::mem::MaybeUninit;
 use std::sync::Arc;
 
 use rayon::prelude::*;
@@ -548,9 +547,12 @@ impl FrfPlan {
             return Err(e);
         }
         // Fresh output pages faulted in by one call per channel on the thread that is about to
-        // write them (contents unchanged; see `time::pages`).
-        for o in out.iter_mut() {
-            crate::time::pages::prefault(o);
+        // write them (contents unchanged; see `time::pages`). The component path writes its
+        // blocks in parallel itself (first touch by the writing thread).
+        if !matches!(kind, Kind::Component(_)) {
+            for o in out.iter_mut() {
+                crate::time::pages::prefault(o);
+            }
         }
         let nch = self.names.len();
         let mut scale2 = vec![0.0_f64; nch];
@@ -578,31 +580,22 @@ impl FrfPlan {
             Kind::Component(c) => {
                 let omega: Vec<f64> = freqs.iter().map(|&f| tau * f).collect();
                 let mut refused = Vec::new();
-                // This path reads its output back: initialised here, on the computing thread.
-                let mut init: Vec<&mut [C64]> = out
-                    .iter_mut()
-                    .map(|o| {
-                        for x in o.iter_mut() {
-                            x.write(C64::new(0.0, 0.0));
-                        }
-                        // SAFETY: every element was just written; `MaybeUninit<C64>` is
-                        // laid out as `C64`.
-                        unsafe { &mut *(&mut **o as *mut [MaybeUninit<C64>] as *mut [C64]) }
-                    })
-                    .collect();
-                c.eval_chunk(&omega, &mut init, &mut refused);
+                let bad = c.eval_chunk(&omega, out, &mut refused);
+                // Every point is checked for overflow as every path's are: the accepted ones
+                // by the component path as it writes them, the refused ones here.
+                if let Some((p, _)) = bad {
+                    for (h, o) in hp.iter_mut().zip(out.iter()) {
+                        // SAFETY: point p was accepted, so every channel's element p is written.
+                        *h = unsafe { o[p].assume_init() };
+                    }
+                    self.check(freqs[p], &hp)?;
+                }
                 for p in refused {
                     self.direct.eval_point(&mut wk, omega[p], &mut hp)?;
-                    for (o, &h) in init.iter_mut().zip(&hp) {
-                        o[p] = h;
+                    self.check(freqs[p], &hp)?;
+                    for (o, &h) in out.iter_mut().zip(&hp) {
+                        o[p].write(h);
                     }
-                }
-                // Every point is checked for overflow as every path's are.
-                for (p, &f) in freqs.iter().enumerate() {
-                    for ch in 0..nch {
-                        hp[ch] = init[ch][p];
-                    }
-                    self.check(f, &hp)?;
                 }
             }
             Kind::Small(s) => {
