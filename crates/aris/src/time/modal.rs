@@ -576,9 +576,9 @@ fn evaluate_inner(e: &Exponentials, dt: f64, samples: usize, times: bool) -> Eva
         pb: &pb,
         used: &used,
     };
-    // Fresh zeros (the allocator maps untouched pages). (`MADV_HUGEPAGE` on them was tried:
-    // 10× slower on this virtual machine, whose huge pages come from free memory handed back
-    // to the host and are faulted there again.)
+    // Fresh zeros (the allocator maps untouched pages). No `MADV_HUGEPAGE` on them: measured
+    // on this project's machine (see `time::pages`), 0.74–1.1× the 4 KiB time with free 2 MiB
+    // blocks at hand, but 4–8× slower once free memory is fragmented (direct compaction).
     let mut out: Vec<Vec<f64>> = (0..rows).map(|_| vec![0.0; samples]).collect();
     // The sample times, if asked: item row `rows`.
     let mut t = times.then(|| vec![0.0; samples]);

@@ -9,6 +9,21 @@
 //! memory), so a caller that then writes every element sees exactly what it would have seen
 //! without it. Where the call is refused (an older kernel, another system) the pages are
 //! touched instead, one write per page, which is what the first write would have done anyway.
+//!
+//! **Why 4 KiB pages, not transparent huge pages.** A 2 MiB page costs one fault instead of
+//! 512, and the C probe of issue 8 faulted 208 MB on two threads in 21–25 ms against 46–52 ms.
+//! But with the usual `defrag = madvise` setting (this machine's), a `MADV_HUGEPAGE` range
+//! is compacted synchronously on fault when no free 2 MiB block is at hand. Measured on the
+//! time-history workload itself (24 coordinates, 1e6 steps, 26 rows of 8 MB, `MADV_HUGEPAGE`
+//! on each row's 2 MiB-aligned interior before the prefault, alternating with the 4 KiB
+//! build, 2026-12-15, load 6–7): 0.74–1.1× the 4 KiB time (median 0.79, 6 pairs) with free
+//! 2 MiB blocks at hand; with the page cache filled to leave about 20 of them, one call in four
+//! 7.8× slower; with free memory fragmented (every other 4 KiB page of 11 GB held by
+//! another process, the remaining free 2 MiB blocks taken), 4.4–6.6× slower in four pairs of
+//! five (`compact_stall` counted the stalls). A speed-up that turns into a 5× slow-down with
+//! the state of the rest of the machine is not taken (the frequency response's channels,
+//! 1.6 MB each at 1e5 frequencies, hold no whole aligned 2 MiB page anyway). Measurements and
+//! method: BENCHMARKS.md, section "transparent huge pages measured and not adopted".
 
 /// Faults in the pages of `y` for writing; its contents are unchanged.
 ///
