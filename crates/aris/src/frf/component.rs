@@ -902,7 +902,8 @@ impl ComponentPlan {
             }
             (ok, bad)
         };
-        let blocks: Vec<(Vec<bool>, Option<(usize, usize)>)> = if self.parallel && nb > 1 {
+        type Block = (Vec<bool>, Option<(usize, usize)>);
+        let blocks: Vec<Block> = if self.parallel && nb > 1 {
             per.into_par_iter()
                 .zip(omega.par_chunks(BLOCK))
                 .map(one)
