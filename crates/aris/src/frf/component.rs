@@ -50,7 +50,8 @@
 //! row- and column-equilibrated, by an LU **without pivoting** under a growth guard; a
 //! frequency the guard refuses is solved again alone by the row- and column-equilibrated LU
 //! with partial pivoting (`Lu`). Both are compiled for AVX-512F and AVX2 as well and chosen
-//! at run time, bit-identical: no FMA contraction. Uncoupled coordinates (no group) cost one
+//! at run time, bit-identical: fused multiply-adds only where written (`mul_add`), never a
+//! contraction. Uncoupled coordinates (no group) cost one
 //! division each; a model with no R and no group solves nothing densely. The entries of `G` and of
 //! `A_Qᵀ D_Q⁻¹ b` are "terms" `t(ω) = Σ_j (1/d_j(ω)) p_tj` with fixed weights
 //! `p_tj = â_jg â_jh` (or `â_jg b_j`): terms with many nonzero weights are evaluated for a
@@ -929,16 +930,21 @@ impl ComponentPlan {
     /// accepted.
     ///
     /// On x86-64 the same code is compiled for AVX-512F and for AVX2 and chosen at run time
-    /// (no FMA contraction in any: the results are the same bit for bit).
+    /// (with FMA; fused multiply-adds only where the code calls `mul_add`, never contracted by
+    /// the compiler: the results are the same bit for bit).
     fn eval_block(&self, omega: &[f64], h: &mut [C64], xs: Option<&mut [Vec<C64>]>) -> Vec<bool> {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU supports AVX-512F (checked just above).
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU supports AVX-512F and FMA (checked just above).
                 return unsafe { self.eval_block_avx512(omega, h, xs) };
             }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2 (checked just above).
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
                 return unsafe { self.eval_block_avx2(omega, h, xs) };
             }
         }
@@ -946,7 +952,7 @@ impl ComponentPlan {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,fma")]
     unsafe fn eval_block_avx512(
         &self,
         omega: &[f64],
@@ -957,7 +963,7 @@ impl ComponentPlan {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     unsafe fn eval_block_avx2(
         &self,
         omega: &[f64],
@@ -2107,13 +2113,16 @@ impl LaneScratch {
     }
 }
 
-/// `a − b·c` lane by lane (complex, split parts).
+/// `a − b·c` lane by lane (complex, split parts), by four fused multiply-adds:
+/// `Re = (−b_r)c_r + (b_i c_i + a_r)`, `Im = (−b_r)c_i + ((−b_i)c_r + a_i)`, each rounded once
+/// per `mul_add` (explicit `mul_add`, never a contraction the compiler chooses, so every
+/// dispatch target computes the same bits; without hardware FMA it is the exact software one).
 #[inline(always)]
 fn msub(ar: V, ai: V, br: V, bi: V, cr: V, ci: V) -> (V, V) {
     let (mut r, mut i) = ([0.0; LANES], [0.0; LANES]);
     for l in 0..LANES {
-        r[l] = ar[l] - (br[l] * cr[l] - bi[l] * ci[l]);
-        i[l] = ai[l] - (br[l] * ci[l] + bi[l] * cr[l]);
+        r[l] = (-br[l]).mul_add(cr[l], bi[l].mul_add(ci[l], ar[l]));
+        i[l] = (-br[l]).mul_add(ci[l], (-bi[l]).mul_add(cr[l], ai[l]));
     }
     (r, i)
 }
