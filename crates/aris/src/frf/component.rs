@@ -992,15 +992,16 @@ impl ComponentPlan {
         // 1/d_j per point, guarded; rows padded to whole lane groups (zero rows) so that a
         // lane group's values of one column are one contiguous `[f64; LANES]`.
         let npad = np.div_ceil(LANES) * LANES;
-        let mut ere = DMatrix::<f64>::zeros(npad, nq);
-        let mut eim = DMatrix::<f64>::zeros(npad, nq);
+        // Real parts in rows 0..npad, imaginary parts in rows npad..2·npad: one matrix product
+        // for both (the weights are packed once per block).
+        let mut e = DMatrix::<f64>::zeros(2 * npad, nq);
         // Column by column (contiguous in the points, so the loop vectorises); a point any
         // coordinate refuses gets a zero row (its values are never read).
         let mut bad = vec![false; npad];
         for j in 0..nq {
             let (k, m, c) = (self.qk[j], self.qm[j], self.qc[j]);
-            let re = &mut ere.as_mut_slice()[j * npad..j * npad + np];
-            let im = &mut eim.as_mut_slice()[j * npad..j * npad + np];
+            let (re, im) = e.as_mut_slice()[2 * j * npad..2 * (j + 1) * npad].split_at_mut(npad);
+            let (re, im) = (&mut re[..np], &mut im[..np]);
             for (((re, im), &w), bad) in re.iter_mut().zip(im.iter_mut()).zip(omega).zip(&mut bad) {
                 let w2 = w * w;
                 let (dr, di) = (k - w2 * m, w * c);
@@ -1015,8 +1016,8 @@ impl ComponentPlan {
             if bad[p] {
                 *ok = false;
                 for j in 0..nq {
-                    ere[(p, j)] = 0.0;
-                    eim[(p, j)] = 0.0;
+                    e[(p, j)] = 0.0;
+                    e[(npad + p, j)] = 0.0;
                 }
             }
         }
@@ -1075,17 +1076,16 @@ impl ComponentPlan {
                 }
             }
         }
-        let (tre, tim) = if self.p.ncols() > 0 {
-            (&ere * &self.p, &eim * &self.p)
+        let t = if self.p.ncols() > 0 {
+            &e * &self.p
         } else {
-            (DMatrix::zeros(npad, 0), DMatrix::zeros(npad, 0))
+            DMatrix::zeros(2 * npad, 0)
         };
         let ev = Evals {
             omega,
-            ere: &ere,
-            eim: &eim,
-            tre: &tre,
-            tim: &tim,
+            e: &e,
+            t: &t,
+            npad,
             pw: &pw,
         };
         let nr = self.rc.len();
@@ -1209,9 +1209,9 @@ impl ComponentPlan {
             .for_each(|r| r.iter_mut().for_each(|v| *v = zero));
         for t in &self.terms {
             let v = match t.dense {
-                Some(c) => C64::new(ev.tre[(p, c)], ev.tim[(p, c)]),
+                Some(c) => C64::new(ev.t[(p, c)], ev.t[(ev.npad + p, c)]),
                 None => t.sparse.iter().fold(zero, |acc, &(j, wt)| {
-                    acc + C64::new(ev.ere[(p, j)] * wt, ev.eim[(p, j)] * wt)
+                    acc + C64::new(ev.e[(p, j)] * wt, ev.e[(ev.npad + p, j)] * wt)
                 }),
             };
             match t.of {
@@ -1345,7 +1345,7 @@ impl ComponentPlan {
             }
         }
         for (j, &qj) in self.q.iter().enumerate() {
-            let e = C64::new(ev.ere[(p, j)], ev.eim[(p, j)]);
+            let e = C64::new(ev.e[(p, j)], ev.e[(ev.npad + p, j)]);
             sc.xfull[qj] = e * (C64::new(self.bq[sl][j], 0.0) - sc.acc[j]);
         }
         for (i, &ri) in self.rc.iter().enumerate() {
@@ -1418,21 +1418,17 @@ impl ComponentPlan {
         gather(&pw.t, pw.nt, &mut ls.t);
         gather(&pw.cf, pw.flen, &mut ls.cf);
         // The terms: G (symmetric) and the right-hand sides.
-        let npad = ev.ere.nrows();
-        let col = |m: &DMatrix<f64>, c: usize| -> V {
-            let v = &m.as_slice()[c * npad + p0..c * npad + p0 + LANES];
-            v.try_into().expect("a whole lane group (padded rows)")
-        };
+        let col = |m: &DMatrix<f64>, c: usize, im: bool| ev.lane(m, c, im, p0);
         ls.gm.iter_mut().for_each(|v| *v = Z8::ZERO);
         ls.rhs.iter_mut().for_each(|v| *v = Z8::ZERO);
         for t in &self.terms {
             let v = match t.dense {
                 Some(c) => Z8 {
-                    re: col(ev.tre, c),
-                    im: col(ev.tim, c),
+                    re: col(ev.t, c, false),
+                    im: col(ev.t, c, true),
                 },
                 None => t.sparse.iter().fold(Z8::ZERO, |acc, &(j, wt)| {
-                    let (er, ei) = (col(ev.ere, j), col(ev.eim, j));
+                    let (er, ei) = (col(ev.e, j, false), col(ev.e, j, true));
                     let mut z = Z8::ZERO;
                     for l in 0..LANES {
                         z.re[l] = er[l] * wt;
@@ -1589,15 +1585,10 @@ impl ComponentPlan {
                 ls.xfull[ci] = v;
             }
         }
-        let npad = ev.ere.nrows();
         for (j, &qj) in self.q.iter().enumerate() {
             let e = Z8 {
-                re: ev.ere.as_slice()[j * npad + p0..j * npad + p0 + LANES]
-                    .try_into()
-                    .expect("a whole lane group"),
-                im: ev.eim.as_slice()[j * npad + p0..j * npad + p0 + LANES]
-                    .try_into()
-                    .expect("a whole lane group"),
+                re: ev.lane(ev.e, j, false, p0),
+                im: ev.lane(ev.e, j, true, p0),
             };
             let (b, a) = (self.bq[sl][j], ls.acc[j]);
             let mut d = Z8::ZERO;
@@ -1654,11 +1645,24 @@ impl ComponentPlan {
 /// lane groups), and the block's frequencies (rad/s).
 struct Evals<'a> {
     omega: &'a [f64],
-    ere: &'a DMatrix<f64>,
-    eim: &'a DMatrix<f64>,
-    tre: &'a DMatrix<f64>,
-    tim: &'a DMatrix<f64>,
+    /// `[Re; Im]` of `1/d_j` (2·npad × |Q|) and of the dense terms (2·npad × terms).
+    e: &'a DMatrix<f64>,
+    t: &'a DMatrix<f64>,
+    /// Rows per part (the block's points rounded up to whole lane groups).
+    npad: usize,
     pw: &'a PointW,
+}
+
+impl Evals<'_> {
+    /// Column `c` of `m` (`e` or `t`) at the lane group `p0 .. p0 + LANES`, real or
+    /// imaginary part.
+    #[inline(always)]
+    fn lane(&self, m: &DMatrix<f64>, c: usize, im: bool, p0: usize) -> V {
+        let o = c * 2 * self.npad + if im { self.npad } else { 0 } + p0;
+        m.as_slice()[o..o + LANES]
+            .try_into()
+            .expect("a whole lane group (padded rows)")
+    }
 }
 
 /// Per point of a block: the values of `W`, `X`, `T_uu` (on their patterns) and each
