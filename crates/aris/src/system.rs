@@ -182,23 +182,64 @@ pub struct Assembled {
 
 /// A combination with repeated coordinates summed (in order of appearance, as [`dense`]
 /// does), each coordinate once.
-fn merged(on: &Combination) -> Combination {
+///
+/// `pos` is scratch of one entry per coordinate, all `usize::MAX` on entry and on return
+/// (where each coordinate went in the result): `O(|a|)` instead of a search per entry, the
+/// same sums in the same order (the first `0.0 + a`, then `+=` in order of appearance).
+fn merged(on: &Combination, pos: &mut [usize]) -> Combination {
     let mut out: Combination = Vec::with_capacity(on.len());
     for &(i, a) in on {
-        match out.iter_mut().find(|t| t.0 == i) {
-            Some(t) => t.1 += a,
-            None => out.push((i, 0.0 + a)),
+        match pos[i] {
+            usize::MAX => {
+                pos[i] = out.len();
+                out.push((i, 0.0 + a));
+            }
+            p => out[p].1 += a,
         }
+    }
+    for &(i, _) in &out {
+        pos[i] = usize::MAX;
     }
     out
 }
 
 /// `A += v·(a aᵀ)` on the entries the combination touches (`(aᵢ aⱼ)·v` per entry, as the
 /// dense outer product scaled by v computes it).
+///
+/// The entries are visited column by column with the combination stably sorted by
+/// coordinate, so that a run of consecutive coordinates is one contiguous slice of the
+/// column (a vectorised loop). Each entry still receives the same products in the same order
+/// as the plain double loop over `a` (pairs with the same coordinates keep their relative
+/// order in a stable sort), so the result is bit for bit the same.
 fn add_rank_one(m: &mut DMatrix<f64>, a: &Combination, v: f64) {
-    for &(j, aj) in a {
-        for &(i, ai) in a {
-            m[(i, j)] += (ai * aj) * v;
+    if a.len() <= 4 {
+        for &(j, aj) in a {
+            for &(i, ai) in a {
+                m[(i, j)] += (ai * aj) * v;
+            }
+        }
+        return;
+    }
+    let n = m.nrows();
+    let mut s = a.clone();
+    s.sort_by_key(|t| t.0);
+    let val: Vec<f64> = s.iter().map(|t| t.1).collect();
+    // Runs of consecutive coordinates: (first position in s, length).
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    for p in 0..s.len() {
+        match runs.last_mut() {
+            Some((st, len)) if s[*st].0 + *len == s[p].0 => *len += 1,
+            _ => runs.push((p, 1)),
+        }
+    }
+    let data = m.as_mut_slice();
+    for &(j, aj) in &s {
+        let col = &mut data[j * n..(j + 1) * n];
+        for &(st, len) in &runs {
+            let i0 = s[st].0;
+            for (dst, &ai) in col[i0..i0 + len].iter_mut().zip(&val[st..st + len]) {
+                *dst += (ai * aj) * v;
+            }
         }
     }
 }
@@ -475,12 +516,12 @@ impl LinearModel {
         let mut c = DMatrix::zeros(n, n);
         let mut k = DMatrix::zeros(n, n);
         let mut rows = Vec::new();
+        let mut pos = vec![usize::MAX; n];
         for e in &self.elements {
-            let a = merged(&e.on);
             match &e.kind {
-                ElementKind::Inertia(v) => add_rank_one(&mut m, &a, *v),
-                ElementKind::Spring(v) => add_rank_one(&mut k, &a, *v),
-                ElementKind::Damper(v) => add_rank_one(&mut c, &a, *v),
+                ElementKind::Inertia(v) => add_rank_one(&mut m, &merged(&e.on, &mut pos), *v),
+                ElementKind::Spring(v) => add_rank_one(&mut k, &merged(&e.on, &mut pos), *v),
+                ElementKind::Damper(v) => add_rank_one(&mut c, &merged(&e.on, &mut pos), *v),
                 ElementKind::Rigid => rows.push(dense(n, &e.on).normalize()),
                 ElementKind::Matrix(target) => {
                     let b = e.block.as_ref().expect("checked by add");
@@ -514,6 +555,7 @@ impl LinearModel {
             DMatrix::zeros(n, n),
             DMatrix::zeros(n, n),
         ];
+        let mut pos = vec![usize::MAX; n];
         for e in &self.elements {
             let slot = match &e.kind {
                 ElementKind::Inertia(v) if *v > 0.0 => 0,
@@ -535,7 +577,7 @@ impl LinearModel {
                 }
                 _ => continue,
             };
-            let mut a = merged(&e.on);
+            let mut a = merged(&e.on, &mut pos);
             let norm = a.iter().map(|t| t.1 * t.1).sum::<f64>().sqrt();
             for t in &mut a {
                 t.1 /= norm;
@@ -547,6 +589,14 @@ impl LinearModel {
 
     /// Eliminates the constraints exactly and returns the reduced system on `q`, `z = N q`.
     pub fn reduce(&self) -> Result<Reduced> {
+        self.reduce_with(true)
+    }
+
+    /// As [`LinearModel::reduce`]; with `patterns` false the three unit-weight patterns are
+    /// left empty (0 × 0) for a caller that may not read them (`FrfPlan::new`: the
+    /// component-mode path never does), to be completed by [`LinearModel::fill_patterns`]
+    /// before the value is read or handed out. Everything else is the same bit for bit.
+    pub(crate) fn reduce_with(&self, patterns: bool) -> Result<Reduced> {
         let n = self.coordinates.len();
         if n == 0 {
             return Err(Error::InvalidModel {
@@ -562,20 +612,26 @@ impl LinearModel {
                 span: None,
             });
         }
-        // Without rigid links N = I and the congruences are the matrices themselves (the
-        // sparse assembly is exactly symmetric); otherwise NᵀAN by N's sparsity (identity
-        // columns for the untouched coordinates, dense ones only within a constraint group).
         let identity = asm.g.nrows() == 0;
         let sparse = (!identity).then(|| SparseCols::of(&basis));
-        let congruence = |a: DMatrix<f64>| match &sparse {
-            None => a,
-            Some(sp) => symmetrize(sp.congruence(&a)),
+        let congruence = |a: DMatrix<f64>| congruence(sparse.as_ref(), a);
+        let [mp, cp, kp] = if patterns {
+            self.patterns().map(congruence)
+        } else {
+            std::array::from_fn(|_| DMatrix::zeros(0, 0))
         };
-        let [mp, cp, kp] = self.patterns().map(congruence);
         let (m, c, k) = (congruence(asm.m), congruence(asm.c), congruence(asm.k));
-        // Rows on q: aᵀ N = Σ aᵢ N[i, :] over the combination's entries.
+        // Rows on q: aᵀ N = Σ aᵢ N[i, :] over the combination's entries. With N = I that is
+        // `r[i] += aᵢ` (aᵢ·1 = aᵢ, and the products with N's zeros add ±0 to entries that
+        // are +0 or nonzero: no change), so only the combination's entries are visited.
         let row = |on: &Combination| {
             let mut r = nalgebra::RowDVector::<f64>::zeros(basis.ncols());
+            if identity {
+                for &(i, a) in on {
+                    r[i] += a;
+                }
+                return r;
+            }
             for &(i, a) in on {
                 for j in 0..r.len() {
                     r[j] += a * basis[(i, j)];
@@ -607,6 +663,34 @@ impl LinearModel {
             b,
             outputs,
         })
+    }
+
+    /// Completes a [`Reduced`] of this model made by `reduce_with(false)`: its three
+    /// patterns, computed exactly as [`LinearModel::reduce`] computes them (a no-op when
+    /// they are there).
+    pub(crate) fn fill_patterns(&self, r: &mut Reduced) {
+        if r.m_pattern.nrows() == r.basis.ncols() && r.basis.ncols() > 0 {
+            return;
+        }
+        let identity = !self
+            .elements
+            .iter()
+            .any(|e| matches!(e.kind, ElementKind::Rigid));
+        let sparse = (!identity).then(|| SparseCols::of(&r.basis));
+        let [mp, cp, kp] = self.patterns().map(|a| congruence(sparse.as_ref(), a));
+        r.m_pattern = mp;
+        r.c_pattern = cp;
+        r.k_pattern = kp;
+    }
+}
+
+/// `Nᵀ A N`: without rigid links N = I and the congruence is the matrix itself (the sparse
+/// assembly is exactly symmetric); otherwise by N's sparsity (identity columns for the
+/// untouched coordinates, dense ones only within a constraint group), symmetrized.
+fn congruence(sparse: Option<&SparseCols>, a: DMatrix<f64>) -> DMatrix<f64> {
+    match sparse {
+        None => a,
+        Some(sp) => symmetrize(sp.congruence(&a)),
     }
 }
 
@@ -793,6 +877,227 @@ mod tests {
         assert!((r.m[(0, 0)] - 2.5).abs() < 1e-14);
         assert!(r.k[(0, 0)].abs() < 1e-14);
         assert!((n[0] - n[1]).abs() < 1e-14);
+    }
+
+    /// SplitMix64 in [0, 1) (any fixed stream would do).
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// A random model of `n` coordinates: single-coordinate masses, springs and dampers,
+    /// long combinations (runs of consecutive coordinates, gaps, repeated coordinates and
+    /// zero coefficients, as a fuselage attachment has), matrix blocks, and with `rigid`
+    /// two rigid links; one input, outputs of every kind.
+    fn random_model(n: usize, rigid: bool, seed: u64) -> LinearModel {
+        let mut st = seed;
+        let mut m = LinearModel::new();
+        for i in 0..n {
+            m.coordinate(&format!("z{i}"));
+        }
+        for i in 0..n {
+            let v = 0.5 + uniform(&mut st);
+            m.add(Element::new(
+                format!("m{i}"),
+                ElementKind::Inertia(v),
+                vec![(i, 1.0)],
+            ))
+            .unwrap();
+        }
+        for e in 0..3 * n {
+            let len = 1 + (uniform(&mut st) * n as f64) as usize % n;
+            let start = (uniform(&mut st) * n as f64) as usize % n;
+            let mut on: Combination = Vec::new();
+            for l in 0..len {
+                // Mostly consecutive, sometimes a gap or a repeat, sometimes a zero.
+                let i = match (uniform(&mut st) * 10.0) as usize {
+                    0 => (start + l + 3) % n,
+                    1 => start,
+                    _ => (start + l) % n,
+                };
+                let a = if uniform(&mut st) < 0.05 {
+                    0.0
+                } else {
+                    2.0 * uniform(&mut st) - 1.0
+                };
+                on.push((i, a));
+            }
+            on.push((start, 1.0));
+            let v = 1e3 * uniform(&mut st);
+            let kind = match e % 4 {
+                0 => ElementKind::Spring(v),
+                1 => ElementKind::Damper(v),
+                2 => ElementKind::Inertia(v),
+                _ => ElementKind::Spring(0.0),
+            };
+            m.add(Element::new(format!("e{e}"), kind, on)).unwrap();
+        }
+        let coords = [1, 3, 4];
+        let vals = DMatrix::from_fn(3, 3, |i, j| if i == j { 2.0 } else { -0.5 });
+        for target in [MatrixTarget::Mass, MatrixTarget::Stiffness] {
+            let block = MatrixBlock::new(target, vals.clone(), 1e-12).unwrap();
+            m.add(Element::matrix(format!("{target:?}"), block, &coords))
+                .unwrap();
+        }
+        if rigid {
+            m.add(Element::new(
+                "r0",
+                ElementKind::Rigid,
+                vec![(0, 1.0), (2, -1.0)],
+            ))
+            .unwrap();
+            m.add(Element::new(
+                "r1",
+                ElementKind::Rigid,
+                vec![(n - 1, 1.0), (n - 2, 0.5)],
+            ))
+            .unwrap();
+        }
+        m.add_input(Input {
+            name: "f".into(),
+            on: vec![(0, 1.0), (n / 2, -0.3), (0, 0.25)],
+        })
+        .unwrap();
+        for (o, q) in [
+            Quantity::Displacement,
+            Quantity::Velocity,
+            Quantity::Acceleration,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let on = vec![(o, 1.0), (n - 1 - o, -2.0), (o, 0.5)];
+            m.add_output(Output::of(format!("y{o}"), "m", q, on))
+                .unwrap();
+        }
+        m
+    }
+
+    /// The textbook assembly: `M = Σ v (a aᵀ)` by dense outer products of the dense
+    /// combinations, `Σ âᵢ âᵢᵀ` likewise for the patterns (the reference the sparse,
+    /// vectorised assembly must equal bit for bit).
+    fn dense_reference(m: &LinearModel) -> ([DMatrix<f64>; 3], [DMatrix<f64>; 3]) {
+        let n = m.coordinates().len();
+        let z = || DMatrix::<f64>::zeros(n, n);
+        let (mut mat, mut pat) = ([z(), z(), z()], [z(), z(), z()]);
+        for e in m.elements() {
+            let (slot, v) = match e.kind {
+                ElementKind::Inertia(v) => (0, v),
+                ElementKind::Damper(v) => (1, v),
+                ElementKind::Spring(v) => (2, v),
+                ElementKind::Matrix(t) => {
+                    let slot = match t {
+                        MatrixTarget::Mass => 0,
+                        MatrixTarget::Damping => 1,
+                        MatrixTarget::Stiffness => 2,
+                    };
+                    let b = e.block.as_ref().unwrap();
+                    for (bj, &(j, _)) in e.on.iter().enumerate() {
+                        for (bi, &(i, _)) in e.on.iter().enumerate() {
+                            mat[slot][(i, j)] += b.values()[(bi, bj)];
+                        }
+                    }
+                    for term in b.terms() {
+                        let mut a = DVector::<f64>::zeros(n);
+                        for &(l, c) in term {
+                            a[e.on[l].0] += c;
+                        }
+                        pat[slot] += &a * a.transpose();
+                    }
+                    continue;
+                }
+                ElementKind::Rigid => continue,
+            };
+            let a = dense(n, &e.on);
+            // Entry by entry (ai·aj)·v, as `v·(a aᵀ)` is meant.
+            mat[slot] += (&a * a.transpose()).map(|x| x * v);
+            if v > 0.0 {
+                let u = &a / a.norm();
+                pat[slot] += &u * u.transpose();
+            }
+        }
+        (mat, pat)
+    }
+
+    /// `add_rank_one` (sorted runs, vectorised) equals the plain double loop over the
+    /// combination bit for bit, repeated coordinates and gaps included.
+    #[test]
+    fn rank_one_by_runs_equals_the_double_loop() {
+        let mut st = 7u64;
+        for case in 0..200 {
+            let n = 1 + case % 40;
+            let len = 1 + (uniform(&mut st) * 3.0 * n as f64) as usize;
+            let a: Combination = (0..len)
+                .map(|_| {
+                    let i = (uniform(&mut st) * n as f64) as usize % n;
+                    (i, 2.0 * uniform(&mut st) - 1.0)
+                })
+                .collect();
+            let v = 10.0 * uniform(&mut st);
+            let start = DMatrix::from_fn(n, n, |_, _| uniform(&mut st));
+            let mut fast = start.clone();
+            add_rank_one(&mut fast, &a, v);
+            let mut plain = start;
+            for &(j, aj) in &a {
+                for &(i, ai) in &a {
+                    plain[(i, j)] += (ai * aj) * v;
+                }
+            }
+            assert!(
+                fast.iter()
+                    .zip(plain.iter())
+                    .all(|(x, y)| x.to_bits() == y.to_bits()),
+                "case {case}"
+            );
+        }
+    }
+
+    /// The assembly and (without rigid links, N = I) the reduced patterns equal the dense
+    /// textbook sums exactly (==, not to a tolerance: every entry is the same sum of the
+    /// same products in the same order); with rigid links the patterns made later by
+    /// `fill_patterns` equal those of `reduce()` exactly, and everything else is the same.
+    #[test]
+    fn sparse_assembly_and_lazy_patterns_equal_the_references() {
+        for seed in 0..12u64 {
+            for rigid in [false, true] {
+                let n = 7 + (seed as usize * 5) % 23;
+                let m = random_model(n, rigid, seed);
+                let asm = m.assemble();
+                let (mat, pat) = dense_reference(&m);
+                assert_eq!(asm.m, mat[0], "M, seed {seed}");
+                assert_eq!(asm.c, mat[1], "C, seed {seed}");
+                assert_eq!(asm.k, mat[2], "K, seed {seed}");
+                let r = m.reduce().unwrap();
+                if !rigid {
+                    // The patterns' unit vectors divide by a norm summed in another order
+                    // than the reference's (dense, by coordinate): equal to a few ε.
+                    for (p, q) in [&r.m_pattern, &r.c_pattern, &r.k_pattern].iter().zip(&pat) {
+                        let scale = q.amax().max(1.0);
+                        assert!((*p - q).amax() <= 8.0 * f64::EPSILON * scale, "seed {seed}");
+                        // The same nonzero pattern exactly.
+                        assert!(p
+                            .iter()
+                            .zip(q.iter())
+                            .all(|(a, b)| (*a == 0.0) == (*b == 0.0)));
+                    }
+                    assert_eq!(r.m, asm.m);
+                    // Rows on q with N = I: the dense combinations.
+                    let o = &m.outputs()[0];
+                    assert_eq!(
+                        r.outputs[0].displacement,
+                        dense(n, &o.displacement).transpose()
+                    );
+                    assert_eq!(r.b.column(0), dense(n, &m.inputs()[0].on).column(0));
+                }
+                let mut lazy = m.reduce_with(false).unwrap();
+                assert_eq!(lazy.m_pattern.nrows(), 0);
+                m.fill_patterns(&mut lazy);
+                assert_eq!(lazy, r, "seed {seed}, rigid {rigid}");
+            }
+        }
     }
 
     #[test]

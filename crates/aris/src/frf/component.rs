@@ -247,13 +247,22 @@ pub(crate) struct ComponentPlan {
 }
 
 /// The combination with repeated coordinates summed, zeros dropped, sorted by coordinate.
-fn merged(on: &[(usize, f64)]) -> Vec<(usize, f64)> {
+///
+/// `pos` is scratch of one entry per coordinate, `usize::MAX` on entry and on return: each
+/// entry is found in `O(1)` (the same sums, in order of appearance, as a search would give).
+fn merged(on: &[(usize, f64)], pos: &mut [usize]) -> Vec<(usize, f64)> {
     let mut out: Vec<(usize, f64)> = Vec::with_capacity(on.len());
     for &(i, a) in on {
-        match out.iter_mut().find(|t| t.0 == i) {
-            Some(t) => t.1 += a,
-            None => out.push((i, a)),
+        match pos[i] {
+            usize::MAX => {
+                pos[i] = out.len();
+                out.push((i, a));
+            }
+            p => out[p].1 += a,
         }
+    }
+    for &(i, _) in &out {
+        pos[i] = usize::MAX;
     }
     out.retain(|t| t.1 != 0.0);
     out.sort_by_key(|t| t.0);
@@ -487,8 +496,12 @@ impl ComponentPlan {
         if n != direct.n {
             return Err("the constraints change the coordinates".into());
         }
-        let combos: Vec<Vec<(usize, f64)>> =
-            model.elements().iter().map(|e| merged(&e.on)).collect();
+        let mut pos = vec![usize::MAX; n];
+        let combos: Vec<Vec<(usize, f64)>> = model
+            .elements()
+            .iter()
+            .map(|e| merged(&e.on, &mut pos))
+            .collect();
         let mut mass = vec![false; n];
         let mut barred = vec![false; n];
         for (e, a) in model.elements().iter().zip(&combos) {
@@ -815,11 +828,32 @@ impl ComponentPlan {
                 }
             })
             .collect();
-        // ‖Z̃‖_∞: the largest row sum of |d_i Z_ij d_j|.
+        // ‖Z̃‖_∞: the largest row sum of |d_i Z_ij d_j|. |Z_ij| as √(re² + im²) (within an
+        // ulp or two of `hypot`, a fraction of the 1e-12 this bound is compared at, and
+        // vectorised); where a square could overflow or lose digits to underflow, all of it
+        // again by `hypot`.
         let mut rows = vec![0.0_f64; n];
+        let mut safe = true;
         for j in 0..n {
+            let (kc, mc, cc) = (
+                &direct.k[j * n..(j + 1) * n],
+                &direct.m[j * n..(j + 1) * n],
+                &direct.c[j * n..(j + 1) * n],
+            );
+            let dj = d[j];
             for i in 0..n {
-                rows[i] += z(i + j * n).norm() * d[i] * d[j];
+                let (re, im) = (kc[i] - w2 * mc[i], omega * cc[i]);
+                let s = re * re + im * im;
+                safe &= (s >= f64::MIN_POSITIVE && s <= f64::MAX) | ((re == 0.0) & (im == 0.0));
+                rows[i] += s.sqrt() * d[i] * dj;
+            }
+        }
+        if !safe {
+            rows.iter_mut().for_each(|r| *r = 0.0);
+            for j in 0..n {
+                for i in 0..n {
+                    rows[i] += z(i + j * n).norm() * d[i] * d[j];
+                }
             }
         }
         let znorm = rows.iter().cloned().fold(0.0, f64::max);
@@ -846,11 +880,25 @@ impl ComponentPlan {
                 eta.max(e)
             };
         }
+        // Per channel `y·x` over the row's nonzero entries only: a zero entry adds a zero
+        // term (±0, which changes neither sum) as long as `x` is finite; a slot whose `x`
+        // is not makes every channel of it fail (as the full sum's NaN would).
+        let finite: Vec<bool> = xs
+            .iter()
+            .map(|x| x.iter().all(|v| v.re.is_finite() && v.im.is_finite()))
+            .collect();
         let mut out = 0.0_f64;
         for (ch, (sl, row)) in direct.channels.iter().enumerate() {
+            if !finite[*sl] {
+                out = f64::INFINITY;
+                continue;
+            }
             let x = &xs[*sl];
             let (mut y, mut size) = (C64::new(0.0, 0.0), 0.0);
             for k in 0..n {
+                if row.d[k] == 0.0 && row.v[k] == 0.0 && row.a[k] == 0.0 {
+                    continue;
+                }
                 let t = C64::new(row.d[k] - w2 * row.a[k], omega * row.v[k]) * x[k];
                 y += t;
                 size += t.norm();

@@ -1,6 +1,7 @@
 //! The frequency-response plan: set up once (reduce, choose the path, precompute), evaluate
 //! many frequencies cheaply, in parallel chunks.
 
+use std::borrow::Cow;
 use std::mem::MaybeUninit;
 use std::sync::Arc;
 
@@ -138,14 +139,29 @@ pub struct FrfPlan {
 impl FrfPlan {
     /// Reduces the model, chooses the path and precomputes it for the `(output, input)` pairs.
     pub fn new(model: &LinearModel, pairs: &[(usize, usize)], opts: &FrfOptions) -> Result<Self> {
-        let r = model.reduce()?;
-        Self::from_reduced(model, &r, pairs, opts)
+        // The unit-weight patterns are built only if a path that reads them is tried (not
+        // when the component-mode path takes the model: it never reads them).
+        let r = model.reduce_with(false)?;
+        Self::build(model, Cow::Owned(r), true, pairs, opts)
     }
 
     /// As [`FrfPlan::new`], from an already reduced model.
     pub fn from_reduced(
         model: &LinearModel,
         r: &Reduced,
+        pairs: &[(usize, usize)],
+        opts: &FrfOptions,
+    ) -> Result<Self> {
+        Self::build(model, Cow::Borrowed(r), false, pairs, opts)
+    }
+
+    /// [`FrfPlan::from_reduced`], with `r`'s patterns missing when `missing` (made by
+    /// `reduce_with(false)`): they are completed, exactly as `reduce()` makes them, after the
+    /// component-mode path (which does not read them) and before any path that does.
+    fn build(
+        model: &LinearModel,
+        mut r: Cow<'_, Reduced>,
+        missing: bool,
         pairs: &[(usize, usize)],
         opts: &FrfOptions,
     ) -> Result<Self> {
@@ -180,7 +196,7 @@ impl FrfPlan {
                 (s, Row::of(&r.outputs[o]))
             })
             .collect();
-        let direct = DirectPlan::new(r, &slots, channels);
+        let direct = DirectPlan::new(&r, &slots, channels);
         let n = direct.n;
         let small = |d: &DirectPlan| {
             Kind::Small(SmallPlan::new(
@@ -202,17 +218,6 @@ impl FrfPlan {
             },
             direct,
             parallel: opts.parallel,
-        };
-        let try_modal = |plan: &mut FrfPlan, why: &str| match plan.modal(model, r, pairs) {
-            Ok(m) => {
-                let reason = format!("{why}; {}, checked against the direct solve", m.describe());
-                plan.kind = Kind::Modal(m);
-                plan.used = MethodUsed {
-                    path: Path::Modal,
-                    reason,
-                };
-            }
-            Err(e) => plan.used.reason = format!("modal refused: {e}"),
         };
         let mut refused_component = None;
         if opts.method == Method::ComponentModes
@@ -249,6 +254,21 @@ impl FrfPlan {
                 Err(e) => refused_component = Some(format!("component modes refused: {e}")),
             }
         }
+        if missing {
+            model.fill_patterns(r.to_mut());
+        }
+        let r: &Reduced = &r;
+        let try_modal = |plan: &mut FrfPlan, why: &str| match plan.modal(model, r, pairs) {
+            Ok(m) => {
+                let reason = format!("{why}; {}, checked against the direct solve", m.describe());
+                plan.kind = Kind::Modal(m);
+                plan.used = MethodUsed {
+                    path: Path::Modal,
+                    reason,
+                };
+            }
+            Err(e) => plan.used.reason = format!("modal refused: {e}"),
+        };
         match opts.method {
             Method::ComponentModes => {
                 plan.used.reason = refused_component.clone().unwrap_or_default();
