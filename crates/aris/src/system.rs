@@ -233,15 +233,67 @@ fn add_rank_one(m: &mut DMatrix<f64>, a: &Combination, v: f64) {
         }
     }
     let data = m.as_mut_slice();
-    for &(j, aj) in &s {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { add_runs_avx512(data, n, &s, &val, &runs, v) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { add_runs_avx2(data, n, &s, &val, &runs, v) };
+        }
+    }
+    add_runs(data, n, &s, &val, &runs, v)
+}
+
+/// The loop of [`add_rank_one`] over the columns of the sorted combination `s` and its runs;
+/// compiled also for AVX-512F and AVX2 (chosen at run time; no FMA contraction in any, so
+/// the results are the same bit for bit).
+#[inline(always)]
+fn add_runs(
+    data: &mut [f64],
+    n: usize,
+    s: &[(usize, f64)],
+    val: &[f64],
+    runs: &[(usize, usize)],
+    v: f64,
+) {
+    for &(j, aj) in s {
         let col = &mut data[j * n..(j + 1) * n];
-        for &(st, len) in &runs {
+        for &(st, len) in runs {
             let i0 = s[st].0;
             for (dst, &ai) in col[i0..i0 + len].iter_mut().zip(&val[st..st + len]) {
                 *dst += (ai * aj) * v;
             }
         }
     }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn add_runs_avx512(
+    data: &mut [f64],
+    n: usize,
+    s: &[(usize, f64)],
+    val: &[f64],
+    runs: &[(usize, usize)],
+    v: f64,
+) {
+    add_runs(data, n, s, val, runs, v)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn add_runs_avx2(
+    data: &mut [f64],
+    n: usize,
+    s: &[(usize, f64)],
+    val: &[f64],
+    runs: &[(usize, usize)],
+    v: f64,
+) {
+    add_runs(data, n, s, val, runs, v)
 }
 
 /// The nonzero pattern of a matrix' columns, for products with a sparse basis N.

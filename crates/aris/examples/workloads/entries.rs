@@ -65,6 +65,20 @@ pub fn setup(lm: &LinearModel) -> aris::Result<Reduced> {
     lm.reduce()
 }
 
+/// The frequency-response set-up alone: `FrfPlan::new` (reduce, path choice, the chosen
+/// path's precomputation and set-up check) for `pairs`, with the sweep's size as its hint.
+pub fn plan(
+    lm: &LinearModel,
+    pairs: &[(usize, usize)],
+    points: usize,
+) -> aris::Result<aris::frf::FrfPlan> {
+    let opts = FrfOptions {
+        points_hint: Some(points),
+        ..FrfOptions::default()
+    };
+    aris::frf::FrfPlan::new(lm, pairs, &opts)
+}
+
 /// The W1 grid of the peers: `linspace(1, 2000, N)` Hz, computed as numpy does
 /// (`start + k·step`, the last point set to `stop`).
 pub fn grid(n: usize) -> Arc<[f64]> {
@@ -127,6 +141,9 @@ pub enum Kind {
     Time,
     /// Set-up (reduce).
     Setup,
+    /// Frequency-response set-up (`FrfPlan::new`) for all displacement channels, with a
+    /// hint of `size` frequencies.
+    Plan,
 }
 
 /// One workload: a name, a model size, a kind and its size (frequencies or steps).
@@ -165,6 +182,7 @@ pub fn workloads(smoke: bool) -> Vec<Workload> {
         v.push(w("modes_n1000", 1000, Kind::Modes, 1, 1));
         v.push(w("zeros_n200", 200, Kind::Zeros, 1, 1));
         v.push(w("setup_n1000", 1000, Kind::Setup, 1, 1));
+        v.push(w("plan_n200", 200, Kind::Plan, 1_000, 1_000));
     }
     v
 }

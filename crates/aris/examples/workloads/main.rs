@@ -157,6 +157,16 @@ fn run(w: &Workload, budget: f64) -> Result<Value, String> {
             out["steps_per_s"] =
                 json!(r.t.len() as f64 / out["timing"]["median_s"].as_f64().unwrap());
         }
+        Kind::Plan => {
+            let pairs: Vec<(usize, usize)> = entries::displacement_outputs(lm)
+                .into_iter()
+                .map(|o| (o, 0))
+                .collect();
+            let (r, t) = time_it(budget, || entries::plan(lm, &pairs, w.size));
+            let r = r.map_err(err)?;
+            out["timing"] = t;
+            out["check"] = json!({ "path": r.method().path.as_str(), "reason": r.method().reason });
+        }
         Kind::Setup => {
             let (r, t) = time_it(budget, || entries::setup(lm));
             let r = r.map_err(err)?;

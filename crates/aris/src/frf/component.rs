@@ -475,6 +475,115 @@ fn cluster(
     (q1, k1, m1, c1, out, ucombos, clusters, wpat, xpat, tpat)
 }
 
+/// The O(n²) pass of the set-up check at `omega`: `rows[i] += |Z_ij| d_i d_j` and, for
+/// each slot, `res[slot][i] += Z_ij x[slot]_j`, column by column. `|Z_ij|` is
+/// `√(re² + im²)` (within an ulp or two of `hypot`: a fraction of the 1e-12 the bound is
+/// compared at); returns false when a square could have overflowed or lost digits to
+/// underflow (the caller then redoes the row sums by `hypot`). Compiled also for AVX-512F
+/// and AVX2, chosen at run time (no FMA contraction: the same bits).
+fn z_pass(
+    direct: &DirectPlan,
+    omega: f64,
+    d: &[f64],
+    xs: &[Vec<C64>],
+    rows: &mut [f64],
+    res: &mut [Vec<C64>],
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { z_pass_avx512(direct, omega, d, xs, rows, res) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { z_pass_avx2(direct, omega, d, xs, rows, res) };
+        }
+    }
+    z_pass_impl(direct, omega, d, xs, rows, res)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn z_pass_avx512(
+    direct: &DirectPlan,
+    omega: f64,
+    d: &[f64],
+    xs: &[Vec<C64>],
+    rows: &mut [f64],
+    res: &mut [Vec<C64>],
+) -> bool {
+    z_pass_impl(direct, omega, d, xs, rows, res)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn z_pass_avx2(
+    direct: &DirectPlan,
+    omega: f64,
+    d: &[f64],
+    xs: &[Vec<C64>],
+    rows: &mut [f64],
+    res: &mut [Vec<C64>],
+) -> bool {
+    z_pass_impl(direct, omega, d, xs, rows, res)
+}
+
+#[inline(always)]
+fn z_pass_impl(
+    direct: &DirectPlan,
+    omega: f64,
+    d: &[f64],
+    xs: &[Vec<C64>],
+    rows: &mut [f64],
+    res: &mut [Vec<C64>],
+) -> bool {
+    let n = direct.n;
+    let w2 = omega * omega;
+    let mut safe = true;
+    for j in 0..n {
+        let (kc, mc, cc) = (
+            &direct.k[j * n..(j + 1) * n],
+            &direct.m[j * n..(j + 1) * n],
+            &direct.c[j * n..(j + 1) * n],
+        );
+        let dj = d[j];
+        let mut ok = true;
+        for ((r, &di), ((&k, &m), &c)) in rows[..n]
+            .iter_mut()
+            .zip(&d[..n])
+            .zip(kc.iter().zip(mc).zip(cc))
+        {
+            let (re, im) = (k - w2 * m, omega * c);
+            let s = re * re + im * im;
+            ok &= (s >= f64::MIN_POSITIVE) & (s <= f64::MAX) | ((re == 0.0) & (im == 0.0));
+            *r += s.sqrt() * di * dj;
+        }
+        safe &= ok;
+        for (x, r) in xs.iter().zip(res.iter_mut()) {
+            let xj = x[j];
+            for (ri, ((&k, &m), &c)) in r[..n].iter_mut().zip(kc.iter().zip(mc).zip(cc)) {
+                *ri += C64::new(k - w2 * m, omega * c) * xj;
+            }
+        }
+    }
+    safe
+}
+
+/// Per channel of the direct plan: the coordinates where its output row (d, v or a) is
+/// nonzero, ascending.
+fn row_nonzeros(direct: &DirectPlan) -> Vec<Vec<usize>> {
+    direct
+        .channels
+        .iter()
+        .map(|(_, row)| {
+            (0..direct.n)
+                .filter(|&k| row.d[k] != 0.0 || row.v[k] != 0.0 || row.a[k] != 0.0)
+                .collect()
+        })
+        .collect()
+}
+
 impl ComponentPlan {
     /// The plan, or why the model does not have the structure (`Err(reason)`).
     pub fn new(
@@ -773,8 +882,9 @@ impl ComponentPlan {
     /// applied to that `x` (see the module docs). A point the path refuses is not checked
     /// (the direct path computes it in a sweep).
     pub fn check(&self, direct: &DirectPlan) -> std::result::Result<(), String> {
+        let nz = row_nonzeros(direct);
         for w in self.check_omegas() {
-            let (ok, eta, out) = self.backward_error(direct, w, |_| {});
+            let (ok, eta, out) = self.backward_error_nz(direct, &nz, w, |_| {});
             if !ok {
                 continue;
             }
@@ -802,9 +912,22 @@ impl ComponentPlan {
     /// normwise backward error of the equilibrated system (Rigal and Gaches 1967: the
     /// smallest relative perturbation of `Z̃` and `b̃` of which `x̃` is the exact solution).
     /// O(n²) per slot. Outputs: `|h − y·x| / Σ_k |y_k||x_k|` per channel.
+    #[cfg(test)]
     pub(crate) fn backward_error(
         &self,
         direct: &DirectPlan,
+        omega: f64,
+        corrupt: impl Fn(&mut [Vec<C64>]),
+    ) -> (bool, f64, f64) {
+        self.backward_error_nz(direct, &row_nonzeros(direct), omega, corrupt)
+    }
+
+    /// [`Self::backward_error`] with the nonzero entries of the direct plan's output rows
+    /// given (`nz[ch]`, by [`row_nonzeros`]: the same at every frequency).
+    fn backward_error_nz(
+        &self,
+        direct: &DirectPlan,
+        nz: &[Vec<usize>],
         omega: f64,
         corrupt: impl Fn(&mut [Vec<C64>]),
     ) -> (bool, f64, f64) {
@@ -832,22 +955,16 @@ impl ComponentPlan {
         // ulp or two of `hypot`, a fraction of the 1e-12 this bound is compared at, and
         // vectorised); where a square could overflow or lose digits to underflow, all of it
         // again by `hypot`.
+        // One pass over Z for both sums: the row sums and, per input slot, the residual
+        // `r = Z x − b` (for each slot column by column, as a plain loop would).
         let mut rows = vec![0.0_f64; n];
-        let mut safe = true;
-        for j in 0..n {
-            let (kc, mc, cc) = (
-                &direct.k[j * n..(j + 1) * n],
-                &direct.m[j * n..(j + 1) * n],
-                &direct.c[j * n..(j + 1) * n],
-            );
-            let dj = d[j];
-            for i in 0..n {
-                let (re, im) = (kc[i] - w2 * mc[i], omega * cc[i]);
-                let s = re * re + im * im;
-                safe &= (s >= f64::MIN_POSITIVE && s <= f64::MAX) | ((re == 0.0) & (im == 0.0));
-                rows[i] += s.sqrt() * d[i] * dj;
-            }
-        }
+        let mut res: Vec<Vec<C64>> = direct
+            .inputs
+            .iter()
+            .take(xs.len())
+            .map(|b| b.iter().map(|&bi| C64::new(-bi, 0.0)).collect())
+            .collect();
+        let safe = z_pass(direct, omega, &d, &xs, &mut rows, &mut res);
         if !safe {
             rows.iter_mut().for_each(|r| *r = 0.0);
             for j in 0..n {
@@ -858,17 +975,7 @@ impl ComponentPlan {
         }
         let znorm = rows.iter().cloned().fold(0.0, f64::max);
         let mut eta = 0.0_f64;
-        let mut r = vec![C64::new(0.0, 0.0); n];
-        for (x, b) in xs.iter().zip(&direct.inputs) {
-            for (ri, &bi) in r.iter_mut().zip(b) {
-                *ri = C64::new(-bi, 0.0);
-            }
-            for j in 0..n {
-                let xj = x[j];
-                for i in 0..n {
-                    r[i] += z(i + j * n) * xj;
-                }
-            }
+        for ((x, b), r) in xs.iter().zip(&direct.inputs).zip(&res) {
             let rn = (0..n).map(|i| r[i].norm() * d[i]).fold(0.0, f64::max);
             let xn = (0..n).map(|i| x[i].norm() / d[i]).fold(0.0, f64::max);
             let bn = (0..n).map(|i| b[i].abs() * d[i]).fold(0.0, f64::max);
@@ -895,10 +1002,7 @@ impl ComponentPlan {
             }
             let x = &xs[*sl];
             let (mut y, mut size) = (C64::new(0.0, 0.0), 0.0);
-            for k in 0..n {
-                if row.d[k] == 0.0 && row.v[k] == 0.0 && row.a[k] == 0.0 {
-                    continue;
-                }
+            for &k in &nz[ch] {
                 let t = C64::new(row.d[k] - w2 * row.a[k], omega * row.v[k]) * x[k];
                 y += t;
                 size += t.norm();

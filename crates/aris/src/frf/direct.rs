@@ -90,9 +90,9 @@ pub(crate) struct Row {
 impl Row {
     pub fn of(out: &ReducedOutput) -> Self {
         Row {
-            d: out.displacement.iter().copied().collect(),
-            v: out.velocity.iter().copied().collect(),
-            a: out.acceleration.iter().copied().collect(),
+            d: out.displacement.as_slice().to_vec(),
+            v: out.velocity.as_slice().to_vec(),
+            a: out.acceleration.as_slice().to_vec(),
         }
     }
 }
