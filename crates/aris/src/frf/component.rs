@@ -2136,6 +2136,76 @@ mod tests {
         }
     }
 
+    /// The check's figures against the textbook formulas on the solution it checks: dense
+    /// loops over every entry with `hypot` (`Complex::norm`), the residual and the row sums
+    /// in separate passes. η to 1e-13 relative (the fused pass takes |Z_ij| as √(re² + im²),
+    /// within 2 ulp of `hypot`, and sums the same terms in the same order otherwise), the
+    /// output difference to 1e-15 (the same terms; the skipped ones are zeros). A solution
+    /// with a NaN in a coordinate no channel row touches is refused.
+    #[test]
+    fn the_check_equals_the_textbook_backward_error() {
+        let (direct, comp) = plans(&model());
+        let n = direct.n;
+        for w in comp.check_omegas() {
+            let seen = std::sync::Mutex::new(Vec::new());
+            let (ok, eta, out) = comp.backward_error(&direct, w, |xs| {
+                *seen.lock().unwrap() = xs.to_vec();
+            });
+            assert!(ok);
+            let xs = seen.into_inner().unwrap();
+            let w2 = w * w;
+            let z = |i: usize, j: usize| {
+                let idx = i + j * n;
+                C64::new(direct.k[idx] - w2 * direct.m[idx], w * direct.c[idx])
+            };
+            let d: Vec<f64> = (0..n).map(|i| 1.0 / z(i, i).norm().sqrt()).collect();
+            let znorm = (0..n)
+                .map(|i| (0..n).map(|j| z(i, j).norm() * d[i] * d[j]).sum::<f64>())
+                .fold(0.0, f64::max);
+            let (x, b) = (&xs[0], &direct.inputs[0]);
+            // r_i = −b_i + Σ_j Z_ij x_j in this order (a residual is rounding noise: only
+            // the same order of summation gives the same figure).
+            let rn = (0..n)
+                .map(|i| {
+                    let mut r = C64::new(-b[i], 0.0);
+                    for j in 0..n {
+                        r += z(i, j) * x[j];
+                    }
+                    r.norm() * d[i]
+                })
+                .fold(0.0, f64::max);
+            let xn = (0..n).map(|i| x[i].norm() / d[i]).fold(0.0, f64::max);
+            let bn = (0..n).map(|i| b[i].abs() * d[i]).fold(0.0, f64::max);
+            let eta_ref = rn / (znorm * xn + bn);
+            assert!(
+                (eta - eta_ref).abs() <= 1e-13 * eta_ref,
+                "{eta:e} {eta_ref:e}"
+            );
+            let mut out_ref = 0.0_f64;
+            let mut h = vec![C64::new(0.0, 0.0); direct.channels.len()];
+            comp.eval_block(&[w], &mut h, None);
+            for (ch, (_, row)) in direct.channels.iter().enumerate() {
+                let t: Vec<C64> = (0..n)
+                    .map(|k| C64::new(row.d[k] - w2 * row.a[k], w * row.v[k]) * x[k])
+                    .collect();
+                let y: C64 = t.iter().sum();
+                let size: f64 = t.iter().map(|t| t.norm()).sum();
+                let e = (h[ch] - y).norm();
+                out_ref = out_ref.max(if e == 0.0 { 0.0 } else { e / size });
+            }
+            // h from a second evaluation of the same point (the same code: the same value).
+            assert!((out - out_ref).abs() <= 1e-15, "{out:e} {out_ref:e}");
+            // q5 is observed by no channel: a NaN there is still refused.
+            let (_, eta_nan, out_nan) = comp.backward_error(&direct, w, |xs| {
+                xs[0][8] = C64::new(f64::NAN, 0.0);
+            });
+            assert!(
+                eta_nan > CHECK_ETA || out_nan > CHECK_ETA,
+                "{eta_nan} {out_nan}"
+            );
+        }
+    }
+
     /// The lanes (unpivoted, vectorised) against the pivoted LU point by point, on the model
     /// above and on the n = 200 benchmark gearbox (1000 frequencies, 1 … 2000 Hz as the
     /// benchmark): the same system solved two backward-stable ways (growth-guarded), to 1e-11
