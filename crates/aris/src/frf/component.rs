@@ -529,6 +529,9 @@ unsafe fn z_pass_avx2(
     z_pass_impl(direct, omega, d, xs, rows, res)
 }
 
+// The range test is written with `&` (not `contains`, which short-circuits) to keep the
+// loop branch-free and vectorised.
+#[allow(clippy::manual_range_contains)]
 #[inline(always)]
 fn z_pass_impl(
     direct: &DirectPlan,
