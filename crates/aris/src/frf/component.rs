@@ -248,13 +248,22 @@ pub(crate) struct ComponentPlan {
 }
 
 /// The combination with repeated coordinates summed, zeros dropped, sorted by coordinate.
-fn merged(on: &[(usize, f64)]) -> Vec<(usize, f64)> {
+///
+/// `pos` is scratch of one entry per coordinate, `usize::MAX` on entry and on return: each
+/// entry is found in `O(1)` (the same sums, in order of appearance, as a search would give).
+fn merged(on: &[(usize, f64)], pos: &mut [usize]) -> Vec<(usize, f64)> {
     let mut out: Vec<(usize, f64)> = Vec::with_capacity(on.len());
     for &(i, a) in on {
-        match out.iter_mut().find(|t| t.0 == i) {
-            Some(t) => t.1 += a,
-            None => out.push((i, a)),
+        match pos[i] {
+            usize::MAX => {
+                pos[i] = out.len();
+                out.push((i, a));
+            }
+            p => out[p].1 += a,
         }
+    }
+    for &(i, _) in &out {
+        pos[i] = usize::MAX;
     }
     out.retain(|t| t.1 != 0.0);
     out.sort_by_key(|t| t.0);
@@ -467,6 +476,118 @@ fn cluster(
     (q1, k1, m1, c1, out, ucombos, clusters, wpat, xpat, tpat)
 }
 
+/// The O(n²) pass of the set-up check at `omega`: `rows[i] += |Z_ij| d_i d_j` and, for
+/// each slot, `res[slot][i] += Z_ij x[slot]_j`, column by column. `|Z_ij|` is
+/// `√(re² + im²)` (within an ulp or two of `hypot`: a fraction of the 1e-12 the bound is
+/// compared at); returns false when a square could have overflowed or lost digits to
+/// underflow (the caller then redoes the row sums by `hypot`). Compiled also for AVX-512F
+/// and AVX2, chosen at run time (no FMA contraction: the same bits).
+fn z_pass(
+    direct: &DirectPlan,
+    omega: f64,
+    d: &[f64],
+    xs: &[Vec<C64>],
+    rows: &mut [f64],
+    res: &mut [Vec<C64>],
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { z_pass_avx512(direct, omega, d, xs, rows, res) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { z_pass_avx2(direct, omega, d, xs, rows, res) };
+        }
+    }
+    z_pass_impl(direct, omega, d, xs, rows, res)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn z_pass_avx512(
+    direct: &DirectPlan,
+    omega: f64,
+    d: &[f64],
+    xs: &[Vec<C64>],
+    rows: &mut [f64],
+    res: &mut [Vec<C64>],
+) -> bool {
+    z_pass_impl(direct, omega, d, xs, rows, res)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn z_pass_avx2(
+    direct: &DirectPlan,
+    omega: f64,
+    d: &[f64],
+    xs: &[Vec<C64>],
+    rows: &mut [f64],
+    res: &mut [Vec<C64>],
+) -> bool {
+    z_pass_impl(direct, omega, d, xs, rows, res)
+}
+
+// The range test is written with `&` (not `contains`, which short-circuits) to keep the
+// loop branch-free and vectorised.
+#[allow(clippy::manual_range_contains)]
+#[inline(always)]
+fn z_pass_impl(
+    direct: &DirectPlan,
+    omega: f64,
+    d: &[f64],
+    xs: &[Vec<C64>],
+    rows: &mut [f64],
+    res: &mut [Vec<C64>],
+) -> bool {
+    let n = direct.n;
+    let w2 = omega * omega;
+    let mut safe = true;
+    for j in 0..n {
+        let (kc, mc, cc) = (
+            &direct.k[j * n..(j + 1) * n],
+            &direct.m[j * n..(j + 1) * n],
+            &direct.c[j * n..(j + 1) * n],
+        );
+        let dj = d[j];
+        let mut ok = true;
+        for ((r, &di), ((&k, &m), &c)) in rows[..n]
+            .iter_mut()
+            .zip(&d[..n])
+            .zip(kc.iter().zip(mc).zip(cc))
+        {
+            let (re, im) = (k - w2 * m, omega * c);
+            let s = re * re + im * im;
+            ok &= (s >= f64::MIN_POSITIVE) & (s <= f64::MAX) | ((re == 0.0) & (im == 0.0));
+            *r += s.sqrt() * di * dj;
+        }
+        safe &= ok;
+        for (x, r) in xs.iter().zip(res.iter_mut()) {
+            let xj = x[j];
+            for (ri, ((&k, &m), &c)) in r[..n].iter_mut().zip(kc.iter().zip(mc).zip(cc)) {
+                *ri += C64::new(k - w2 * m, omega * c) * xj;
+            }
+        }
+    }
+    safe
+}
+
+/// Per channel of the direct plan: the coordinates where its output row (d, v or a) is
+/// nonzero, ascending.
+fn row_nonzeros(direct: &DirectPlan) -> Vec<Vec<usize>> {
+    direct
+        .channels
+        .iter()
+        .map(|(_, row)| {
+            (0..direct.n)
+                .filter(|&k| row.d[k] != 0.0 || row.v[k] != 0.0 || row.a[k] != 0.0)
+                .collect()
+        })
+        .collect()
+}
+
 impl ComponentPlan {
     /// The plan, or why the model does not have the structure (`Err(reason)`).
     pub fn new(
@@ -488,8 +609,12 @@ impl ComponentPlan {
         if n != direct.n {
             return Err("the constraints change the coordinates".into());
         }
-        let combos: Vec<Vec<(usize, f64)>> =
-            model.elements().iter().map(|e| merged(&e.on)).collect();
+        let mut pos = vec![usize::MAX; n];
+        let combos: Vec<Vec<(usize, f64)>> = model
+            .elements()
+            .iter()
+            .map(|e| merged(&e.on, &mut pos))
+            .collect();
         let mut mass = vec![false; n];
         let mut barred = vec![false; n];
         for (e, a) in model.elements().iter().zip(&combos) {
@@ -761,8 +886,9 @@ impl ComponentPlan {
     /// applied to that `x` (see the module docs). A point the path refuses is not checked
     /// (the direct path computes it in a sweep).
     pub fn check(&self, direct: &DirectPlan) -> std::result::Result<(), String> {
+        let nz = row_nonzeros(direct);
         for w in self.check_omegas() {
-            let (ok, eta, out) = self.backward_error(direct, w, |_| {});
+            let (ok, eta, out) = self.backward_error_nz(direct, &nz, w, |_| {});
             if !ok {
                 continue;
             }
@@ -790,9 +916,22 @@ impl ComponentPlan {
     /// normwise backward error of the equilibrated system (Rigal and Gaches 1967: the
     /// smallest relative perturbation of `Z̃` and `b̃` of which `x̃` is the exact solution).
     /// O(n²) per slot. Outputs: `|h − y·x| / Σ_k |y_k||x_k|` per channel.
+    #[cfg(test)]
     pub(crate) fn backward_error(
         &self,
         direct: &DirectPlan,
+        omega: f64,
+        corrupt: impl Fn(&mut [Vec<C64>]),
+    ) -> (bool, f64, f64) {
+        self.backward_error_nz(direct, &row_nonzeros(direct), omega, corrupt)
+    }
+
+    /// [`Self::backward_error`] with the nonzero entries of the direct plan's output rows
+    /// given (`nz[ch]`, by [`row_nonzeros`]: the same at every frequency).
+    fn backward_error_nz(
+        &self,
+        direct: &DirectPlan,
+        nz: &[Vec<usize>],
         omega: f64,
         corrupt: impl Fn(&mut [Vec<C64>]),
     ) -> (bool, f64, f64) {
@@ -816,26 +955,31 @@ impl ComponentPlan {
                 }
             })
             .collect();
-        // ‖Z̃‖_∞: the largest row sum of |d_i Z_ij d_j|.
+        // ‖Z̃‖_∞: the largest row sum of |d_i Z_ij d_j|. |Z_ij| as √(re² + im²) (within an
+        // ulp or two of `hypot`, a fraction of the 1e-12 this bound is compared at, and
+        // vectorised); where a square could overflow or lose digits to underflow, all of it
+        // again by `hypot`.
+        // One pass over Z for both sums: the row sums and, per input slot, the residual
+        // `r = Z x − b` (for each slot column by column, as a plain loop would).
         let mut rows = vec![0.0_f64; n];
-        for j in 0..n {
-            for i in 0..n {
-                rows[i] += z(i + j * n).norm() * d[i] * d[j];
+        let mut res: Vec<Vec<C64>> = direct
+            .inputs
+            .iter()
+            .take(xs.len())
+            .map(|b| b.iter().map(|&bi| C64::new(-bi, 0.0)).collect())
+            .collect();
+        let safe = z_pass(direct, omega, &d, &xs, &mut rows, &mut res);
+        if !safe {
+            rows.iter_mut().for_each(|r| *r = 0.0);
+            for j in 0..n {
+                for i in 0..n {
+                    rows[i] += z(i + j * n).norm() * d[i] * d[j];
+                }
             }
         }
         let znorm = rows.iter().cloned().fold(0.0, f64::max);
         let mut eta = 0.0_f64;
-        let mut r = vec![C64::new(0.0, 0.0); n];
-        for (x, b) in xs.iter().zip(&direct.inputs) {
-            for (ri, &bi) in r.iter_mut().zip(b) {
-                *ri = C64::new(-bi, 0.0);
-            }
-            for j in 0..n {
-                let xj = x[j];
-                for i in 0..n {
-                    r[i] += z(i + j * n) * xj;
-                }
-            }
+        for ((x, b), r) in xs.iter().zip(&direct.inputs).zip(&res) {
             let rn = (0..n).map(|i| r[i].norm() * d[i]).fold(0.0, f64::max);
             let xn = (0..n).map(|i| x[i].norm() / d[i]).fold(0.0, f64::max);
             let bn = (0..n).map(|i| b[i].abs() * d[i]).fold(0.0, f64::max);
@@ -847,11 +991,22 @@ impl ComponentPlan {
                 eta.max(e)
             };
         }
+        // Per channel `y·x` over the row's nonzero entries only: a zero entry adds a zero
+        // term (±0, which changes neither sum) as long as `x` is finite; a slot whose `x`
+        // is not makes every channel of it fail (as the full sum's NaN would).
+        let finite: Vec<bool> = xs
+            .iter()
+            .map(|x| x.iter().all(|v| v.re.is_finite() && v.im.is_finite()))
+            .collect();
         let mut out = 0.0_f64;
         for (ch, (sl, row)) in direct.channels.iter().enumerate() {
+            if !finite[*sl] {
+                out = f64::INFINITY;
+                continue;
+            }
             let x = &xs[*sl];
             let (mut y, mut size) = (C64::new(0.0, 0.0), 0.0);
-            for k in 0..n {
+            for &k in &nz[ch] {
                 let t = C64::new(row.d[k] - w2 * row.a[k], omega * row.v[k]) * x[k];
                 y += t;
                 size += t.norm();
@@ -2420,6 +2575,76 @@ mod tests {
                 xs[0][10] += C64::new(1e-8 * big, 0.0);
             });
             assert!(bad > 1e3 * CHECK_ETA, "{bad:e}");
+        }
+    }
+
+    /// The check's figures against the textbook formulas on the solution it checks: dense
+    /// loops over every entry with `hypot` (`Complex::norm`), the residual and the row sums
+    /// in separate passes. η to 1e-13 relative (the fused pass takes |Z_ij| as √(re² + im²),
+    /// within 2 ulp of `hypot`, and sums the same terms in the same order otherwise), the
+    /// output difference to 1e-15 (the same terms; the skipped ones are zeros). A solution
+    /// with a NaN in a coordinate no channel row touches is refused.
+    #[test]
+    fn the_check_equals_the_textbook_backward_error() {
+        let (direct, comp) = plans(&model());
+        let n = direct.n;
+        for w in comp.check_omegas() {
+            let seen = std::sync::Mutex::new(Vec::new());
+            let (ok, eta, out) = comp.backward_error(&direct, w, |xs| {
+                *seen.lock().unwrap() = xs.to_vec();
+            });
+            assert!(ok);
+            let xs = seen.into_inner().unwrap();
+            let w2 = w * w;
+            let z = |i: usize, j: usize| {
+                let idx = i + j * n;
+                C64::new(direct.k[idx] - w2 * direct.m[idx], w * direct.c[idx])
+            };
+            let d: Vec<f64> = (0..n).map(|i| 1.0 / z(i, i).norm().sqrt()).collect();
+            let znorm = (0..n)
+                .map(|i| (0..n).map(|j| z(i, j).norm() * d[i] * d[j]).sum::<f64>())
+                .fold(0.0, f64::max);
+            let (x, b) = (&xs[0], &direct.inputs[0]);
+            // r_i = −b_i + Σ_j Z_ij x_j in this order (a residual is rounding noise: only
+            // the same order of summation gives the same figure).
+            let rn = (0..n)
+                .map(|i| {
+                    let mut r = C64::new(-b[i], 0.0);
+                    for j in 0..n {
+                        r += z(i, j) * x[j];
+                    }
+                    r.norm() * d[i]
+                })
+                .fold(0.0, f64::max);
+            let xn = (0..n).map(|i| x[i].norm() / d[i]).fold(0.0, f64::max);
+            let bn = (0..n).map(|i| b[i].abs() * d[i]).fold(0.0, f64::max);
+            let eta_ref = rn / (znorm * xn + bn);
+            assert!(
+                (eta - eta_ref).abs() <= 1e-13 * eta_ref,
+                "{eta:e} {eta_ref:e}"
+            );
+            let mut out_ref = 0.0_f64;
+            let mut h = vec![C64::new(0.0, 0.0); direct.channels.len()];
+            comp.eval_block(&[w], &mut h, None);
+            for (ch, (_, row)) in direct.channels.iter().enumerate() {
+                let t: Vec<C64> = (0..n)
+                    .map(|k| C64::new(row.d[k] - w2 * row.a[k], w * row.v[k]) * x[k])
+                    .collect();
+                let y: C64 = t.iter().sum();
+                let size: f64 = t.iter().map(|t| t.norm()).sum();
+                let e = (h[ch] - y).norm();
+                out_ref = out_ref.max(if e == 0.0 { 0.0 } else { e / size });
+            }
+            // h from a second evaluation of the same point (the same code: the same value).
+            assert!((out - out_ref).abs() <= 1e-15, "{out:e} {out_ref:e}");
+            // q5 is observed by no channel: a NaN there is still refused.
+            let (_, eta_nan, out_nan) = comp.backward_error(&direct, w, |xs| {
+                xs[0][8] = C64::new(f64::NAN, 0.0);
+            });
+            assert!(
+                eta_nan > CHECK_ETA || out_nan > CHECK_ETA,
+                "{eta_nan} {out_nan}"
+            );
         }
     }
 
