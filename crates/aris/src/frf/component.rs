@@ -46,7 +46,8 @@
 //! eliminated (176 modal, then the 12 isolator masses in 6 clusters), 12 rigid-body
 //! coordinates + 18 groups per frequency (30 unknowns; 42 without the clusters). It is solved
 //! for 8 frequencies at once (`Lanes`: every entry an `[f64; 8]` of real and of imaginary
-//! parts, so each step of the elimination is one vector operation across the frequencies),
+//! parts, so each step of the elimination is one vector operation across the frequencies;
+//! the system is assembled and the solution mapped back to the outputs the same way),
 //! row- and column-equilibrated, by an LU **without pivoting** under a growth guard; a
 //! frequency the guard refuses is solved again alone by the row- and column-equilibrated LU
 //! with partial pivoting (`Lu`). Both are compiled for AVX-512F and AVX2 as well and chosen
