@@ -20,7 +20,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result};
 use crate::frf::C64;
-use crate::statespace::{SecondOrder, StateSpace};
+use crate::statespace::{FirstOrder, SecondOrder, StateSpace};
 use crate::system::LinearModel;
 
 /// One damped mode.
@@ -107,14 +107,26 @@ pub fn modes(model: &LinearModel) -> Result<Modes> {
 /// path solves `s² + d_i s + ω_i² = 0` per mode, `d_i = φ_iᵀ C φ_i` (mass-normalised φ).
 pub fn modes_with(model: &LinearModel, options: &ModesOptions) -> Result<Modes> {
     let r = model.reduce()?;
-    let unchecked = StateSpace::from_reduced_unchecked(model, &r)?;
-    let ss = &unchecked.ss;
-    let n = ss.n_states();
-    // The state-space form's check against the direct solve (O(n³) complex solves) and the
-    // rigid-body directions do not depend on the eigenproblem: they run on one core while the
-    // eigensolver runs on the other. The check's verdict comes first, as when it ran before.
-    let (aside, solved) = rayon::join(
+    // The critical path is the eigenproblem: it starts as soon as the balanced first-order
+    // matrix exists. The proportional-damping screen runs beside A's solves and balancing
+    // (it needs only M, C and K̃); the rest of the state-space form (inputs, outputs,
+    // coordinate maps), its check against the direct solve (O(n³) complex solves) and the
+    // rigid-body directions run on the other core while the eigensolver runs on this one.
+    // The check's verdict comes first, as when it ran before the eigenproblem.
+    let screen = options.method == ModesMethod::Auto;
+    let (first, not_proportional) = StateSpace::first_order(model, &r, |so| {
+        screen && so.is_some_and(clearly_not_proportional)
+    })?;
+    let FirstOrder {
+        a,
+        second_order,
+        rest,
+    } = first;
+    let n = a.nrows();
+    let (solved, aside) = rayon::join(
+        || eigenproblem(&a, second_order.as_ref(), not_proportional, options),
         || -> Result<_> {
+            let unchecked = rest.finish(&r, a.clone(), second_order.clone())?;
             unchecked.check(&r)?;
             let rigid_dirs = r.rigid_body_directions();
             let rigid = rigid_body_shapes(&rigid_dirs, &r.basis);
@@ -131,11 +143,11 @@ pub fn modes_with(model: &LinearModel, options: &ModesOptions) -> Result<Modes> 
                     .pivots
                     .len()
             };
-            Ok((rigid, damped_rigid))
+            Ok((unchecked.ss, rigid, damped_rigid))
         },
-        || eigenproblem(ss, options),
     );
-    let (rigid, damped_rigid) = aside?;
+    let (ss, rigid, damped_rigid) = aside?;
+    let ss = &ss;
     let (lams, shapes, method) = solved?;
     let wmax = lams.iter().map(|z| z.norm()).fold(0.0_f64, f64::max);
     let at_origin = (2 * rigid.len() - damped_rigid).min(n);
@@ -197,21 +209,29 @@ pub fn modes_with(model: &LinearModel, options: &ModesOptions) -> Result<Modes> 
     })
 }
 
-/// The roots (and, if asked, their eigenvectors) by the path `options` choose.
-fn eigenproblem(ss: &StateSpace, options: &ModesOptions) -> Result<(Vec<C64>, Shapes, ModesPath)> {
-    let symmetric = match (options.method, &ss.second_order) {
+/// The roots (and, if asked, their eigenvectors) by the path `options` choose, from the
+/// balanced first-order matrix `a` and the condensed second-order form (`None` with
+/// first-order states); `not_proportional`: the verdict of [`clearly_not_proportional`] on
+/// that form under [`ModesMethod::Auto`].
+fn eigenproblem(
+    a: &DMatrix<f64>,
+    second_order: Option<&SecondOrder>,
+    not_proportional: bool,
+    options: &ModesOptions,
+) -> Result<(Vec<C64>, Shapes, ModesPath)> {
+    let symmetric = match (options.method, second_order) {
         (ModesMethod::General, _) => None,
         // Auto on a model whose damping is grossly non-proportional: straight to the general
         // problem, without the symmetric eigenproblem that would only be thrown away.
-        (ModesMethod::Auto, Some(so)) if clearly_not_proportional(so) => None,
+        (ModesMethod::Auto, Some(_)) if not_proportional => None,
         (_, Some(so)) if so.m.nrows() > 0 => match symmetric_roots(so, options.vectors)? {
             Some(sym) => Some(sym),
             None if options.method == ModesMethod::Symmetric => {
-                return Err(not_proportional());
+                return Err(not_proportional_error());
             }
             None => None,
         },
-        (ModesMethod::Symmetric, _) => return Err(not_proportional()),
+        (ModesMethod::Symmetric, _) => return Err(not_proportional_error()),
         _ => None,
     };
     let (lams, shapes, method) = match symmetric {
@@ -224,7 +244,7 @@ fn eigenproblem(ss: &StateSpace, options: &ModesOptions) -> Result<(Vec<C64>, Sh
             (lams, shapes, ModesPath::Symmetric)
         }
         None => {
-            let (lams, u) = general_eigen(&ss.a, options.vectors)?;
+            let (lams, u) = general_eigen(a, options.vectors)?;
             let shapes = match u {
                 Some(u) => Shapes::General(u),
                 None => Shapes::None,
@@ -252,7 +272,8 @@ fn general_eigen(a: &DMatrix<f64>, vectors: bool) -> Result<(Vec<C64>, Option<Re
     let err = |e: faer::linalg::evd::EvdError| Error::Eigen {
         what: format!("damped modes of a {n}-state system: {e:?}"),
     };
-    let af = crate::psd::to_faer(a);
+    // A view of nalgebra's column-major storage (evd_real copies it into its own workspace).
+    let af = faer::MatRef::from_column_major_slice(a.as_slice(), n, n);
     let par = faer::get_global_parallelism();
     let want = if vectors {
         ComputeEigenvectors::Yes
@@ -270,7 +291,7 @@ fn general_eigen(a: &DMatrix<f64>, vectors: bool) -> Result<(Vec<C64>, Option<Re
         Default::default(),
     ));
     evd_real(
-        af.as_ref(),
+        af,
         s_re.as_mut(),
         s_im.as_mut(),
         None,
@@ -396,7 +417,7 @@ fn clearly_not_proportional(so: &crate::statespace::SecondOrder) -> bool {
     ratio.is_finite() && ratio > PROPORTIONAL_SCREEN
 }
 
-fn not_proportional() -> Error {
+fn not_proportional_error() -> Error {
     Error::Untrusted {
         what: "the symmetric modes".into(),
         condition: "the model has first-order (massless, damped) states or its damping is not \

@@ -215,10 +215,54 @@ pub(crate) struct SpdSolver {
     s: Vec<f64>,
 }
 
+/// `S P S` symmetrised, `S = diag(1/√P_ii)`, as faer; `None` if a diagonal is not positive
+/// and finite.
+fn scaled(p: &DMatrix<f64>) -> Option<faer::Mat<f64>> {
+    let n = p.nrows();
+    if (0..n).any(|i| !(p[(i, i)].is_finite() && p[(i, i)] > 0.0)) {
+        return None;
+    }
+    let s: Vec<f64> = (0..n).map(|i| 1.0 / p[(i, i)].sqrt()).collect();
+    Some(faer::Mat::<f64>::from_fn(n, n, |i, j| {
+        0.5 * (p[(i, j)] + p[(j, i)]) * s[i] * s[j]
+    }))
+}
+
 impl SpdSolver {
     /// Factors `p`; `None` as for [`spd_inverse`] (not positive definite to working precision:
-    /// scaled condition beyond 1e13).
+    /// scaled condition beyond 1e13). The same as [`SpdSolver::well_conditioned`] and then
+    /// [`SpdSolver::factor`] (which a caller may run side by side, the check on another core).
     pub(crate) fn new(p: &DMatrix<f64>) -> Option<Self> {
+        if !Self::well_conditioned(p) {
+            return None;
+        }
+        Self::factor(p)
+    }
+
+    /// The condition test of [`SpdSolver::new`] alone: every diagonal positive and finite,
+    /// and the Jacobi-scaled `S P S` (unit diagonal, symmetrised) has eigenvalues
+    /// `0 < λ_min`, `λ_max/λ_min < 1e13` (faer's self-adjoint eigenvalues, O(n³)).
+    pub(crate) fn well_conditioned(p: &DMatrix<f64>) -> bool {
+        let n = p.nrows();
+        if n == 0 {
+            return true;
+        }
+        let Some(a) = scaled(p) else {
+            return false;
+        };
+        let Ok(ev) = a.self_adjoint_eigenvalues(faer::Side::Lower) else {
+            return false;
+        };
+        let (lo, hi) = ev
+            .iter()
+            .fold((f64::INFINITY, 0.0_f64), |(l, h), &v| (l.min(v), h.max(v)));
+        lo > 0.0 && hi / lo < 1e13
+    }
+
+    /// The Cholesky factor of [`SpdSolver::new`] without its condition test: `None` only if
+    /// a diagonal is not positive and finite or the factorisation breaks down. A solver from
+    /// here is trusted only together with [`SpdSolver::well_conditioned`].
+    pub(crate) fn factor(p: &DMatrix<f64>) -> Option<Self> {
         let n = p.nrows();
         if n == 0 {
             return Some(Self {
@@ -226,18 +270,8 @@ impl SpdSolver {
                 s: Vec::new(),
             });
         }
-        if (0..n).any(|i| !(p[(i, i)].is_finite() && p[(i, i)] > 0.0)) {
-            return None;
-        }
+        let a = scaled(p)?;
         let s: Vec<f64> = (0..n).map(|i| 1.0 / p[(i, i)].sqrt()).collect();
-        let a = faer::Mat::<f64>::from_fn(n, n, |i, j| 0.5 * (p[(i, j)] + p[(j, i)]) * s[i] * s[j]);
-        let ev = a.self_adjoint_eigenvalues(faer::Side::Lower).ok()?;
-        let (lo, hi) = ev
-            .iter()
-            .fold((f64::INFINITY, 0.0_f64), |(l, h), &v| (l.min(v), h.max(v)));
-        if !(lo > 0.0 && hi / lo < 1e13) {
-            return None;
-        }
         let llt = a.llt(faer::Side::Lower).ok()?;
         Some(Self { llt: Some(llt), s })
     }

@@ -262,6 +262,25 @@ impl StateSpace {
     /// solve: the caller must run [`Unchecked::check`] and use the form only if it passes
     /// (the modes do the check on one core while the eigensolver runs on the other).
     pub(crate) fn from_reduced_unchecked(model: &LinearModel, r: &Reduced) -> Result<Unchecked> {
+        let (fo, ()) = Self::first_order(model, r, |_| ())?;
+        fo.rest.finish(r, fo.a, fo.second_order)
+    }
+
+    /// The first stage of [`StateSpace::from_reduced_unchecked`]: the splits, the static
+    /// condensation and the balanced first-order matrix A, which is all an eigensolver needs
+    /// (the rest of the form, [`Assembly::finish`], can then be built beside it).
+    ///
+    /// From [`PARALLEL_FROM`] massive directions on, the mass matrix' condition test
+    /// ([`SpdSolver::well_conditioned`], a symmetric eigenproblem), the second-order form and
+    /// `beside` (given that form, when there are no first-order states) run on another core
+    /// while this one factors M, solves for A's rows and balances A. Errors are those of the
+    /// sequential order: an ill-conditioned mass matrix is reported before anything the
+    /// solves find.
+    pub(crate) fn first_order<T: Send>(
+        model: &LinearModel,
+        r: &Reduced,
+        beside: impl FnOnce(Option<&SecondOrder>) -> T + Send,
+    ) -> Result<(FirstOrder, T)> {
         let n = r.m.nrows();
         let nu = r.b.ncols();
         let finite = |m: &DMatrix<f64>| m.iter().all(|x| x.is_finite());
@@ -347,68 +366,190 @@ impl StateSpace {
         };
         let mmm = symmetrize(um.left_t(&um.right(&r.m)));
         let cww = symmetrize(uw.left_t(&uw.right(&r.c)));
-        let mmm_inv = SpdSolver::new(&mmm).ok_or_else(|| Error::Untrusted {
+        let mass_error = || Error::Untrusted {
             what: "the mass matrix".into(),
             condition: "its massive part is singular to working precision after scaling \
                         (inertias on nearly dependent combinations)"
                 .into(),
-        })?;
-        let cdd = cww.view((nm, nm), (nd, nd)).into_owned();
-        let cdd_inv = SpdSolver::new(&cdd).ok_or_else(|| unrestrained(&ud))?;
+        };
         let cmm = cww.view((0, 0), (nm, nm)).into_owned();
-        let cmd = cww.view((0, nm), (nm, nd)).into_owned();
-        let cdm = cww.view((nm, 0), (nd, nm)).into_owned();
+        // Beside the solves: M's condition test, the map from w to the original coordinates
+        // and the second-order form (when there are no first-order states).
+        let side = || {
+            let ok = SpdSolver::well_conditioned(&mmm);
+            // q = W y,  y = [w; y_a],  w = Sw x,  y_a = −G w + H u:  q = Pq x + Pu u with
+            // Pw = uw − ua G (n × nw).
+            let mut pw = uw.dense_matrix(n);
+            if na > 0 {
+                pw -= mul(&ua, &g);
+            }
+            let so = (nd == 0).then(|| SecondOrder {
+                m: mmm.clone(),
+                c: cmm.clone(),
+                k: symmetrize(kt.clone()),
+                z_of_w: sparse_left(&r.basis, &pw),
+            });
+            let t = beside(so.as_ref());
+            (ok, pw, so, t)
+        };
         let nx = 2 * nm + nd;
-        // x = [y_m (0..nm), v (nm..2nm), y_d (2nm..nx)]; w = Sw x, v = Sv x are selections,
-        // so `K̃ Sw + C Sv` is K̃'s and C's columns placed into x's order.
-        let place = |kt_rows: &DMatrix<f64>, c_rows: &DMatrix<f64>| {
-            let mut t = DMatrix::zeros(kt_rows.nrows(), nx);
-            t.columns_mut(0, nm).copy_from(&kt_rows.columns(0, nm));
-            t.columns_mut(nm, nm).copy_from(c_rows);
-            t.columns_mut(2 * nm, nd)
-                .copy_from(&kt_rows.columns(nm, nd));
-            t
+        let solves = || -> Result<Solved> {
+            let mmm_inv = SpdSolver::factor(&mmm).ok_or_else(mass_error)?;
+            let cdd = cww.view((nm, nm), (nd, nd)).into_owned();
+            let cdd_inv = SpdSolver::new(&cdd).ok_or_else(|| unrestrained(&ud))?;
+            let cmd = cww.view((0, nm), (nm, nd)).into_owned();
+            let cdm = cww.view((nm, 0), (nd, nm)).into_owned();
+            // x = [y_m (0..nm), v (nm..2nm), y_d (2nm..nx)]; w = Sw x, v = Sv x are
+            // selections, so `K̃ Sw + C Sv` is K̃'s and C's columns placed into x's order.
+            let place = |kt_rows: &DMatrix<f64>, c_rows: &DMatrix<f64>| {
+                let mut t = DMatrix::zeros(kt_rows.nrows(), nx);
+                t.columns_mut(0, nm).copy_from(&kt_rows.columns(0, nm));
+                t.columns_mut(nm, nm).copy_from(c_rows);
+                t.columns_mut(2 * nm, nd)
+                    .copy_from(&kt_rows.columns(nm, nd));
+                t
+            };
+            let ktm = kt.rows(0, nm).into_owned();
+            let ktd = kt.rows(nm, nd).into_owned();
+            let btm = bt.rows(0, nm).into_owned();
+            let btd = bt.rows(nm, nd).into_owned();
+            // Solves, not products with explicit inverses (see `SpdSolver`).
+            let singular = || Error::Untrusted {
+                what: "the state-space form".into(),
+                condition: "a solve with the mass or damping matrix overflowed".into(),
+            };
+            // ẏ_d = C_dd⁻¹ (B̃_d u − K̃_d w − C_dm v)
+            let rd = -cdd_inv.solve(&place(&ktd, &cdm)).ok_or_else(singular)?;
+            let rd_u = cdd_inv.solve(&btd).ok_or_else(singular)?;
+            // v̇ = M_mm⁻¹ (B̃_m u − K̃_m w − C_mm v − C_md ẏ_d)
+            let mut tm = place(&ktm, &cmm);
+            if nd > 0 {
+                tm += mul(&cmd, &rd);
+            }
+            let rv = -mmm_inv.solve(&tm).ok_or_else(singular)?;
+            let rv_u = mmm_inv.solve(&(&btm - &cmd * &rd_u)).ok_or_else(singular)?;
+            let mut a = DMatrix::zeros(nx, nx);
+            let mut b = DMatrix::zeros(nx, nu);
+            for j in 0..nm {
+                a[(j, nm + j)] = 1.0;
+            }
+            a.rows_mut(nm, nm).copy_from(&rv);
+            b.rows_mut(nm, nm).copy_from(&rv_u);
+            a.rows_mut(2 * nm, nd).copy_from(&rd);
+            b.rows_mut(2 * nm, nd).copy_from(&rd_u);
+            // Balance: D⁻¹ A D, by the reciprocals of the scales (powers of two, so
+            // `a·d_j·(1/d_i)` is the correctly rounded `a·d_j/d_i`, bit for bit).
+            let scale = balance(&a);
+            let inv: Vec<f64> = scale.iter().map(|d| 1.0 / d).collect();
+            let ab = DMatrix::from_fn(nx, nx, |i, j| a[(i, j)] * scale[j] * inv[i]);
+            Ok((a, b, ab, scale))
         };
-        let ktm = kt.rows(0, nm).into_owned();
-        let ktd = kt.rows(nm, nd).into_owned();
-        let btm = bt.rows(0, nm).into_owned();
-        let btd = bt.rows(nm, nd).into_owned();
-        // Solves, not products with explicit inverses (see `SpdSolver`).
-        let singular = || Error::Untrusted {
-            what: "the state-space form".into(),
-            condition: "a solve with the mass or damping matrix overflowed".into(),
+        let (built, (well_conditioned, pw, second_order, t)) = if nm >= PARALLEL_FROM {
+            rayon::join(solves, side)
+        } else {
+            (solves(), side())
         };
-        // ẏ_d = C_dd⁻¹ (B̃_d u − K̃_d w − C_dm v)
-        let rd = -cdd_inv.solve(&place(&ktd, &cdm)).ok_or_else(singular)?;
-        let rd_u = cdd_inv.solve(&btd).ok_or_else(singular)?;
-        // v̇ = M_mm⁻¹ (B̃_m u − K̃_m w − C_mm v − C_md ẏ_d)
-        let mut tm = place(&ktm, &cmm);
-        if nd > 0 {
-            tm += mul(&cmd, &rd);
+        if !well_conditioned {
+            return Err(mass_error());
         }
-        let rv = -mmm_inv.solve(&tm).ok_or_else(singular)?;
-        let rv_u = mmm_inv.solve(&(&btm - &cmd * &rd_u)).ok_or_else(singular)?;
-        let mut a = DMatrix::zeros(nx, nx);
-        let mut b = DMatrix::zeros(nx, nu);
-        for j in 0..nm {
-            a[(j, nm + j)] = 1.0;
-        }
-        a.rows_mut(nm, nm).copy_from(&rv);
-        b.rows_mut(nm, nm).copy_from(&rv_u);
-        a.rows_mut(2 * nm, nd).copy_from(&rd);
-        b.rows_mut(2 * nm, nd).copy_from(&rd_u);
-        // q = W y,  y = [w; y_a],  w = Sw x,  y_a = −G w + H u:  q = Pq x + Pu u with
-        // Pw = uw − ua G (n × nw) placed into x's order (no column for v).
-        let mut pw = uw.dense_matrix(n);
-        if na > 0 {
-            pw -= mul(&ua, &g);
-        }
+        let (a, b, ab, scale) = built?;
+        // ω₀: the geometric mean of the massive directions' `√(K̃_ii / M_ii)` (a frequency
+        // inside the model's band), the centre of the check's test points.
+        let logs: Vec<f64> = (0..nm)
+            .filter(|&i| kt[(i, i)] > 0.0 && mmm[(i, i)] > 0.0)
+            .map(|i| 0.5 * (kt[(i, i)] / mmm[(i, i)]).ln())
+            .collect();
+        let w0 = if logs.is_empty() {
+            1.0
+        } else {
+            (logs.iter().sum::<f64>() / logs.len() as f64).exp()
+        };
+        let pu = &ua * &h; // n × nu
+        let rest = Assembly {
+            a,
+            b,
+            scale,
+            pw,
+            pu,
+            n_massive: nm,
+            n_damped: nd,
+            w0,
+        };
+        Ok((
+            FirstOrder {
+                a: ab,
+                second_order,
+                rest,
+            },
+            t,
+        ))
+    }
+}
+
+/// A and B on the physical state, A balanced, and the balancing scale.
+type Solved = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, Vec<f64>);
+
+/// The number of massive directions from which [`StateSpace::first_order`] runs its side
+/// work on another core (below, the fork costs more than it saves).
+const PARALLEL_FROM: usize = 48;
+
+/// The balanced first-order matrix and the rest of its form, from
+/// [`StateSpace::first_order`].
+pub(crate) struct FirstOrder {
+    /// A, balanced: [`StateSpace::a`].
+    pub a: DMatrix<f64>,
+    /// [`StateSpace::second_order`].
+    pub second_order: Option<SecondOrder>,
+    /// What the rest of the form is built from ([`Assembly::finish`]).
+    pub rest: Assembly,
+}
+
+/// The parts of a state-space form besides A (see [`FirstOrder`]).
+pub(crate) struct Assembly {
+    /// A on the physical state (unbalanced).
+    a: DMatrix<f64>,
+    /// B on the physical state.
+    b: DMatrix<f64>,
+    /// The balancing scale ([`StateSpace::balance`]).
+    scale: Vec<f64>,
+    /// `Pw = uw − ua G` (n × nw): reduced coordinates from w.
+    pw: DMatrix<f64>,
+    /// `Pu = ua H` (n × nu): reduced coordinates from the input.
+    pu: DMatrix<f64>,
+    n_massive: usize,
+    n_damped: usize,
+    /// ω₀ of the check's test points, rad/s.
+    w0: f64,
+}
+
+impl Assembly {
+    /// The form [`StateSpace::from_reduced_unchecked`] returns, from [`StateSpace::first_order`]'s
+    /// parts: inputs, outputs (with their proper/improper classification) and coordinate maps.
+    pub(crate) fn finish(
+        self,
+        r: &Reduced,
+        ab: DMatrix<f64>,
+        second_order: Option<SecondOrder>,
+    ) -> Result<Unchecked> {
+        let Assembly {
+            a,
+            b,
+            scale,
+            pw,
+            pu,
+            n_massive: nm,
+            n_damped: nd,
+            w0,
+        } = self;
+        let n = r.m.nrows();
+        let nu = r.b.ncols();
+        let nx = 2 * nm + nd;
+        let finite = |m: &DMatrix<f64>| m.iter().all(|x| x.is_finite());
         let mut pq = DMatrix::zeros(n, nx); // n × nx
         pq.columns_mut(0, nm).copy_from(&pw.columns(0, nm));
         pq.columns_mut(2 * nm, nd).copy_from(&pw.columns(nm, nd));
-        let pu = &ua * &h; // n × nu
-                           // q̇ = Pq ẋ + Pu u̇ and q̈ = Pq Ẍ: the velocity and acceleration rows are formed as
-                           // (row·Pq)·A and ((row·Pq)·A)·A for the outputs that have them (never Pq·A, n × nx²).
+        // q̇ = Pq ẋ + Pu u̇ and q̈ = Pq Ẍ: the velocity and acceleration rows are formed as
+        // (row·Pq)·A and ((row·Pq)·A)·A for the outputs that have them (never Pq·A, n × nx²).
         let ab_ = &a * &b; // A B, nx × nu
         let vu = &pq * &b;
         let au = &pq * &ab_;
@@ -481,32 +622,17 @@ impl StateSpace {
                     .into(),
             });
         }
-        // Balance: A ← D⁻¹ A D.
-        let scale = balance(&a);
-        let mut ab = a;
-        for j in 0..nx {
-            for i in 0..nx {
-                ab[(i, j)] = ab[(i, j)] * scale[j] / scale[i];
-            }
-        }
         let mut bb = b;
         for i in 0..nx {
             bb.row_mut(i).scale_mut(1.0 / scale[i]);
         }
         let mut cb = c;
         let basis_times = |m: &DMatrix<f64>| sparse_left(&r.basis, m);
-        let z_of_w = basis_times(&pw);
         let mut zx = basis_times(&pq);
         for j in 0..nx {
             cb.column_mut(j).scale_mut(scale[j]);
             zx.column_mut(j).scale_mut(scale[j]);
         }
-        let second_order = (nd == 0).then(|| SecondOrder {
-            m: mmm.clone(),
-            c: cmm.clone(),
-            k: symmetrize(kt.clone()),
-            z_of_w,
-        });
         let ss = StateSpace {
             a: ab,
             b: bb,
@@ -520,20 +646,11 @@ impl StateSpace {
             balance: scale,
             second_order,
         };
-        // ω₀: the geometric mean of the massive directions' `√(K̃_ii / M_ii)` (a frequency
-        // inside the model's band), the centre of the check's test points.
-        let logs: Vec<f64> = (0..nm)
-            .filter(|&i| kt[(i, i)] > 0.0 && mmm[(i, i)] > 0.0)
-            .map(|i| 0.5 * (kt[(i, i)] / mmm[(i, i)]).ln())
-            .collect();
-        let w0 = if logs.is_empty() {
-            1.0
-        } else {
-            (logs.iter().sum::<f64>() / logs.len() as f64).exp()
-        };
         Ok(Unchecked { ss, w0 })
     }
+}
 
+impl StateSpace {
     /// Compares `C (sI − A)⁻¹ B + D` with the direct second-order solve at three points of
     /// the right half-plane, `s = ω₀ e^{iπ/3}·{1, 1/30, 30}`. The three points are
     /// independent (two O(n³) complex solves each): they run over rayon, and the first
@@ -722,45 +839,76 @@ impl StateSpace {
 ///
 /// The balanced matrix is never formed: its entries are `|a_ji|·d_i/d_j`, and since every
 /// `d` is a power of two these products are exact, so the off-diagonal column and row sums
-/// are computed from `|A|` and `|Aᵀ|` (both contiguous, one pass each per coordinate)
-/// term by term equal to those of the scaled copy the textbook loop updates — the same
-/// sums in the same order, the same `d` (whenever no scaled entry leaves the normal range;
-/// `balance_reference` in the tests is that loop). O(n²) per sweep with contiguous reads
-/// and no writes (its self time at n = 1000 fell by about a third; at n = 200, where the
-/// matrix fits in cache, the sequential sums are the cost either way).
+/// are computed from `|A|` and `|Aᵀ|` (both contiguous) term by term equal to those of the
+/// scaled copy the textbook loop updates — the same sums in the same order, the same `d`
+/// (whenever no scaled entry leaves the normal range; `balance_reference` in the tests is
+/// that loop). Terms that are `+0` are left out — the diagonal (zeroed in the copies) and each
+/// row's and column's leading and trailing zeros: adding `+0` to a non-negative sum leaves it
+/// unchanged bit for bit, and a first-order matrix `[0 I; −M⁻¹K −M⁻¹C]` is about half
+/// zeros, most of them at the ends of its rows and columns. A row's and a column's sums are
+/// independent chains, run interleaved so that their additions overlap.
 pub(crate) fn balance(a: &DMatrix<f64>) -> Vec<f64> {
     let n = a.nrows();
     let mut d = vec![1.0; n];
     if a.iter().any(|x| !x.is_finite()) {
         return d;
     }
-    // |A| by columns (column i: |a_ji|, j = 0..n) and |A|ᵀ by columns (column i: |a_ij|).
-    let abs: Vec<f64> = a.iter().map(|x| x.abs()).collect();
-    let mut abs_t = vec![0.0; n * n];
+    // |A| by columns (column i: |a_ji|, j = 0..n) and |A|ᵀ by columns (column i: |a_ij|),
+    // diagonals zeroed, and the span [lo, hi) of each column's nonzeros.
+    let mut abs: Vec<f64> = a.iter().map(|x| x.abs()).collect();
     for j in 0..n {
-        for i in 0..n {
-            abs_t[i * n + j] = abs[j * n + i];
+        abs[j * n + j] = 0.0;
+    }
+    // The transpose by 16 × 16 tiles (a row-by-row copy writes one cache line per entry).
+    let mut abs_t = vec![0.0; n * n];
+    const TILE: usize = 16;
+    for jb in (0..n).step_by(TILE) {
+        for ib in (0..n).step_by(TILE) {
+            for j in jb..(jb + TILE).min(n) {
+                for i in ib..(ib + TILE).min(n) {
+                    abs_t[i * n + j] = abs[j * n + i];
+                }
+            }
         }
     }
+    let span = |v: &[f64]| match v.iter().position(|&x| x != 0.0) {
+        Some(lo) => (lo, v.iter().rposition(|&x| x != 0.0).unwrap_or(lo) + 1),
+        None => (0, 0),
+    };
+    let col_span: Vec<(usize, usize)> = (0..n).map(|i| span(&abs[i * n..(i + 1) * n])).collect();
+    let row_span: Vec<(usize, usize)> = (0..n).map(|i| span(&abs_t[i * n..(i + 1) * n])).collect();
     let mut dinv = vec![1.0; n];
-    // Σ_{j≠i} v_j·w_j in the order j = 0..n, each term exact (w_j a power of two).
-    let off_diag_sum = |v: &[f64], w: &[f64], i: usize| {
-        let mut s = 0.0;
-        for (x, y) in v[..i].iter().zip(&w[..i]) {
-            s += x * y;
+    // Σ_j v_j·w_j and Σ_j x_j·u_j, each in the order j increasing: two independent chains,
+    // each term exact (the weights are powers of two).
+    let sums = |v: &[f64], w: &[f64], x: &[f64], u: &[f64]| {
+        let (mut s, mut t) = (0.0, 0.0);
+        let m = v.len().min(x.len());
+        for k in 0..m {
+            s += v[k] * w[k];
+            t += x[k] * u[k];
         }
-        for (x, y) in v[i + 1..].iter().zip(&w[i + 1..]) {
-            s += x * y;
+        for k in m..v.len() {
+            s += v[k] * w[k];
         }
-        s
+        for k in m..x.len() {
+            t += x[k] * u[k];
+        }
+        (s, t)
     };
     for _ in 0..100 {
         let mut converged = true;
         for i in 0..n {
             // Column i of D⁻¹AD: |a_ji|·d_i/d_j; row i: |a_ij|·d_j/d_i. Scaling a sum by a
             // power of two is exact, so d_i is taken out of the sum.
-            let c = d[i] * off_diag_sum(&abs[i * n..(i + 1) * n], &dinv, i);
-            let r = dinv[i] * off_diag_sum(&abs_t[i * n..(i + 1) * n], &d, i);
+            let ((cl, ch), (rl, rh)) = (col_span[i], row_span[i]);
+            let (cs, rs) = sums(
+                &abs[i * n + cl..i * n + ch],
+                &dinv[cl..ch],
+                &abs_t[i * n + rl..i * n + rh],
+                &d[rl..rh],
+            );
+            let c = d[i] * cs;
+            let r = dinv[i] * rs;
             if c == 0.0 || r == 0.0 || !(c + r).is_finite() {
                 continue;
             }
@@ -885,6 +1033,78 @@ mod tests {
             assert_eq!(got.pivots, want.pivots, "case {case}");
             assert_eq!(got.null, want.null, "case {case}");
         }
+    }
+
+    /// The side-by-side first stage ([`PARALLEL_FROM`] massive directions and more) gives the
+    /// form the sequential order gives, bit for bit: the same model in a one-thread pool (every
+    /// `rayon::join` runs its halves in turn) and in a two-thread pool. A damped chain of 64
+    /// masses (every mass on a combination of two coordinates, so M is banded, not diagonal)
+    /// with a massless damped coordinate (a first-order state) at its end. The modes agree
+    /// too (both vectors on and off).
+    #[test]
+    fn first_order_side_by_side_equals_sequential() {
+        use crate::system::{Element, ElementKind};
+        let n = PARALLEL_FROM + 16;
+        let mut lm = LinearModel::new();
+        let q: Vec<usize> = (0..=n).map(|i| lm.coordinate(&format!("q{i}"))).collect();
+        let mut st = 3u64;
+        let add = |lm: &mut LinearModel, name: String, kind, on| {
+            lm.add(Element::new(name, kind, on)).unwrap();
+        };
+        for i in 0..n {
+            let m = 1.0 + uniform(&mut st);
+            let on = if i + 1 < n {
+                vec![(q[i], 1.0), (q[i + 1], 0.1)]
+            } else {
+                vec![(q[i], 1.0)]
+            };
+            add(&mut lm, format!("m{i}"), ElementKind::Inertia(m), on);
+            let k = 1e4 * (1.0 + uniform(&mut st));
+            let on = if i == 0 {
+                vec![(q[0], 1.0)]
+            } else {
+                vec![(q[i], 1.0), (q[i - 1], -1.0)]
+            };
+            add(&mut lm, format!("k{i}"), ElementKind::Spring(k), on.clone());
+            if i % 7 == 3 {
+                add(&mut lm, format!("c{i}"), ElementKind::Damper(5.0), on);
+            }
+        }
+        // The massless end point: a damper to the last mass, a spring to ground.
+        let end = vec![(q[n], 1.0), (q[n - 1], -1.0)];
+        add(&mut lm, "c_end".into(), ElementKind::Damper(20.0), end);
+        add(
+            &mut lm,
+            "k_end".into(),
+            ElementKind::Spring(3e3),
+            vec![(q[n], 1.0)],
+        );
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let r = lm.reduce().unwrap();
+                let u = StateSpace::from_reduced_unchecked(&lm, &r).unwrap();
+                u.check(&r).unwrap();
+                let modes: Vec<_> = [true, false]
+                    .iter()
+                    .map(|&vectors| {
+                        let options = crate::modes::ModesOptions {
+                            vectors,
+                            ..Default::default()
+                        };
+                        crate::modes::modes_with(&lm, &options).unwrap()
+                    })
+                    .collect();
+                (u.ss, modes)
+            })
+        };
+        let (one, two) = (run(1), run(2));
+        assert_eq!(one.0.n_massive, n);
+        assert_eq!(one.0.n_damped, 1);
+        assert_eq!(one, two);
     }
 
     /// SplitMix64 in [0, 1).
