@@ -78,6 +78,8 @@ pub mod study;
 pub mod study_file;
 pub mod system;
 pub mod tangent;
+#[cfg(test)]
+mod testing;
 pub mod time;
 pub mod time_run;
 pub mod tuning;

@@ -1107,14 +1107,7 @@ mod tests {
         assert_eq!(one, two);
     }
 
-    /// SplitMix64 in [0, 1).
-    fn uniform(state: &mut u64) -> f64 {
-        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
+    use crate::testing::uniform;
 
     /// [`balance`] against [`balance_reference`]: identical scales (bit for bit) on dense
     /// matrices whose entries span 1e±12, on sparse ones (zero rows and columns, which are

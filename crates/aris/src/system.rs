@@ -931,14 +931,7 @@ mod tests {
         assert!((n[0] - n[1]).abs() < 1e-14);
     }
 
-    /// SplitMix64 in [0, 1) (any fixed stream would do).
-    fn uniform(state: &mut u64) -> f64 {
-        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
+    use crate::testing::uniform;
 
     /// A random model of `n` coordinates: single-coordinate masses, springs and dampers,
     /// long combinations (runs of consecutive coordinates, gaps, repeated coordinates and

@@ -141,7 +141,7 @@ impl FrfPlan {
         // The unit-weight patterns are built only if a path that reads them is tried (not
         // when the component-mode path takes the model: it never reads them).
         let r = model.reduce_with(false)?;
-        Self::build(model, Cow::Owned(r), true, pairs, opts)
+        Self::build(model, Cow::Owned(r), pairs, opts)
     }
 
     /// As [`FrfPlan::new`], from an already reduced model.
@@ -151,16 +151,15 @@ impl FrfPlan {
         pairs: &[(usize, usize)],
         opts: &FrfOptions,
     ) -> Result<Self> {
-        Self::build(model, Cow::Borrowed(r), false, pairs, opts)
+        Self::build(model, Cow::Borrowed(r), pairs, opts)
     }
 
-    /// [`FrfPlan::from_reduced`], with `r`'s patterns missing when `missing` (made by
-    /// `reduce_with(false)`): they are completed, exactly as `reduce()` makes them, after the
+    /// [`FrfPlan::from_reduced`]; an owned `r` is [`FrfPlan::new`]'s `reduce_with(false)`,
+    /// whose patterns are completed, exactly as `reduce()` makes them, after the
     /// component-mode path (which does not read them) and before any path that does.
     fn build(
         model: &LinearModel,
         mut r: Cow<'_, Reduced>,
-        missing: bool,
         pairs: &[(usize, usize)],
         opts: &FrfOptions,
     ) -> Result<Self> {
@@ -253,8 +252,8 @@ impl FrfPlan {
                 Err(e) => refused_component = Some(format!("component modes refused: {e}")),
             }
         }
-        if missing {
-            model.fill_patterns(r.to_mut());
+        if let Cow::Owned(r) = &mut r {
+            model.fill_patterns(r);
         }
         let r: &Reduced = &r;
         let try_modal = |plan: &mut FrfPlan, why: &str| match plan.modal(model, r, pairs) {
