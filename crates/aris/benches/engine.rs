@@ -115,9 +115,10 @@ fn time(c: &mut Criterion) {
     for n in [3, 24] {
         let Some(m) = model(n) else { continue };
         let (exc, opts) = entries::time_case(steps);
+        let outs = entries::displacement_outputs(&m.linear);
         g.throughput(Throughput::Elements(steps as u64));
         g.bench_function(BenchmarkId::new(format!("n{n}"), steps), |b| {
-            b.iter(|| entries::time(black_box(&m.linear), &exc, &opts).unwrap())
+            b.iter(|| entries::time(black_box(&m.linear), &exc, &opts, &outs).unwrap())
         });
     }
     g.finish();

@@ -101,6 +101,13 @@ pub enum Error {
         input: String,
     },
 
+    /// A time history was asked for only some outputs, and this one was not among them.
+    #[error("output `{output}` was not among the outputs this time history computed")]
+    NotRequested {
+        /// The output's name.
+        output: String,
+    },
+
     /// The input never reaches the output: the transfer function is identically constant.
     #[error("input `{input}` does not reach output `{output}`: the path has no dynamics and no transmission zeros")]
     NoTransmission {

@@ -18,7 +18,8 @@ use crate::config::{Model, Source, TimeChannel};
 use crate::error::{Error, Result};
 use crate::frf::C64;
 use crate::time::{
-    simulate, slowest_time_constant, steady_state, Excitation, TimeHistory, TimeOptions,
+    simulate_outputs, slowest_time_constant, steady_state, Excitation, TimeHistory, TimeMethod,
+    TimeOptions,
 };
 use crate::zeros::path_zeros;
 
@@ -86,14 +87,23 @@ pub struct ChannelSeries {
     pub steady: Vec<C64>,
 }
 
-/// Simulates the run and maps the model's outputs onto the chosen time channels.
+/// Simulates the run and maps the model's outputs onto the chosen time channels. Only the
+/// outputs those channels read are computed ([`simulate_outputs`]): the returned history
+/// holds their samples, the input and the times; the other outputs read as not requested.
 pub fn channel_series(
     model: &Model,
     exc: &Excitation,
     opts: &TimeOptions,
     chosen: Vec<TimeChannel>,
 ) -> Result<(TimeHistory, Vec<ChannelSeries>)> {
-    let th = simulate(&model.linear, exc, opts)?;
+    let read: Vec<usize> = chosen
+        .iter()
+        .filter_map(|c| match c.source {
+            Source::Output(o) => Some(o),
+            Source::Input => None,
+        })
+        .collect();
+    let th = simulate_outputs(&model.linear, exc, opts, TimeMethod::Auto, &read)?;
     let ys = steady_state(&model.linear, exc)?;
     let data = chosen
         .into_iter()

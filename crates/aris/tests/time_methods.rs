@@ -12,8 +12,8 @@ use aris::problems::sdof;
 use aris::statespace::StateSpace;
 use aris::system::{Element, ElementKind, Input, LinearModel, Output, Quantity};
 use aris::time::{
-    bounded_exp, foh_matrices, simulate_sampled_with, simulate_with, Excitation, Harmonic, Start,
-    TimeMethod, TimeOptions,
+    bounded_exp, foh_matrices, simulate_outputs, simulate_sampled_with, simulate_with, Excitation,
+    Harmonic, Start, TimeMethod, TimeOptions,
 };
 use nalgebra::{DMatrix, DVector};
 
@@ -505,6 +505,28 @@ fn auto_chooses_by_run_length() {
 /// of refusing, and equals the reference stepping, from rest and on the steady state.
 #[test]
 fn repeated_roots_by_symmetry_are_taken_as_a_block() {
+    let lm = symmetric_model();
+    let exc = Excitation::single(0, 15.0, 100.0);
+    for start in [Start::FromRest, Start::SteadyState] {
+        let opts = TimeOptions {
+            dt: 5e-4,
+            duration: 3.0,
+            start,
+        };
+        let th = simulate_with(&lm, &exc, &opts, TimeMethod::Auto).unwrap();
+        assert_eq!(th.stepping.method, TimeMethod::Modal, "{:?}", th.stepping);
+        assert!(th.stepping.eigenvector_condition.unwrap() < 1e3);
+        let (reference, terms) = reference_harmonic(&lm, &exc, &opts);
+        for o in 0..4 {
+            let d = rel_diff_t(&th.outputs[o], &reference[o], terms[o]);
+            assert!(d < REL, "{start:?} output {o}: {d:e}");
+        }
+    }
+}
+
+/// A main mass carrying three identical absorbers: a root repeated three times by symmetry.
+/// Outputs: the four displacements.
+fn symmetric_model() -> LinearModel {
     let mut lm = LinearModel::new();
     let main = lm.coordinate("main");
     lm.add(Element::new(
@@ -550,20 +572,68 @@ fn repeated_roots_by_symmetry_are_taken_as_a_block() {
         ))
         .unwrap();
     }
-    let exc = Excitation::single(0, 15.0, 100.0);
-    for start in [Start::FromRest, Start::SteadyState] {
+    lm
+}
+
+/// `simulate_outputs` against the full run and the reference stepping: a requested output's
+/// samples are the full run's, bit for bit on the modal path (each row is evaluated on its
+/// own) and to rounding on the dense one; the others read as not requested; an index past
+/// the outputs is refused. 40 001 samples (39 blocks of 1024 and a partial one: whole tiles
+/// of the product kernel and its edges) on the symmetric model (a block of repeated roots)
+/// and on a random 12-coordinate chain.
+#[test]
+fn selected_outputs_equal_the_full_run() {
+    let mut rng = Rng(0x5EED_0051);
+    let models = [symmetric_model(), random_model(&mut rng, 12, false, false)];
+    for (m, lm) in models.iter().enumerate() {
+        let ny = lm.outputs().len();
+        let exc = Excitation::single(0, 15.0, 100.0);
         let opts = TimeOptions {
-            dt: 5e-4,
-            duration: 3.0,
-            start,
+            dt: 5e-5,
+            duration: 2.0,
+            start: Start::FromRest,
         };
-        let th = simulate_with(&lm, &exc, &opts, TimeMethod::Auto).unwrap();
-        assert_eq!(th.stepping.method, TimeMethod::Modal, "{:?}", th.stepping);
-        assert!(th.stepping.eigenvector_condition.unwrap() < 1e3);
-        let (reference, terms) = reference_harmonic(&lm, &exc, &opts);
-        for o in 0..4 {
+        let pick: Vec<usize> = (0..ny).filter(|o| o % 2 == 1).collect();
+        for method in [TimeMethod::Modal, TimeMethod::Dense] {
+            let full = simulate_with(lm, &exc, &opts, method).unwrap();
+            let some = simulate_outputs(lm, &exc, &opts, method, &pick).unwrap();
+            assert_eq!(some.stepping.method, method);
+            assert_eq!(some.t, full.t);
+            assert_eq!(some.input, full.input);
+            for o in 0..ny {
+                if pick.contains(&o) {
+                    let (a, b) = (some.output(o).unwrap(), full.output(o).unwrap());
+                    if method == TimeMethod::Modal {
+                        assert!(
+                            a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()),
+                            "model {m} output {o}: modal samples differ from the full run's"
+                        );
+                    } else {
+                        let d = rel_diff(a, b);
+                        assert!(d < 1e-13, "model {m} output {o}: dense {d:e}");
+                    }
+                } else {
+                    assert!(some.outputs[o].is_empty());
+                    match some.output(o) {
+                        Err(Error::NotRequested { output }) => {
+                            assert_eq!(output, lm.outputs()[o].name)
+                        }
+                        r => panic!("model {m} output {o}: {r:?}"),
+                    }
+                }
+            }
+        }
+        // The modal samples against the reference stepping.
+        let (reference, terms) = reference_harmonic(lm, &exc, &opts);
+        let th = simulate_outputs(lm, &exc, &opts, TimeMethod::Modal, &pick).unwrap();
+        assert_eq!(th.t.len(), 40_001);
+        for &o in &pick {
             let d = rel_diff_t(&th.outputs[o], &reference[o], terms[o]);
-            assert!(d < REL, "{start:?} output {o}: {d:e}");
+            assert!(d < REL, "model {m} output {o}: {d:e} from the reference");
+        }
+        match simulate_outputs(lm, &exc, &opts, TimeMethod::Auto, &[ny]) {
+            Err(Error::InvalidArgument { what, .. }) => assert!(what.contains(&ny.to_string())),
+            r => panic!("index {ny} of {ny} outputs: {:?}", r.map(|t| t.stepping)),
         }
     }
 }

@@ -54,9 +54,15 @@ pub fn zeros(lm: &LinearModel, output: usize, input: usize) -> aris::Result<Path
     aris::zeros::path_zeros(lm, output, input)
 }
 
-/// Time history under harmonic excitation.
-pub fn time(lm: &LinearModel, exc: &Excitation, opts: &TimeOptions) -> aris::Result<TimeHistory> {
-    aris::time::simulate(lm, exc, opts)
+/// Time history under harmonic excitation of the outputs `outputs` (the peers' C = [I 0]:
+/// the displacements, [`displacement_outputs`]).
+pub fn time(
+    lm: &LinearModel,
+    exc: &Excitation,
+    opts: &TimeOptions,
+    outputs: &[usize],
+) -> aris::Result<TimeHistory> {
+    aris::time::simulate_outputs(lm, exc, opts, aris::time::TimeMethod::Auto, outputs)
 }
 
 /// Set-up: everything before the first frequency (assembly, constraint elimination, the

@@ -142,9 +142,9 @@ fn run(w: &Workload, budget: f64) -> Result<Value, String> {
         }
         Kind::Time => {
             let (exc, opts) = entries::time_case(w.size);
-            let (r, t) = time_it(budget, || entries::time(lm, &exc, &opts));
-            let r = r.map_err(err)?;
             let outs = entries::displacement_outputs(lm);
+            let (r, t) = time_it(budget, || entries::time(lm, &exc, &opts, &outs));
+            let r = r.map_err(err)?;
             let idx = picks(r.t.len());
             out["timing"] = t;
             out["steps"] = json!(r.t.len());

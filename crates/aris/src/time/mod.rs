@@ -21,6 +21,7 @@
 mod dense;
 pub mod modal;
 pub(crate) mod pages;
+mod product;
 
 use nalgebra::DMatrix;
 
@@ -178,10 +179,11 @@ pub struct TimeHistory {
     /// The excitation u(t).
     pub input: Vec<f64>,
     /// One series per model output (finite); empty for an improper output (one that needs
-    /// a derivative of the input, see [`Error::ImproperOutput`]): read them with
-    /// [`TimeHistory::output`], which says so.
+    /// a derivative of the input, see [`Error::ImproperOutput`]) and for one not requested
+    /// ([`simulate_outputs`]): read them with [`TimeHistory::output`], which says which.
     pub outputs: Vec<Vec<f64>>,
-    /// Per output, the error to give for it instead of samples (improper outputs).
+    /// Per output, the error to give for it instead of samples (improper outputs, outputs
+    /// not requested).
     pub unavailable: Vec<Option<Error>>,
     /// The transient's state at the end (for a run from rest; settled for a steady start).
     pub settling: Settling,
@@ -191,7 +193,8 @@ pub struct TimeHistory {
 
 impl TimeHistory {
     /// The samples of output `o`, or the reason it has none (an improper output: the
-    /// acceleration of a massless point a force acts on directly needs u̇).
+    /// acceleration of a massless point a force acts on directly needs u̇; or an output the
+    /// run was not asked for).
     pub fn output(&self, o: usize) -> Result<&[f64]> {
         match &self.unavailable[o] {
             Some(e) => Err(e.clone()),
@@ -324,6 +327,38 @@ pub fn simulate_with(
     opts: &TimeOptions,
     method: TimeMethod,
 ) -> Result<TimeHistory> {
+    let all: Vec<usize> = (0..model.outputs().len()).collect();
+    simulate_outputs(model, exc, opts, method, &all)
+}
+
+/// As [`simulate_with`], computing only the model outputs `outputs` (indices into
+/// `model.outputs()`, in any order; repeats are computed once).
+///
+/// Each sample costs one term per state and output, and its memory is written once: a run
+/// asked for the two outputs it displays out of 25 does about a twelfth of the work. A
+/// requested output's samples are those [`simulate_with`] gives it: bit for bit on the modal
+/// path (each output row is evaluated on its own), to rounding on the dense one (one matrix
+/// product per block of samples serves all rows). The others are empty, and
+/// [`TimeHistory::output`] returns [`Error::NotRequested`] for them. An index past the model's
+/// outputs is an [`Error::InvalidArgument`].
+pub fn simulate_outputs(
+    model: &LinearModel,
+    exc: &Excitation,
+    opts: &TimeOptions,
+    method: TimeMethod,
+    outputs: &[usize],
+) -> Result<TimeHistory> {
+    let n_out = model.outputs().len();
+    let mut wanted = vec![false; n_out];
+    for &o in outputs {
+        if o >= n_out {
+            return Err(Error::InvalidArgument {
+                what: format!("output index {o} of a time history"),
+                expected: format!("an index below {n_out}, the model's number of outputs"),
+            });
+        }
+        wanted[o] = true;
+    }
     exc.check()?;
     let steps = check_options(opts)?;
     let samples = steps + 1;
@@ -346,7 +381,7 @@ pub fn simulate_with(
     }
     let phi = bounded_exp(&(&f * opts.dt), "the harmonic time step")?;
     let ny = ss.c.nrows();
-    let proper: Vec<usize> = (0..ny).filter(|&o| ss.proper[o]).collect();
+    let proper: Vec<usize> = (0..ny).filter(|&o| ss.proper[o] && wanted[o]).collect();
     let c_p = DMatrix::from_fn(proper.len(), n, |r, j| ss.c[(proper[r], j)]);
     let d_p: Vec<f64> = proper.iter().map(|&o| ss.d[(o, exc.input)]).collect();
     let duration = steps as f64 * opts.dt;
@@ -474,10 +509,16 @@ pub fn simulate_with(
     let t = times.unwrap_or_else(|| sample_times(samples, opts.dt));
     let unavailable = (0..ny)
         .map(|o| {
-            (!ss.proper[o]).then(|| Error::ImproperOutput {
-                output: model.outputs()[o].name.clone(),
-                input: model.inputs()[exc.input].name.clone(),
-            })
+            if !wanted[o] {
+                Some(Error::NotRequested {
+                    output: model.outputs()[o].name.clone(),
+                })
+            } else {
+                (!ss.proper[o]).then(|| Error::ImproperOutput {
+                    output: model.outputs()[o].name.clone(),
+                    input: model.inputs()[exc.input].name.clone(),
+                })
+            }
         })
         .collect();
     let settling = match opts.start {

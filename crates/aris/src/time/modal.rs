@@ -27,8 +27,7 @@
 //! cancellation's rounding to `ε / 1e-3` of the channel's amplitude. Otherwise the reason is
 //! returned and the caller steps densely.
 
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
+use faer::MatRef;
 use nalgebra::DMatrix;
 
 use crate::frf::C64;
@@ -487,58 +486,76 @@ fn evaluate_inner(e: &Exponentials, dt: f64, samples: usize, times: bool) -> Eva
         1024
     };
     let nb = samples.div_ceil(bl);
-    // Tᵀ: bl × 2j column-major: column 2q = Re e^{s_q iΔt}, 2q+1 = Im.
-    let mut tt = vec![0.0; bl * 2 * j];
-    for (q, &s) in e.s.iter().enumerate() {
-        for i in 0..bl {
-            let z = (s * (i as f64 * dt)).exp();
-            tt[2 * q * bl + i] = z.re;
-            tt[(2 * q + 1) * bl + i] = z.im;
-        }
-    }
-    // P: e^{s_q · jb·bl·Δt}, nb × j.
-    let p: Vec<C64> = (0..nb)
-        .flat_map(|jb| {
-            let t0 = (jb * bl) as f64 * dt;
-            e.s.iter().map(move |&s| (s * t0).exp())
-        })
-        .collect();
-    // Blocks: table columns (e^{B iΔt} c)_m, block coefficients (g_r e^{B jb·bl·Δt})_m; the
-    // block factor formed exactly every 64 blocks and by products in between.
+    // Blocks (clusters of repeated roots): table columns (e^{B iΔt} c)_m; block factors
+    // P_jb = e^{B jb·bl·Δt}, formed exactly every 64 blocks and by products in between (a
+    // row's coefficients g_r P_jb are formed where its pieces are filled).
     let kb: usize = e.blocks.iter().map(|b| b.c.len()).sum();
     let jt = j + kb;
+    // Tᵀ: bl × 2jt column-major: column 2q = Re e^{s_q iΔt}, 2q+1 = Im (single exponents),
+    // then the blocks' columns. The three tables are independent: built side by side.
     let mut tt_all = vec![0.0; bl * 2 * jt];
-    tt_all[..bl * 2 * j].copy_from_slice(&tt);
-    let mut pb = vec![C64::new(0.0, 0.0); nb * rows * kb.max(1)];
-    let mut off = 0;
-    for blk in &e.blocks {
-        let kk = blk.c.len();
-        let e1 = cexp(&(&blk.b * C64::new(dt, 0.0)));
-        let mut v = nalgebra::DVector::from_column_slice(&blk.c);
-        for i in 0..bl {
-            for m in 0..kk {
-                tt_all[2 * (j + off + m) * bl + i] = v[m].re;
-                tt_all[(2 * (j + off + m) + 1) * bl + i] = v[m].im;
-            }
-            v = &e1 * v;
-        }
-        let eb = cexp(&(&blk.b * C64::new(bl as f64 * dt, 0.0)));
-        let mut pj = DMatrix::<C64>::identity(kk, kk);
-        for jb in 0..nb {
-            if jb % 64 == 0 {
-                pj = cexp(&(&blk.b * C64::new((jb * bl) as f64 * dt, 0.0)));
-            } else {
-                pj = &pj * &eb;
-            }
-            let gp = &blk.g * &pj;
-            for r in 0..rows {
-                for m in 0..kk {
-                    pb[(jb * rows + r) * kb + off + m] = gp[(r, m)];
+    let (p, factors) = {
+        use rayon::prelude::*;
+        let (single, block_cols) = tt_all.split_at_mut(bl * 2 * j);
+        let tables = || {
+            single
+                .par_chunks_mut(2 * bl)
+                .zip(e.s.par_iter())
+                .for_each(|(col, &s)| {
+                    for i in 0..bl {
+                        let z = (s * (i as f64 * dt)).exp();
+                        col[i] = z.re;
+                        col[bl + i] = z.im;
+                    }
+                });
+            let mut off = 0;
+            for blk in &e.blocks {
+                let kk = blk.c.len();
+                let e1 = cexp(&(&blk.b * C64::new(dt, 0.0)));
+                let mut v = nalgebra::DVector::from_column_slice(&blk.c);
+                for i in 0..bl {
+                    for m in 0..kk {
+                        block_cols[2 * (off + m) * bl + i] = v[m].re;
+                        block_cols[(2 * (off + m) + 1) * bl + i] = v[m].im;
+                    }
+                    v = &e1 * v;
                 }
+                off += kk;
             }
-        }
-        off += kk;
-    }
+        };
+        // P: e^{s_q · jb·bl·Δt}, nb × j.
+        let p = || -> Vec<C64> {
+            (0..nb)
+                .into_par_iter()
+                .flat_map_iter(|jb| {
+                    let t0 = (jb * bl) as f64 * dt;
+                    e.s.iter().map(move |&s| (s * t0).exp())
+                })
+                .collect()
+        };
+        let factors = || -> Vec<Vec<C64>> {
+            e.blocks
+                .iter()
+                .map(|blk| {
+                    let kk = blk.c.len();
+                    let eb = cexp(&(&blk.b * C64::new(bl as f64 * dt, 0.0)));
+                    let mut pj = DMatrix::<C64>::identity(kk, kk);
+                    let mut all = Vec::with_capacity(nb * kk * kk);
+                    for jb in 0..nb {
+                        if jb % 64 == 0 {
+                            pj = cexp(&(&blk.b * C64::new((jb * bl) as f64 * dt, 0.0)));
+                        } else {
+                            pj = &pj * &eb;
+                        }
+                        all.extend_from_slice(pj.as_slice());
+                    }
+                    all
+                })
+                .collect()
+        };
+        let ((), (p, factors)) = rayon::join(tables, || rayon::join(p, factors));
+        (p, factors)
+    };
     let j_single = j;
     let j = jt;
     // The a-priori finiteness bound (see `finite_bound`): the table's largest entry.
@@ -547,14 +564,16 @@ fn evaluate_inner(e: &Exponentials, dt: f64, samples: usize, times: bool) -> Eva
     } else {
         f64::INFINITY
     };
-    let tt = MatRef::from_column_major_slice(&tt_all, bl, 2 * j);
+    let tt = super::product::Table::new(MatRef::from_column_major_slice(&tt_all, bl, 2 * j));
     // Per row, the exponents it uses: a row whose coefficients past the first `used[r]`
     // single exponents are exactly zero (the input row: only the excitation's own) skips
     // those table columns; dropping exact zeros from a sum changes no rounding.
     let used: Vec<usize> = (0..rows)
         .map(|r| {
-            let blocks_zero = (0..nb)
-                .all(|jb| (0..kb).all(|m| pb[(jb * rows + r) * kb + m] == C64::new(0.0, 0.0)));
+            let blocks_zero = e
+                .blocks
+                .iter()
+                .all(|b| b.g.row(r).iter().all(|z| *z == C64::new(0.0, 0.0)));
             if !blocks_zero {
                 return j;
             }
@@ -569,11 +588,10 @@ fn evaluate_inner(e: &Exponentials, dt: f64, samples: usize, times: bool) -> Eva
         t_max,
         bl,
         j_single,
-        kb,
-        rows,
         h: &e.h,
         p: &p,
-        pb: &pb,
+        blocks: &e.blocks,
+        factors: &factors,
         used: &used,
     };
     // Fresh zeros (the allocator maps untouched pages). No `MADV_HUGEPAGE` on them: measured
@@ -623,18 +641,18 @@ pub(super) struct Item<'a> {
 
 /// Everything [`evaluate`] needs to fill an [`Item`].
 struct EvalCtx<'a> {
-    /// Tᵀ: bl × 2j.
-    tt: MatRef<'a, f64>,
+    /// Tᵀ: bl × 2j, with its packed panels.
+    tt: super::product::Table<'a>,
     t_max: f64,
     bl: usize,
     j_single: usize,
-    kb: usize,
-    rows: usize,
     h: &'a DMatrix<C64>,
     /// e^{s_q · jb·bl·Δt}, nb × j_single.
     p: &'a [C64],
-    /// Block coefficients, (nb × rows) × kb.
-    pb: &'a [C64],
+    /// The blocks (their `g`: rows × kk).
+    blocks: &'a [BlockTerm],
+    /// Per block, `P_jb = e^{B jb·bl·Δt}` (kk × kk column-major) for every jb.
+    factors: &'a [Vec<C64>],
     used: &'a [usize],
 }
 
@@ -660,32 +678,32 @@ impl EvalCtx<'_> {
                 col[2 * q] = z.re;
                 col[2 * q + 1] = -z.im;
             }
-            for m in 0..ju.saturating_sub(j_single) {
-                let z = self.pb[(jb * self.rows + r) * self.kb + m];
-                col[2 * (j_single + m)] = z.re;
-                col[2 * (j_single + m) + 1] = -z.im;
+            if ju > j_single {
+                // (g_r P_jb)_m = Σ_l g_rl (P_jb)_lm, block after block.
+                let mut q = j_single;
+                for (blk, f) in self.blocks.iter().zip(self.factors) {
+                    let kk = blk.c.len();
+                    let pj = &f[jb * kk * kk..(jb + 1) * kk * kk];
+                    for m in 0..kk {
+                        let z: C64 = (0..kk).map(|l| blk.g[(r, l)] * pj[m * kk + l]).sum();
+                        col[2 * q] = z.re;
+                        col[2 * q + 1] = -z.im;
+                        q += 1;
+                    }
+                }
             }
         }
         // Blocks whose samples are finite by construction need no pass over them.
         let bounded = g
             .chunks_exact(w.max(1))
             .all(|col| finite_bound(self.t_max, col));
-        let gm = MatRef::from_column_major_slice(g, w, nblk);
-        let tt = self.tt.subcols(0, w);
         if full > 0 {
-            let dst = MatMut::from_column_major_slice_mut(&mut y[..full * bl], bl, full);
-            matmul(dst, Accum::Replace, tt, gm.subcols(0, full), 1.0, Par::Seq);
+            self.tt
+                .product(&mut y[..full * bl], bl, &g[..w * full], w, full);
         }
         if part > 0 {
-            let dst = MatMut::from_column_major_slice_mut(&mut y[full * bl..], part, 1);
-            matmul(
-                dst,
-                Accum::Replace,
-                tt.subrows(0, part),
-                gm.subcols(full, 1),
-                1.0,
-                Par::Seq,
-            );
+            self.tt
+                .product(&mut y[full * bl..], part, &g[w * full..], w, 1);
         }
         let mut first = None;
         if !bounded {
