@@ -393,34 +393,48 @@ pub fn simulate_outputs(
     if method == TimeMethod::Modal || (method == TimeMethod::Auto && modal_worth_it(samples, na, n))
     {
         let from_rest = opts.start == Start::FromRest;
-        let attempt = steady_states(&ss, &bi, exc)
-            .map_err(|f| match f {
-                // From rest an exactly singular (iωI − A) is the secular case, which the dense
-                // exosystem steps exactly.
-                Fallback::Error(e) if from_rest => Fallback::Reason(e.to_string()),
-                f => f,
-            })
-            .and_then(|harm| {
-                let phi_a = phi.view((0, 0), (n, n)).into_owned();
-                modal::basis(&ss.a, &phi_a, opts.dt)
-                    .map_err(Fallback::Reason)
-                    .and_then(|basis| {
-                        kappa = Some(basis.kappa);
-                        modal::harmonic(
-                            &basis,
-                            &c_p,
-                            &d_p,
-                            &harm,
-                            opts.start == Start::FromRest,
-                            duration.max(opts.dt),
-                        )
-                        .map_err(Fallback::Reason)
+        // The set-up (steady state, eigenbasis, exponentials, tables) runs on this thread while
+        // another allocates the rows (the outputs, the input, the times) and faults their pages
+        // in until the set-up is done: the faults of fresh output memory are about half of a
+        // long run's work, and the set-up alone would leave the second core idle.
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        let rows = modal::Rows::fresh(proper.len() + 2, samples);
+        let (attempt, rows_ahead) = rayon::join(
+            || {
+                let attempt = steady_states(&ss, &bi, exc)
+                    .map_err(|f| match f {
+                        // From rest an exactly singular (iωI − A) is the secular case, which
+                        // the dense exosystem steps exactly.
+                        Fallback::Error(e) if from_rest => Fallback::Reason(e.to_string()),
+                        f => f,
                     })
-            });
+                    .and_then(|harm| {
+                        let phi_a = phi.view((0, 0), (n, n)).into_owned();
+                        modal::basis(&ss.a, &phi_a, opts.dt)
+                            .map_err(Fallback::Reason)
+                            .and_then(|basis| {
+                                kappa = Some(basis.kappa);
+                                modal::harmonic(
+                                    &basis,
+                                    &c_p,
+                                    &d_p,
+                                    &harm,
+                                    opts.start == Start::FromRest,
+                                    duration.max(opts.dt),
+                                )
+                                .map_err(Fallback::Reason)
+                            })
+                    })
+                    .map(|e| modal::prepare(e, opts.dt, samples));
+                stop.store(true, std::sync::atomic::Ordering::Release);
+                attempt
+            },
+            || rows.fault_in_until(&stop),
+        );
         match attempt {
-            Ok(e) => {
-                let (mut rows, bad, t) = modal::evaluate_with_times(&e, opts.dt, samples);
-                times = Some(t);
+            Ok(prep) => {
+                let (mut rows, bad, t) = modal::evaluate_prepared(&prep, rows_ahead);
+                times = t;
                 if from_rest {
                     // At t = 0 the state is exactly 0 (the sums cancel there only to
                     // rounding): y(0) = d u(0), u(0) = Σ A_k sin φ_k, as the dense path has it.

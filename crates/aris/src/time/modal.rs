@@ -336,6 +336,7 @@ pub(super) fn basis(
 
 /// Harmonic excitation in modal form: the exponents `s_j` and, per output row, the
 /// coefficients `H_{rj}` of `y_r(t) = Re Σ_j H_{rj} e^{s_j t}`.
+#[derive(Clone)]
 pub(super) struct Exponentials {
     pub s: Vec<C64>,
     pub h: DMatrix<C64>,
@@ -344,6 +345,7 @@ pub(super) struct Exponentials {
 }
 
 /// One cluster's term `Re{g e^{Bt} c}` of every row.
+#[derive(Clone)]
 pub(super) struct BlockTerm {
     pub b: DMatrix<C64>,
     pub c: Vec<C64>,
@@ -459,32 +461,91 @@ pub(super) fn evaluate(
     dt: f64,
     samples: usize,
 ) -> (Vec<Vec<f64>>, Vec<Option<usize>>) {
-    let (out, bad, _) = evaluate_inner(e, dt, samples, false);
+    let prep = prepare(e.clone(), dt, samples);
+    let (out, bad, _) = evaluate_prepared(&prep, Rows::fresh(e.h.nrows(), samples));
     (out, bad)
-}
-
-/// As [`evaluate`], also returning the sample times `t_k = k·Δt` (the same products as
-/// `sample_times`), their pages faulted in by the same pipeline as the rows'.
-pub(super) fn evaluate_with_times(
-    e: &Exponentials,
-    dt: f64,
-    samples: usize,
-) -> (Vec<Vec<f64>>, Vec<Option<usize>>, Vec<f64>) {
-    let (out, bad, t) = evaluate_inner(e, dt, samples, true);
-    (out, bad, t.unwrap_or_default())
 }
 
 /// Rows, their first non-finite samples, the sample times if asked.
 type Evaluated = (Vec<Vec<f64>>, Vec<Option<usize>>, Option<Vec<f64>>);
 
-fn evaluate_inner(e: &Exponentials, dt: f64, samples: usize, times: bool) -> Evaluated {
-    let j = e.s.len();
-    let rows = e.h.nrows();
-    let bl = if samples <= 2048 {
+/// Samples per block: the whole run up to 2048, else 1024.
+fn block_len(samples: usize) -> usize {
+    if samples <= 2048 {
         samples.max(1)
     } else {
         1024
-    };
+    }
+}
+
+/// The rows an evaluation writes: fresh zeros (the allocator maps untouched pages), the first
+/// `faulted` pieces of [`CHUNK`] blocks (row by row, in order: the items' order) already
+/// faulted in.
+///
+/// No `MADV_HUGEPAGE` on them: measured on this project's machine (see `time::pages`), 0.74–1.1×
+/// the 4 KiB time with free 2 MiB blocks at hand, but 4–8× slower once free memory is
+/// fragmented (direct compaction), and 15–20× slower in one call of three where the free blocks
+/// had been handed back to the host.
+pub(super) struct Rows {
+    rows: Vec<Vec<f64>>,
+    faulted: usize,
+}
+
+impl Rows {
+    /// `n` rows of `samples` zeros, none faulted in.
+    pub fn fresh(n: usize, samples: usize) -> Self {
+        Rows {
+            rows: (0..n).map(|_| vec![0.0; samples]).collect(),
+            faulted: 0,
+        }
+    }
+
+    /// Faults the rows' pieces in, in item order, until `stop` is set (read before each piece,
+    /// so this returns within one piece's faults of it). Run beside the set-up of an
+    /// evaluation, on a core that would otherwise wait for it; the pieces not reached are
+    /// faulted in by the evaluation's own threads as before. (The rows are allocated by the
+    /// caller's thread, in its allocator arena: allocated on a pool thread, glibc serves them
+    /// from that thread's arena and `calloc` then clears them with a store per byte, measured
+    /// at 17 ms of CPU time per 1e6-sample, 26-row run.)
+    pub fn fault_in_until(mut self, stop: &std::sync::atomic::AtomicBool) -> Self {
+        let Some(samples) = self.rows.first().map(|y| y.len()) else {
+            return self;
+        };
+        let piece = CHUNK * block_len(samples);
+        'rows: for y in self.rows.iter_mut() {
+            for part in y.chunks_mut(piece) {
+                if stop.load(std::sync::atomic::Ordering::Acquire) {
+                    break 'rows;
+                }
+                super::pages::prefault(part);
+                self.faulted += 1;
+            }
+        }
+        self
+    }
+}
+
+/// What an evaluation needs before its first sample: the tables `e^{s iΔt}` (packed for the
+/// product) and `e^{s jBΔt}`, the blocks' factors, the finiteness bound and the exponents each
+/// row uses.
+pub(super) struct Prepared {
+    e: Exponentials,
+    dt: f64,
+    samples: usize,
+    bl: usize,
+    j_single: usize,
+    tt: super::product::Table,
+    t_max: f64,
+    p: Vec<C64>,
+    factors: Vec<Vec<C64>>,
+    used: Vec<usize>,
+}
+
+/// The tables and bounds of `e` for `samples` samples at step `dt` (see [`Prepared`]).
+pub(super) fn prepare(e: Exponentials, dt: f64, samples: usize) -> Prepared {
+    let j = e.s.len();
+    let rows = e.h.nrows();
+    let bl = block_len(samples);
     let nb = samples.div_ceil(bl);
     // Blocks (clusters of repeated roots): table columns (e^{B iΔt} c)_m; block factors
     // P_jb = e^{B jb·bl·Δt}, formed exactly every 64 blocks and by products in between (a
@@ -564,7 +625,7 @@ fn evaluate_inner(e: &Exponentials, dt: f64, samples: usize, times: bool) -> Eva
     } else {
         f64::INFINITY
     };
-    let tt = super::product::Table::new(MatRef::from_column_major_slice(&tt_all, bl, 2 * j));
+    let tt = super::product::Table::new(tt_all, bl, 2 * j);
     // Per row, the exponents it uses: a row whose coefficients past the first `used[r]`
     // single exponents are exactly zero (the input row: only the excitation's own) skips
     // those table columns; dropping exact zeros from a sum changes no rounding.
@@ -583,33 +644,52 @@ fn evaluate_inner(e: &Exponentials, dt: f64, samples: usize, times: bool) -> Eva
                 .map_or(0, |q| q + 1)
         })
         .collect();
-    let ctx = EvalCtx {
-        tt,
-        t_max,
+    Prepared {
+        e,
+        dt,
+        samples,
         bl,
         j_single,
-        h: &e.h,
-        p: &p,
-        blocks: &e.blocks,
-        factors: &factors,
-        used: &used,
+        tt,
+        t_max,
+        p,
+        factors,
+        used,
+    }
+}
+
+/// Fills `out` with the samples of `prep`'s rows, then (if `out` has one more row) the sample
+/// times `t_k = k·Δt` (the same products as `sample_times`), every piece by the same pipeline.
+pub(super) fn evaluate_prepared(prep: &Prepared, out: Rows) -> Evaluated {
+    let Rows {
+        rows: mut out,
+        faulted,
+    } = out;
+    let (bl, dt) = (prep.bl, prep.dt);
+    let rows = prep.e.h.nrows();
+    assert!(out.len() == rows || out.len() == rows + 1);
+    assert!(out.iter().all(|y| y.len() == prep.samples));
+    let ctx = EvalCtx {
+        tt: &prep.tt,
+        t_max: prep.t_max,
+        bl,
+        j_single: prep.j_single,
+        h: &prep.e.h,
+        p: &prep.p,
+        blocks: &prep.e.blocks,
+        factors: &prep.factors,
+        used: &prep.used,
     };
-    // Fresh zeros (the allocator maps untouched pages). No `MADV_HUGEPAGE` on them: measured
-    // on this project's machine (see `time::pages`), 0.74–1.1× the 4 KiB time with free 2 MiB
-    // blocks at hand, but 4–8× slower once free memory is fragmented (direct compaction).
-    let mut out: Vec<Vec<f64>> = (0..rows).map(|_| vec![0.0; samples]).collect();
-    // The sample times, if asked: item row `rows`.
-    let mut t = times.then(|| vec![0.0; samples]);
     let mut items = Vec::new();
-    for (r, y) in out.iter_mut().chain(t.iter_mut()).enumerate() {
-        let mut rest: &mut [f64] = y;
-        let mut c0 = 0;
-        while !rest.is_empty() {
-            let len = (CHUNK * bl).min(rest.len());
-            let (part, tail) = std::mem::take(&mut rest).split_at_mut(len);
-            items.push(Item { r, c0, y: part });
-            rest = tail;
-            c0 += CHUNK;
+    for (r, y) in out.iter_mut().enumerate() {
+        for (c, part) in y.chunks_mut(CHUNK * bl).enumerate() {
+            let faulted = items.len() < faulted;
+            items.push(Item {
+                r,
+                c0: c * CHUNK,
+                y: part,
+                faulted,
+            });
         }
     }
     let firsts = parallel_fill(items, |item, g| {
@@ -628,6 +708,7 @@ fn evaluate_inner(e: &Exponentials, dt: f64, samples: usize, times: bool) -> Eva
             bad[r] = Some(bad[r].map_or(k, |b: usize| b.min(k)));
         }
     }
+    let t = (out.len() > rows).then(|| out.pop().unwrap_or_default());
     (out, bad, t)
 }
 
@@ -637,12 +718,14 @@ pub(super) struct Item<'a> {
     r: usize,
     c0: usize,
     y: &'a mut [f64],
+    /// Whether its pages were faulted in ahead ([`Rows::fault_in_until`]).
+    faulted: bool,
 }
 
 /// Everything [`evaluate`] needs to fill an [`Item`].
 struct EvalCtx<'a> {
     /// Tᵀ: bl × 2j, with its packed panels.
-    tt: super::product::Table<'a>,
+    tt: &'a super::product::Table,
     t_max: f64,
     bl: usize,
     j_single: usize,
@@ -660,7 +743,7 @@ impl EvalCtx<'_> {
     /// Writes the item's samples (`Tᵀ G`, one matrix product for its full blocks, one for a
     /// partial last block) and returns its first non-finite sample (index in the row).
     fn fill(&self, item: Item<'_>, g: &mut Vec<f64>) -> Option<usize> {
-        let Item { r, c0, y } = item;
+        let Item { r, c0, y, .. } = item;
         let (bl, j_single) = (self.bl, self.j_single);
         let ju = self.used[r];
         let w = 2 * ju;
@@ -735,7 +818,9 @@ where
         .into_par_iter()
         .with_max_len(1)
         .map_init(Vec::new, |g, item| {
-            super::pages::prefault(item.y);
+            if !item.faulted {
+                super::pages::prefault(item.y);
+            }
             let r = item.r;
             (r, fill(item, g))
         })

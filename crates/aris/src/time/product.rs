@@ -35,43 +35,55 @@ pub(super) const MR: usize = 24;
 pub(super) const NR: usize = 8;
 
 /// The table `T` (`bl × k`), column-major, and its packed panels.
-pub(super) struct Table<'a> {
+pub(super) struct Table {
     /// `T`, column-major, `bl × k`.
-    pub t: MatRef<'a, f64>,
+    t: Vec<f64>,
+    bl: usize,
+    k: usize,
     /// `⌊bl / MR⌋` panels of `MR × k`: `packed[p·MR·k + q·MR + i] = T[p·MR + i, q]`.
     packed: Vec<f64>,
     /// The AVX-512 kernel's instruction set, if this machine has it.
     arch: Option<pulp::x86::V4>,
 }
 
-impl<'a> Table<'a> {
-    /// Packs `t` (only if the kernel can run: otherwise the products are faer's alone).
-    pub fn new(t: MatRef<'a, f64>) -> Self {
+impl Table {
+    /// Takes `t` (`bl × k`, column-major) and packs it (only if the kernel can run: otherwise
+    /// the products are faer's alone).
+    pub fn new(t: Vec<f64>, bl: usize, k: usize) -> Self {
+        assert_eq!(t.len(), bl * k);
         let arch = kernel_arch();
-        let (bl, k) = (t.nrows(), t.ncols());
         let np = bl / MR;
         let mut packed = Vec::new();
         if arch.is_some() && np > 0 {
             packed = vec![0.0; np * MR * k];
             for p in 0..np {
                 for q in 0..k {
-                    let dst = &mut packed[(p * k + q) * MR..(p * k + q + 1) * MR];
-                    for (i, v) in dst.iter_mut().enumerate() {
-                        *v = t[(p * MR + i, q)];
-                    }
+                    let src = &t[q * bl + p * MR..q * bl + (p + 1) * MR];
+                    packed[(p * k + q) * MR..(p * k + q + 1) * MR].copy_from_slice(src);
                 }
             }
         }
-        Table { t, packed, arch }
+        Table {
+            t,
+            bl,
+            k,
+            packed,
+            arch,
+        }
+    }
+
+    /// `T` as a matrix view.
+    pub fn t(&self) -> MatRef<'_, f64> {
+        MatRef::from_column_major_slice(&self.t, self.bl, self.k)
     }
 
     /// `y = T[..rows, ..w] · g`: `y` is `rows × nb` column-major (column stride `rows`),
     /// `g` is `w × nb` column-major (column stride `w`), `rows ≤ bl`, `w ≤ k`.
     pub fn product(&self, y: &mut [f64], rows: usize, g: &[f64], w: usize, nb: usize) {
-        assert!(rows <= self.t.nrows() && w <= self.t.ncols());
+        assert!(rows <= self.bl && w <= self.k);
         assert!(y.len() == rows * nb && g.len() == w * nb);
         let gm = MatRef::from_column_major_slice(g, w, nb);
-        let tt = self.t.subrows(0, rows).subcols(0, w);
+        let tt = self.t().subrows(0, rows).subcols(0, w);
         let np = if self.arch.is_some() { rows / MR } else { 0 };
         let nt = if np > 0 { nb / NR } else { 0 };
         if let (true, Some(arch)) = (nt > 0, self.arch) {
@@ -79,7 +91,7 @@ impl<'a> Table<'a> {
                 arch,
                 Panels {
                     packed: &self.packed,
-                    k: self.t.ncols(),
+                    k: self.k,
                     np,
                     nt,
                     w,
@@ -253,8 +265,8 @@ mod tests {
             (1030, 51),
         ] {
             let t: Vec<f64> = (0..bl * k).map(|_| 2.0 * uniform(&mut st) - 1.0).collect();
-            let tm = MatRef::from_column_major_slice(&t, bl, k);
-            let table = Table::new(tm);
+            let table = Table::new(t, bl, k);
+            let tm = table.t();
             for &nb in &[1usize, 7, 8, 9, 17] {
                 for w in [1, k / 2 + 1, k] {
                     for rows in [bl, bl.saturating_sub(7).max(1)] {
