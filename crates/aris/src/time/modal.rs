@@ -484,8 +484,8 @@ fn block_len(samples: usize) -> usize {
 ///
 /// No `MADV_HUGEPAGE` on them: measured on this project's machine (see `time::pages`), 0.74–1.1×
 /// the 4 KiB time with free 2 MiB blocks at hand, but 4–8× slower once free memory is
-/// fragmented (direct compaction), and 15–20× slower in one call of three where the free blocks
-/// had been handed back to the host.
+/// fragmented (direct compaction), and 5–20× slower in about one call of four that gets free
+/// blocks the host had taken back.
 pub(super) struct Rows {
     rows: Vec<Vec<f64>>,
     faulted: usize,

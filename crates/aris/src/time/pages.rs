@@ -20,10 +20,17 @@
 //! 2 MiB blocks at hand; with the page cache filled to leave about 20 of them, one call in four
 //! 7.8× slower; with free memory fragmented (every other 4 KiB page of 11 GB held by
 //! another process, the remaining free 2 MiB blocks taken), 4.4–6.6× slower in four pairs of
-//! five (`compact_stall` counted the stalls). A speed-up that turns into a 5× slow-down with
-//! the state of the rest of the machine is not taken (the frequency response's channels,
-//! 1.6 MB each at 1e5 frequencies, hold no whole aligned 2 MiB page anyway). Measurements and
-//! method: BENCHMARKS.md, section "transparent huge pages measured and not adopted".
+//! five (`compact_stall` counted the stalls). Measured again on a fresh machine of the same
+//! kind (2026-12-15, C probe, 208 MB populated per call, five runs of 8 calls, no compaction
+//! stalls): 12–22 ms on two threads with huge pages against 29–35 ms without, but 7 calls of
+//! 40 took 108–426 ms: the free
+//! 2 MiB blocks they were given had been handed back to the host (the guest kernel runs with
+//! free page reporting, `page_reporting.page_reporting_order=11`), which then backs them again
+//! page by page; 4 KiB allocations, served first from recently freed pages, were hit on the
+//! first call only. A speed-up that turns into a 5–20× slow-down with the state of the rest of
+//! the machine is not taken (the frequency response's channels, 1.6 MB each at 1e5
+//! frequencies, hold no whole aligned 2 MiB page anyway). Measurements and method:
+//! BENCHMARKS.md, section "transparent huge pages measured and not adopted".
 
 /// Faults in the pages of `y` for writing; its contents are unchanged.
 ///
