@@ -232,19 +232,35 @@ fn add_rank_one(m: &mut DMatrix<f64>, a: &Combination, v: f64) {
             _ => runs.push((p, 1)),
         }
     }
-    let data = m.as_mut_slice();
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { add_runs_avx512(data, n, &s, &val, &runs, v) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { add_runs_avx2(data, n, &s, &val, &runs, v) };
-        }
+    // `AddRuns::with_simd` is `#[inline(always)]` down to the loop: compiled inside pulp's
+    // target-feature function (AVX-512 / AVX2 / baseline).
+    pulp::Arch::new().dispatch(AddRuns {
+        data: m.as_mut_slice(),
+        n,
+        s: &s,
+        val: &val,
+        runs: &runs,
+        v,
+    })
+}
+
+/// [`add_runs`] as a pulp operation.
+struct AddRuns<'a> {
+    data: &'a mut [f64],
+    n: usize,
+    s: &'a [(usize, f64)],
+    val: &'a [f64],
+    runs: &'a [(usize, usize)],
+    v: f64,
+}
+
+impl pulp::WithSimd for AddRuns<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        add_runs(self.data, self.n, self.s, self.val, self.runs, self.v)
     }
-    add_runs(data, n, &s, &val, &runs, v)
 }
 
 /// The loop of [`add_rank_one`] over the columns of the sorted combination `s` and its runs;
@@ -268,32 +284,6 @@ fn add_runs(
             }
         }
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn add_runs_avx512(
-    data: &mut [f64],
-    n: usize,
-    s: &[(usize, f64)],
-    val: &[f64],
-    runs: &[(usize, usize)],
-    v: f64,
-) {
-    add_runs(data, n, s, val, runs, v)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn add_runs_avx2(
-    data: &mut [f64],
-    n: usize,
-    s: &[(usize, f64)],
-    val: &[f64],
-    runs: &[(usize, usize)],
-    v: f64,
-) {
-    add_runs(data, n, s, val, runs, v)
 }
 
 /// The nonzero pattern of a matrix' columns, for products with a sparse basis N.

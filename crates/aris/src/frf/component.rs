@@ -491,44 +491,43 @@ fn z_pass(
     rows: &mut [f64],
     res: &mut [Vec<C64>],
 ) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { z_pass_avx512(direct, omega, d, xs, rows, res) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { z_pass_avx2(direct, omega, d, xs, rows, res) };
-        }
+    // `ZPass::with_simd` is `#[inline(always)]` down to the loop: compiled inside pulp's
+    // target-feature function (AVX-512 / AVX2 / baseline), as `small.rs`'s chunks are.
+    pulp::Arch::new().dispatch(ZPass {
+        direct,
+        omega,
+        d,
+        xs,
+        rows,
+        res,
+    })
+}
+
+/// [`z_pass`] as a pulp operation.
+struct ZPass<'a> {
+    direct: &'a DirectPlan,
+    omega: f64,
+    d: &'a [f64],
+    xs: &'a [Vec<C64>],
+    rows: &'a mut [f64],
+    res: &'a mut [Vec<C64>],
+}
+
+impl pulp::WithSimd for ZPass<'_> {
+    type Output = bool;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> bool {
+        let ZPass {
+            direct,
+            omega,
+            d,
+            xs,
+            rows,
+            res,
+        } = self;
+        z_pass_impl(direct, omega, d, xs, rows, res)
     }
-    z_pass_impl(direct, omega, d, xs, rows, res)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn z_pass_avx512(
-    direct: &DirectPlan,
-    omega: f64,
-    d: &[f64],
-    xs: &[Vec<C64>],
-    rows: &mut [f64],
-    res: &mut [Vec<C64>],
-) -> bool {
-    z_pass_impl(direct, omega, d, xs, rows, res)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn z_pass_avx2(
-    direct: &DirectPlan,
-    omega: f64,
-    d: &[f64],
-    xs: &[Vec<C64>],
-    rows: &mut [f64],
-    res: &mut [Vec<C64>],
-) -> bool {
-    z_pass_impl(direct, omega, d, xs, rows, res)
 }
 
 // The range test is written with `&` (not `contains`, which short-circuits) to keep the
@@ -587,6 +586,23 @@ fn row_nonzeros(direct: &DirectPlan) -> Vec<Vec<usize>> {
                 .collect()
         })
         .collect()
+}
+
+/// [`ComponentPlan::eval_block`] as a pulp operation.
+struct EvalBlock<'a> {
+    plan: &'a ComponentPlan,
+    omega: &'a [f64],
+    h: &'a mut [C64],
+    xs: Option<&'a mut [Vec<C64>]>,
+}
+
+impl pulp::WithSimd for EvalBlock<'_> {
+    type Output = Vec<bool>;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Vec<bool> {
+        self.plan.eval_block_impl(self.omega, self.h, self.xs)
+    }
 }
 
 impl ComponentPlan {
@@ -1089,44 +1105,14 @@ impl ComponentPlan {
     /// (with FMA; fused multiply-adds only where the code calls `mul_add`, never contracted by
     /// the compiler: the results are the same bit for bit).
     fn eval_block(&self, omega: &[f64], h: &mut [C64], xs: Option<&mut [Vec<C64>]>) -> Vec<bool> {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU supports AVX-512F and FMA (checked just above).
-                return unsafe { self.eval_block_avx512(omega, h, xs) };
-            }
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-                return unsafe { self.eval_block_avx2(omega, h, xs) };
-            }
-        }
-        self.eval_block_impl(omega, h, xs)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,fma")]
-    unsafe fn eval_block_avx512(
-        &self,
-        omega: &[f64],
-        h: &mut [C64],
-        xs: Option<&mut [Vec<C64>]>,
-    ) -> Vec<bool> {
-        self.eval_block_impl(omega, h, xs)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn eval_block_avx2(
-        &self,
-        omega: &[f64],
-        h: &mut [C64],
-        xs: Option<&mut [Vec<C64>]>,
-    ) -> Vec<bool> {
-        self.eval_block_impl(omega, h, xs)
+        // `EvalBlock::with_simd` is `#[inline(always)]` down to the kernels: compiled inside
+        // pulp's target-feature function (AVX-512 / AVX2 with FMA / baseline).
+        pulp::Arch::new().dispatch(EvalBlock {
+            plan: self,
+            omega,
+            h,
+            xs,
+        })
     }
 
     /// As [`Self::eval_block`]; with `xs` (one frequency only) the full solution `x` of each
